@@ -3,7 +3,24 @@
 //! [`NoGravity`] is a zero-sized type whose methods compile to nothing, so a
 //! scene without gravity pays neither time nor memory. [`UniformGravity`] is
 //! the constant field of laboratory-scale problems (cliff collapse).
+//! Self-gravity is Newtonian and three-dimensional, softened with the SPH
+//! kernel ([`KernelSoftening`], Price & Monaghan 2007): [`DirectSum`] is the
+//! O(N²) reference, [`BarnesHut`] the O(N log N) octree with quadrupoles,
+//! a grouped walk and an optional less frequent update.
 #![warn(missing_docs)]
+
+mod barnes_hut;
+mod direct;
+pub mod octree;
+mod softening;
+
+pub use barnes_hut::{BarnesHut, GravityStats, Multipole, UpdatePolicy};
+pub use direct::DirectSum;
+pub use octree::Octree;
+pub use softening::KernelSoftening;
+
+/// Newtonian constant of gravitation, SI (CODATA 2018).
+pub const GRAVITATIONAL_CONSTANT: f64 = 6.674_30e-11;
 
 use rayon::prelude::*;
 use sped_math::{DVec3, ParameterError};
@@ -28,8 +45,16 @@ pub trait Gravity: Debug + Send + Sync + 'static {
     /// Add the gravitational acceleration of every particle to `acc`.
     fn accelerate(&mut self, sources: Sources<'_>, acc: &mut [DVec3]);
 
-    /// Gravitational potential energy of the configuration.
+    /// Gravitational potential energy of the configuration (computed
+    /// afresh; may cost a full evaluation).
     fn potential_energy(&self, sources: Sources<'_>) -> f64;
+
+    /// Potential energy found by the last [`Gravity::accelerate`], if the
+    /// model computes it on the way (self-gravity does): cheap monitoring
+    /// such as the energy guard uses it instead of a fresh evaluation.
+    fn last_potential_energy(&self) -> Option<f64> {
+        None
+    }
 
     /// Short name for reports.
     fn name(&self) -> &'static str;

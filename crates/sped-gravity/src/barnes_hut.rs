@@ -1,0 +1,481 @@
+//! Barnes–Hut tree gravity with a grouped walk.
+//!
+//! Barnes & Hut 1986 (Nature 324, 446) with quadrupole moments
+//! (Hernquist 1987, ApJS 64, 715) and the grouped walk of Barnes 1990
+//! (J. Comput. Phys. 87, 161): the tree is walked once per *group* (a node
+//! of at most `group_size` particles), producing one interaction list of
+//! accepted nodes and of particle ranges to sum directly, which every
+//! particle of the group then evaluates.
+//!
+//! # Opening criterion
+//! A node of radius `b` about its centre of mass (every particle inside
+//! lies within `b`) is accepted as a multipole for a group when the
+//! distance `d` from the node's centre of mass to the group's bounding box
+//! satisfies `d > b/θ` (the geometric criterion of Barnes & Hut, measured
+//! from the nearest point of the group, so it holds for every particle in
+//! it) **and** `d > b + κ h_max`, so no accepted node holds a particle
+//! within the kernel support of a group particle: softening only ever
+//! applies to directly summed pairs.
+//!
+//! # Less frequent updates
+//! The elastic time step is ~1e-4 of the free-fall time, and gravity changes
+//! on the dynamical time. With [`UpdatePolicy::Displacement`] the field of
+//! the last full evaluation is reused as long as no particle has moved more
+//! than `fraction · h_min` since then (and at most `max_reuse` times in a
+//! row). The error this adds is of the order of the field change over that
+//! displacement: `|δa| ≲ |∇a| δx`, i.e. a relative error ≲ `fraction` for
+//! the nearest (kernel-softened) contributions and much less for the far
+//! field. Its effect on energy conservation is measured in the examples.
+
+use crate::direct::ordered_sum;
+use crate::octree::{Node, Octree};
+use crate::softening::KernelSoftening;
+use crate::{Gravity, Sources, GRAVITATIONAL_CONSTANT};
+use rayon::prelude::*;
+use sped_kernels::Kernel;
+use sped_math::{DVec3, ParameterError};
+
+/// Multipole order of accepted nodes.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Multipole {
+    /// Mass at the centre of mass.
+    Monopole,
+    /// Monopole plus the traceless quadrupole.
+    Quadrupole,
+}
+
+/// When the tree gravity is recomputed.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum UpdatePolicy {
+    /// On every evaluation of the derivatives.
+    Always,
+    /// Reuse the last field while every particle has moved less than
+    /// `fraction` of the smallest smoothing length since it was computed,
+    /// and at most `max_reuse` evaluations in a row.
+    Displacement {
+        /// Allowed displacement over the smallest smoothing length.
+        fraction: f64,
+        /// Longest run of reused evaluations.
+        max_reuse: u32,
+    },
+}
+
+/// Counters of full and reused evaluations.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct GravityStats {
+    /// Evaluations that walked the tree.
+    pub full: u64,
+    /// Evaluations that reused the previous field.
+    pub reused: u64,
+}
+
+#[derive(Clone, Debug, Default)]
+struct InteractionList {
+    group: u32,
+    nodes: Vec<u32>,
+    ranges: Vec<(u32, u32)>,
+    stack: Vec<u32>,
+}
+
+/// Self-gravity by a Barnes–Hut octree (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct BarnesHut {
+    constant: f64,
+    theta: f64,
+    multipole: Multipole,
+    softening: KernelSoftening,
+    group_size: usize,
+    policy: UpdatePolicy,
+    tree: Octree,
+    lists: Vec<InteractionList>,
+    groups: usize,
+    group_of: Vec<u32>,
+    field: Vec<(DVec3, f64)>,
+    reference_positions: Vec<DVec3>,
+    cached: Vec<DVec3>,
+    reuse_run: u32,
+    last_potential_energy: Option<f64>,
+    stats: GravityStats,
+}
+
+impl BarnesHut {
+    /// A tree with opening angle `theta` (0 < θ ≤ 1.2), quadrupole moments,
+    /// the SI gravitational constant and the softening of kernel `K`.
+    pub fn new<K: Kernel>(theta: f64) -> Result<Self, ParameterError> {
+        sped_math::error::require_positive("BarnesHut", "theta", theta)?;
+        if theta > 1.2 {
+            return Err(ParameterError::new("BarnesHut", "theta", theta, "at most 1.2"));
+        }
+        Ok(Self {
+            constant: GRAVITATIONAL_CONSTANT,
+            theta,
+            multipole: Multipole::Quadrupole,
+            softening: KernelSoftening::new::<K>(),
+            group_size: 32,
+            policy: UpdatePolicy::Always,
+            tree: Octree::new(8),
+            lists: Vec::new(),
+            groups: 0,
+            group_of: Vec::new(),
+            field: Vec::new(),
+            reference_positions: Vec::new(),
+            cached: Vec::new(),
+            reuse_run: 0,
+            last_potential_energy: None,
+            stats: GravityStats::default(),
+        })
+    }
+
+    /// Use another gravitational constant (e.g. 1 in code units).
+    pub fn with_constant(mut self, g: f64) -> Result<Self, ParameterError> {
+        sped_math::error::require_positive("BarnesHut", "gravitational_constant", g)?;
+        self.constant = g;
+        Ok(self)
+    }
+
+    /// Multipole order (default quadrupole).
+    pub fn with_multipole(mut self, m: Multipole) -> Self {
+        self.multipole = m;
+        self
+    }
+
+    /// Leaf size of the tree (default 8) and particles per walk group
+    /// (default 32).
+    pub fn with_sizes(mut self, leaf_size: usize, group_size: usize) -> Result<Self, ParameterError> {
+        if leaf_size == 0 || group_size < leaf_size {
+            return Err(ParameterError::new("BarnesHut", "group_size", group_size as f64, "at least leaf_size ≥ 1"));
+        }
+        self.tree = Octree::new(leaf_size);
+        self.group_size = group_size;
+        Ok(self)
+    }
+
+    /// Update policy (default [`UpdatePolicy::Always`]).
+    pub fn with_update(mut self, policy: UpdatePolicy) -> Result<Self, ParameterError> {
+        if let UpdatePolicy::Displacement { fraction, .. } = policy {
+            sped_math::error::require_positive("BarnesHut", "fraction", fraction)?;
+        }
+        self.policy = policy;
+        Ok(self)
+    }
+
+    /// Opening angle θ.
+    pub fn theta(&self) -> f64 {
+        self.theta
+    }
+
+    /// How many evaluations walked the tree and how many reused the field.
+    pub fn stats(&self) -> GravityStats {
+        self.stats
+    }
+
+    /// The tree of the last full evaluation (for reuse by other parts).
+    pub fn tree(&self) -> &Octree {
+        &self.tree
+    }
+
+    /// Build the tree and evaluate acceleration and potential of every
+    /// particle, in tree order into `self.field`.
+    fn evaluate(&mut self, s: Sources<'_>) {
+        let n = s.positions.len();
+        self.tree.build(s.positions, s.masses, s.smoothing_lengths);
+        self.field.resize(n, (DVec3::ZERO, 0.0));
+        if n == 0 {
+            return;
+        }
+        // Groups: the highest nodes with at most `group_size` particles,
+        // in depth-first order, so their ranges partition 0..n in order.
+        let nodes = self.tree.nodes();
+        self.groups = 0;
+        let mut stack = std::mem::take(&mut self.group_of);
+        stack.clear();
+        stack.push(0);
+        while let Some(id) = stack.pop() {
+            let node = &nodes[id as usize];
+            if node.count as usize <= self.group_size || node.is_leaf() {
+                if self.lists.len() <= self.groups {
+                    self.lists.push(InteractionList::default());
+                }
+                self.lists[self.groups].group = id;
+                self.groups += 1;
+            } else {
+                // Reverse so that the first child is popped first.
+                for c in (node.first_child..node.first_child + node.children).rev() {
+                    stack.push(c);
+                }
+            }
+        }
+        self.group_of = stack;
+        let theta = self.theta;
+        let kappa = self.softening.support();
+        self.lists[..self.groups].par_iter_mut().for_each(|list| walk(nodes, list, theta, kappa));
+        self.group_of.resize(n, 0);
+        for (g, list) in self.lists[..self.groups].iter().enumerate() {
+            for k in nodes[list.group as usize].range() {
+                self.group_of[k] = g as u32;
+            }
+        }
+        let tree = &self.tree;
+        let lists = &self.lists;
+        let group_of = &self.group_of;
+        let soft = &self.softening;
+        let quad = self.multipole == Multipole::Quadrupole;
+        let g = self.constant;
+        self.field.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, out)| {
+            let list = &lists[group_of[k] as usize];
+            let (a, p) = if quad { interact::<true>(tree, list, soft, k) } else { interact::<false>(tree, list, soft, k) };
+            *out = (a * g, p * g);
+        });
+        let field = &self.field;
+        self.last_potential_energy = Some(0.5 * ordered_sum(n, |k| tree.masses()[k] * field[k].1));
+    }
+
+    /// Acceleration and potential (per unit mass) of every particle, in the
+    /// original order, overwriting the outputs; always a full evaluation.
+    pub fn field(&mut self, s: Sources<'_>, acc: &mut [DVec3], potential: &mut [f64]) {
+        self.evaluate(s);
+        let rank = self.tree.rank();
+        let field = &self.field;
+        acc.par_iter_mut().zip(potential.par_iter_mut()).enumerate().for_each(|(i, (a, p))| {
+            (*a, *p) = field[rank[i] as usize];
+        });
+    }
+
+    fn may_reuse(&self, s: &Sources<'_>) -> bool {
+        let UpdatePolicy::Displacement { fraction, max_reuse } = self.policy else {
+            return false;
+        };
+        let n = s.positions.len();
+        if self.reuse_run >= max_reuse || self.reference_positions.len() != n || n == 0 {
+            return false;
+        }
+        let moved = s
+            .positions
+            .par_iter()
+            .zip(&self.reference_positions)
+            .map(|(x, x0)| (*x - *x0).length_squared())
+            .reduce(|| 0.0, f64::max);
+        let hmin = s.smoothing_lengths.par_iter().copied().reduce(|| f64::INFINITY, f64::min);
+        moved <= (fraction * hmin).powi(2)
+    }
+}
+
+/// Build the interaction list of one group.
+fn walk(nodes: &[Node], list: &mut InteractionList, theta: f64, kappa: f64) {
+    let group = nodes[list.group as usize];
+    list.nodes.clear();
+    list.ranges.clear();
+    list.stack.clear();
+    list.stack.push(0);
+    let inv_theta = 1.0 / theta;
+    while let Some(id) = list.stack.pop() {
+        let node = &nodes[id as usize];
+        let d2 = group.box_distance_squared(node.centre_of_mass);
+        let h = group.max_smoothing_length.max(node.max_smoothing_length);
+        let need = (node.radius * inv_theta).max(node.radius + kappa * h);
+        if d2 > need * need && node.mass > 0.0 {
+            list.nodes.push(id);
+        } else if node.is_leaf() {
+            match list.ranges.last_mut() {
+                Some(last) if last.0 + last.1 == node.first => last.1 += node.count,
+                _ => list.ranges.push((node.first, node.count)),
+            }
+        } else {
+            for c in (node.first_child..node.first_child + node.children).rev() {
+                list.stack.push(c);
+            }
+        }
+    }
+}
+
+/// Field (without G) at tree-order particle `k` from its group's list.
+#[inline(always)]
+fn interact<const QUAD: bool>(tree: &Octree, list: &InteractionList, soft: &KernelSoftening, k: usize) -> (DVec3, f64) {
+    let nodes = tree.nodes();
+    let pos = tree.positions();
+    let mass = tree.masses();
+    let hs = tree.smoothing_lengths();
+    let x = pos[k];
+    let hi = hs[k];
+    let kappa2 = soft.support() * soft.support();
+    let mut a = DVec3::ZERO;
+    let mut phi = 0.0;
+    for &id in &list.nodes {
+        let node = &nodes[id as usize];
+        let d = x - node.centre_of_mass;
+        let r2 = d.length_squared();
+        let rinv = 1.0 / r2.sqrt();
+        let rinv2 = rinv * rinv;
+        let mr3 = node.mass * rinv * rinv2;
+        a -= d * mr3;
+        phi -= node.mass * rinv;
+        if QUAD {
+            let q = &node.quadrupole;
+            let qd = q.dot(d);
+            let dqd = d.dot(qd);
+            let rinv5 = rinv * rinv2 * rinv2;
+            a += (qd - d * (2.5 * dqd * rinv2)) * rinv5;
+            phi -= 0.5 * dqd * rinv5;
+        }
+    }
+    for &(first, count) in &list.ranges {
+        for j in first as usize..(first + count) as usize {
+            let d = x - pos[j];
+            let r2 = d.length_squared();
+            let hj = hs[j];
+            let hmax = hi.max(hj);
+            if r2 < kappa2 * hmax * hmax {
+                if j == k {
+                    continue;
+                }
+                let (f, p) = soft.pair(r2.sqrt(), hi, hj);
+                a -= d * (mass[j] * f);
+                phi -= mass[j] * p;
+            } else {
+                let rinv = 1.0 / r2.sqrt();
+                a -= d * (mass[j] * rinv * rinv * rinv);
+                phi -= mass[j] * rinv;
+            }
+        }
+    }
+    (a, phi)
+}
+
+impl Gravity for BarnesHut {
+    fn accelerate(&mut self, s: Sources<'_>, acc: &mut [DVec3]) {
+        if self.may_reuse(&s) {
+            self.reuse_run += 1;
+            self.stats.reused += 1;
+            acc.par_iter_mut().zip(&self.cached).for_each(|(a, g)| *a += *g);
+            return;
+        }
+        self.evaluate(s);
+        self.stats.full += 1;
+        self.reuse_run = 0;
+        let rank = self.tree.rank();
+        let field = &self.field;
+        if matches!(self.policy, UpdatePolicy::Displacement { .. }) {
+            self.cached.resize(acc.len(), DVec3::ZERO);
+            self.cached.par_iter_mut().enumerate().for_each(|(i, c)| *c = field[rank[i] as usize].0);
+            self.reference_positions.clear();
+            self.reference_positions.extend_from_slice(s.positions);
+        }
+        acc.par_iter_mut().enumerate().for_each(|(i, a)| *a += field[rank[i] as usize].0);
+    }
+
+    fn potential_energy(&self, s: Sources<'_>) -> f64 {
+        let mut fresh = self.clone();
+        fresh.policy = UpdatePolicy::Always;
+        fresh.evaluate(s);
+        fresh.last_potential_energy.unwrap_or(0.0)
+    }
+
+    fn last_potential_energy(&self) -> Option<f64> {
+        self.last_potential_energy
+    }
+
+    fn name(&self) -> &'static str {
+        "barnes_hut"
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::DirectSum;
+    use sped_kernels::CubicSpline;
+
+    /// `n` equal masses uniform in the unit ball (a fixed LCG), total mass 1,
+    /// h chosen for ~50 neighbours.
+    pub(crate) fn ball(n: usize) -> (Vec<DVec3>, Vec<f64>, Vec<f64>) {
+        let mut s = 987654321u64;
+        let mut r = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            2.0 * ((s >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+        };
+        let mut p = Vec::with_capacity(n);
+        while p.len() < n {
+            let x = DVec3::new(r(), r(), r());
+            if x.length_squared() < 1.0 {
+                p.push(x);
+            }
+        }
+        let h = 0.5 * (50.0 / n as f64).cbrt();
+        (p, vec![1.0 / n as f64; n], vec![h; n])
+    }
+
+    fn errors(theta: f64, m: Multipole, n: usize) -> (Vec<f64>, DVec3, f64) {
+        let (p, mass, h) = ball(n);
+        let s = Sources { positions: &p, masses: &mass, smoothing_lengths: &h };
+        let direct = DirectSum::new::<CubicSpline>().with_constant(1.0).unwrap();
+        let mut ad = vec![DVec3::ZERO; n];
+        let mut pd = vec![0.0; n];
+        direct.field(s, &mut ad, &mut pd);
+        let mut tree = BarnesHut::new::<CubicSpline>(theta).unwrap().with_constant(1.0).unwrap().with_multipole(m);
+        let mut at = vec![DVec3::ZERO; n];
+        let mut pt = vec![0.0; n];
+        tree.field(s, &mut at, &mut pt);
+        let mut e: Vec<f64> = at.iter().zip(&ad).map(|(a, b)| (*a - *b).length() / b.length()).collect();
+        e.sort_by(f64::total_cmp);
+        let net = at.iter().zip(&mass).map(|(a, m)| *a * *m).sum::<DVec3>();
+        let scale = at.iter().zip(&mass).map(|(a, m)| a.length() * m).sum::<f64>();
+        (e, net, scale)
+    }
+
+    #[test]
+    fn quadrupole_tree_is_accurate_at_theta_half() {
+        let (e, net, scale) = errors(0.5, Multipole::Quadrupole, 3000);
+        let p99 = e[e.len() * 99 / 100];
+        // The bound for θ = 0.5 with quadrupoles.
+        assert!(p99 < 1e-2, "99th percentile {p99}");
+        // Barnes–Hut is not symmetric: the net force is small, not zero.
+        assert!(net.length() < 1e-4 * scale, "net {net} of {scale}");
+        // Smaller θ is more accurate; monopoles are worse than quadrupoles.
+        let (e2, ..) = errors(0.3, Multipole::Quadrupole, 3000);
+        let (e3, ..) = errors(0.5, Multipole::Monopole, 3000);
+        assert!(e2[e2.len() / 2] < e[e.len() / 2]);
+        assert!(e3[e3.len() / 2] > e[e.len() / 2]);
+    }
+
+    #[test]
+    fn result_does_not_depend_on_thread_count() {
+        let (p, m, h) = ball(2000);
+        let s = Sources { positions: &p, masses: &m, smoothing_lengths: &h };
+        let run = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut t = BarnesHut::new::<CubicSpline>(0.6).unwrap();
+                let mut a = vec![DVec3::ZERO; p.len()];
+                t.accelerate(s, &mut a);
+                (a, t.last_potential_energy().unwrap())
+            })
+        };
+        assert_eq!(run(1), run(2));
+    }
+
+    #[test]
+    fn reuse_policy_reuses_until_particles_move() {
+        let (mut p, m, h) = ball(500);
+        let mut t = BarnesHut::new::<CubicSpline>(0.5)
+            .unwrap()
+            .with_update(UpdatePolicy::Displacement { fraction: 0.1, max_reuse: 3 })
+            .unwrap();
+        let mut a = vec![DVec3::ZERO; p.len()];
+        let mut call = |p: &[DVec3], t: &mut BarnesHut| {
+            a.iter_mut().for_each(|a| *a = DVec3::ZERO);
+            t.accelerate(Sources { positions: p, masses: &m, smoothing_lengths: &h }, &mut a);
+        };
+        call(&p, &mut t);
+        call(&p, &mut t);
+        assert_eq!(t.stats(), GravityStats { full: 1, reused: 1 });
+        p[7].x += 0.2 * h[0];
+        call(&p, &mut t);
+        assert_eq!(t.stats(), GravityStats { full: 2, reused: 1 });
+        for _ in 0..4 {
+            call(&p, &mut t);
+        }
+        // At most three reuses in a row.
+        assert_eq!(t.stats(), GravityStats { full: 3, reused: 4 });
+    }
+}
