@@ -5,7 +5,9 @@
 //! `cargo run --release --example bench [-- --particles N]`
 
 use sped::prelude::*;
-use sped_validation::bench::{block, side_for};
+use sped::gravity::Sources;
+use sped_validation::bench::{block, block_with_gravity, side_for};
+use sped_validation::cases::gravity as gcase;
 use std::time::Instant;
 
 /// Floating-point operations per neighbour pair, counted from the source
@@ -64,6 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         })?;
     }
+    let gravity_rows = gravity_table(side)?;
     let first = &rows[0];
     println!(
         "{}",
@@ -77,6 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "wall_s": 0.0,
             "steps": 0,
             "runs": rows,
+            "gravity": gravity_rows,
         })
     );
     Ok(())
@@ -117,4 +121,79 @@ fn measure<N: NeighbourSearch>(mut sim: Block<N>) -> Result<(f64, f64, f64, usiz
         return Err(e);
     }
     Ok((search_s, rhs_s, step_s, np, pairs, sim.bytes_per_particle()))
+}
+
+fn steps_time<G: Gravity>(side: usize, g: G, steps: usize) -> Result<(f64, String), SpedError> {
+    let mut sim = block_with_gravity::<CellList, G>(side, g);
+    sim.step()?;
+    let t = Instant::now();
+    for _ in 0..steps {
+        sim.step()?;
+    }
+    let per = t.elapsed().as_secs_f64() / steps as f64;
+    Ok((per, sim.gravity().name().to_string()))
+}
+
+/// Gravity: the elastic step with and without tree gravity, and tree build
+/// and walk time per particle for spheres of 1e5 and 1e6 particles beside
+/// direct summation at 1e4.
+fn gravity_table(side: usize) -> Result<Vec<serde_json::Value>, Box<dyn std::error::Error>> {
+    let mut out = Vec::new();
+    println!();
+    println!("| threads | gravity | step (ms) | step / step without gravity |");
+    println!("|---|---|---|---|");
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        pool.install(|| -> Result<(), SpedError> {
+            let steps = 21;
+            let (base, _) = steps_time(side, NoGravity, steps)?;
+            let always = BarnesHut::new::<CubicSpline>(0.5)?;
+            let (t_always, _) = steps_time(side, always, steps)?;
+            let policy = UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 };
+            let reuse = BarnesHut::new::<CubicSpline>(0.5)?.with_update(policy)?;
+            let (t_reuse, _) = steps_time(side, reuse, steps)?;
+            for (name, t) in [("none", base), ("barnes_hut θ=0.5 quadrupole, every step", t_always), ("barnes_hut θ=0.5, reuse while moved < 0.05 h (≤ 20)", t_reuse)] {
+                println!("| {threads} | {name} | {:.1} | {:.2} |", t * 1e3, t / base);
+                out.push(serde_json::json!({"threads": threads, "gravity": name, "step_ms": t * 1e3, "ratio": t / base}));
+            }
+            Ok(())
+        })?;
+    }
+    println!();
+    println!("| threads | particles | tree build (µs/particle) | build + walk (µs/particle) | multipoles/particle | pairs/particle |");
+    println!("|---|---|---|---|---|---|");
+    for n in [100_000usize, 1_000_000] {
+        let (pos, mass, h, _) = gcase::unit_sphere(n);
+        for threads in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+            pool.install(|| -> Result<(), SpedError> {
+                let build = gcase::build_time(&pos, &mass, &h);
+                let mut tree = BarnesHut::new::<CubicSpline>(0.5)?.with_constant(1.0)?;
+                let mut acc = vec![DVec3::ZERO; pos.len()];
+                let s = Sources { positions: &pos, masses: &mass, smoothing_lengths: &h };
+                let reps = if n > 500_000 { 1 } else { 3 };
+                let walk = time(reps, || tree.accelerate(s, &mut acc)) / pos.len() as f64;
+                let st = tree.stats();
+                println!(
+                    "| {threads} | {} | {:.3} | {:.2} | {:.0} | {:.0} |",
+                    pos.len(),
+                    build * 1e6,
+                    walk * 1e6,
+                    st.nodes_per_particle,
+                    st.pairs_per_particle
+                );
+                out.push(serde_json::json!({"threads": threads, "particles": pos.len(), "build_us": build * 1e6, "build_walk_us": walk * 1e6}));
+                Ok(())
+            })?;
+        }
+    }
+    let (pos, mass, h, _) = gcase::unit_sphere(10_000);
+    let direct = DirectSum::new::<CubicSpline>().with_constant(1.0)?;
+    let mut acc = vec![DVec3::ZERO; pos.len()];
+    let mut pot = vec![0.0; pos.len()];
+    let s = Sources { positions: &pos, masses: &mass, smoothing_lengths: &h };
+    let t = time(1, || direct.field(s, &mut acc, &mut pot)) / pos.len() as f64;
+    println!("direct summation, N = {}: {:.1} µs per particle ({} threads)", pos.len(), t * 1e6, rayon::current_num_threads());
+    out.push(serde_json::json!({"direct_particles": pos.len(), "direct_us": t * 1e6}));
+    Ok(out)
 }

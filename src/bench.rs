@@ -17,6 +17,14 @@ pub fn h_over_dx() -> f64 {
 pub fn block<N: NeighbourSearch>(
     side: usize,
 ) -> Simulation<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, N> {
+    block_with_gravity::<N, _>(side, NoGravity)
+}
+
+/// The same block with a gravity model.
+pub fn block_with_gravity<N: NeighbourSearch, G: Gravity>(
+    side: usize,
+    gravity: G,
+) -> Simulation<D3, CubicSpline, LinearElastic, HookeElastic, G, Leapfrog, N> {
     let dx = 10.0;
     let h = h_over_dx() * dx;
     let pts = scene::lattice::<D3>(DVec3::ZERO, DVec3::splat(side as f64 * dx), dx, |_| true);
@@ -37,6 +45,7 @@ pub fn block<N: NeighbourSearch>(
     let config = SphConfig { artificial_stress: Some(ArtificialStress::gray(1.0 / h_over_dx())), ..Default::default() };
     SimulationBuilder::new(D3, CubicSpline, materials, particles)
         .config(config)
+        .gravity(gravity)
         .search::<N>()
         .build()
         .expect("benchmark scene builds")

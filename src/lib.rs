@@ -5,4 +5,5 @@
 
 pub mod bench;
 pub mod cases;
+pub mod output;
 pub mod summary;

@@ -2,7 +2,7 @@
 //! parallel and serial runs, and the typed errors. Each tolerance says why.
 
 use sped::prelude::*;
-use sped_validation::cases::{conservation, elastic_wave, oscillating_plate, rubber_rings};
+use sped_validation::cases::{conservation, elastic_wave, gravity, oscillating_plate, rubber_rings};
 
 #[test]
 fn elastic_wave_travels_at_longitudinal_speed() {
@@ -234,4 +234,59 @@ fn snapshots_are_written_for_paraview_and_csv() {
     assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "vtu")).count(), 4, "{files:?}");
     assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "csv")).count(), 4);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn tree_gravity_is_accurate_and_nearly_momentum_free() {
+    let (pos, mass, h, _) = gravity::unit_sphere(10_000);
+    let (sample, reference, _) = gravity::direct_sample(&pos, &mass, &h, 10);
+    let r = gravity::accuracy(&pos, &mass, &h, &sample, &reference, 0.5, Multipole::Quadrupole);
+    // The bound: 99th percentile below 1e-2 at θ = 0.5 with quadrupoles
+    // (measured 4.2e-3 at N = 1e4).
+    assert!(r.p99 < 1e-2, "{r:?}");
+    // Barnes–Hut is not symmetric: the net force is small, bounded by 1e-4.
+    assert!(r.net_force < 1e-4, "{r:?}");
+}
+
+#[test]
+fn uniform_sphere_binding_energy_within_one_percent() {
+    let be = gravity::binding_energy(10_000, false);
+    // −3GM²/(5R) for the sphere of equal volume; the lattice's surface
+    // roughness and the kernel softening (which weakens the ~70 nearest pairs
+    // of each particle) make the discrete sum 0.45 % shallower at N = 1e4.
+    let err = (be.tree - be.reference).abs() / be.reference.abs();
+    assert!(err < 1e-2, "{be:?}");
+}
+
+#[test]
+fn basalt_sphere_stays_in_hydrostatic_equilibrium() {
+    let r = gravity::hydrostatic(gravity::HydrostaticParams::ci()).unwrap();
+    // Central pressure within 10 % of (2/3)πGρ²R² (the bound; the fit
+    // of P_c(1 − r²/R²) over ~4 particle radii is good to a few per cent).
+    let err = (r.central_pressure - r.reference_pressure).abs() / r.reference_pressure;
+    assert!(err < 0.1, "{r:?}");
+    let (lo, hi) = r.central_pressure_range;
+    assert!(lo > 0.9 * r.reference_pressure && hi < 1.1 * r.reference_pressure, "{r:?}");
+    // Quiet and not ringing up.
+    assert!(r.max_rms_velocity < 1.0, "{r:?}");
+    assert!(r.rms_first_last.1 <= r.rms_first_last.0, "{r:?}");
+    assert!(r.gravity.reused > 0, "{r:?}");
+}
+
+#[test]
+fn two_bodies_follow_their_kepler_orbit() {
+    let p = gravity::KeplerParams { dx: 0.5, ..gravity::KeplerParams::example() };
+    let r = gravity::kepler(p).unwrap();
+    // The bound: period within 1 % after one orbit (bodies ten radii
+    // apart: tidal and quadrupole corrections are ~(R/a)² × small).
+    assert!((r.period - r.reference).abs() < 0.01 * r.reference, "{r:?}");
+}
+
+#[test]
+fn self_gravity_rejects_summation_density() {
+    let (materials, particles) = random_block(4);
+    let config = SphConfig { density: DensityMode::Summation, ..block_config() };
+    let g = BarnesHut::new::<CubicSpline>(0.5).unwrap();
+    let r = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(g).build();
+    assert!(matches!(r, Err(SpedError::Configuration(_))));
 }

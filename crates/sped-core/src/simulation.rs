@@ -129,6 +129,13 @@ where
         if self.materials.is_empty() {
             return Err(SpedError::Configuration("a scene needs at least one material".into()));
         }
+        if G::SELF_GRAVITY && self.config.density == crate::DensityMode::Summation {
+            return Err(SpedError::Configuration(
+                "self-gravity with summation density: a self-gravitating rocky body is compressed by \
+                 ~1e-4, far below the summation density's surface error; use DensityMode::Continuity"
+                    .into(),
+            ));
+        }
         for (i, &m) in particles.material.iter().enumerate() {
             if m as usize >= self.materials.len() {
                 return Err(SpedError::InvalidParticle {
@@ -381,7 +388,7 @@ where
         self.last_dt = dt;
         self.last_criterion = crit;
         if let Some(limit) = self.energy_guard {
-            let c = self.system.conserved();
+            let c = self.system.conserved_with(true);
             let i = &self.initial;
             let scale = i.kinetic_energy + i.internal_energy.abs() + i.potential_energy.abs();
             if (c.total_energy() - i.total_energy()).abs() > limit * scale.max(f64::MIN_POSITIVE) {

@@ -653,6 +653,14 @@ where
 
     /// Totals of mass, momentum, angular momentum and energy (reproducible).
     pub fn conserved(&self) -> Conserved {
+        self.conserved_with(false)
+    }
+
+    /// Conserved totals; with `cached_potential`, the potential energy is
+    /// the one the gravity model found in its last evaluation (when it
+    /// keeps one), which spares a second tree walk per step in the energy
+    /// guard.
+    pub fn conserved_with(&self, cached_potential: bool) -> Conserved {
         let p = &self.particles;
         let n = p.len();
         let mass = ordered_sum_index(n, |i| p.mass[i]);
@@ -664,7 +672,10 @@ where
         let momentum_scale = ordered_sum_index(n, |i| p.mass[i] * p.velocity[i].length());
         let angular_momentum_scale =
             ordered_sum_index(n, |i| p.mass[i] * (p.position[i] - com).length() * p.velocity[i].length());
-        let potential_energy = if G::ACTIVE {
+        let cached = if cached_potential { self.gravity.last_potential_energy() } else { None };
+        let potential_energy = if let Some(e) = cached {
+            e
+        } else if G::ACTIVE {
             self.gravity.potential_energy(Sources {
                 positions: &p.position,
                 masses: &p.mass,

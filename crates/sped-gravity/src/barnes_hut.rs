@@ -61,12 +61,16 @@ pub enum UpdatePolicy {
 }
 
 /// Counters of full and reused evaluations.
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
 pub struct GravityStats {
     /// Evaluations that walked the tree.
     pub full: u64,
     /// Evaluations that reused the previous field.
     pub reused: u64,
+    /// Multipole interactions per particle in the last full evaluation.
+    pub nodes_per_particle: f64,
+    /// Directly summed pairs per particle in the last full evaluation.
+    pub pairs_per_particle: f64,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -210,11 +214,17 @@ impl BarnesHut {
         let kappa = self.softening.support();
         self.lists[..self.groups].par_iter_mut().for_each(|list| walk(nodes, list, theta, kappa));
         self.group_of.resize(n, 0);
+        let (mut node_terms, mut pair_terms) = (0usize, 0usize);
         for (g, list) in self.lists[..self.groups].iter().enumerate() {
+            let members = nodes[list.group as usize].count as usize;
+            node_terms += members * list.nodes.len();
+            pair_terms += members * list.ranges.iter().map(|r| r.1 as usize).sum::<usize>();
             for k in nodes[list.group as usize].range() {
                 self.group_of[k] = g as u32;
             }
         }
+        self.stats.nodes_per_particle = node_terms as f64 / n as f64;
+        self.stats.pairs_per_particle = pair_terms as f64 / n as f64;
         let tree = &self.tree;
         let lists = &self.lists;
         let group_of = &self.group_of;
@@ -342,6 +352,8 @@ fn interact<const QUAD: bool>(tree: &Octree, list: &InteractionList, soft: &Kern
 }
 
 impl Gravity for BarnesHut {
+    const SELF_GRAVITY: bool = true;
+
     fn accelerate(&mut self, s: Sources<'_>, acc: &mut [DVec3]) {
         if self.may_reuse(&s) {
             self.reuse_run += 1;
@@ -468,14 +480,14 @@ mod tests {
         };
         call(&p, &mut t);
         call(&p, &mut t);
-        assert_eq!(t.stats(), GravityStats { full: 1, reused: 1 });
+        assert_eq!((t.stats().full, t.stats().reused), (1, 1));
         p[7].x += 0.2 * h[0];
         call(&p, &mut t);
-        assert_eq!(t.stats(), GravityStats { full: 2, reused: 1 });
+        assert_eq!((t.stats().full, t.stats().reused), (2, 1));
         for _ in 0..4 {
             call(&p, &mut t);
         }
         // At most three reuses in a row.
-        assert_eq!(t.stats(), GravityStats { full: 3, reused: 4 });
+        assert_eq!((t.stats().full, t.stats().reused), (3, 4));
     }
 }

@@ -34,7 +34,7 @@ impl DirectSum {
 
     /// Acceleration and potential (per unit mass) on particle `i`.
     #[inline]
-    fn on_particle(&self, s: &Sources<'_>, i: usize) -> (DVec3, f64) {
+    pub fn field_at(&self, s: &Sources<'_>, i: usize) -> (DVec3, f64) {
         let soft = &self.softening;
         let kappa2 = soft.support() * soft.support();
         let xi = s.positions[i];
@@ -65,17 +65,19 @@ impl DirectSum {
     /// overwriting `acc` and `potential`.
     pub fn field(&self, s: Sources<'_>, acc: &mut [DVec3], potential: &mut [f64]) {
         acc.par_iter_mut().zip(potential.par_iter_mut()).enumerate().with_min_len(16).for_each(|(i, (a, phi))| {
-            (*a, *phi) = self.on_particle(&s, i);
+            (*a, *phi) = self.field_at(&s, i);
         });
     }
 }
 
 impl Gravity for DirectSum {
+    const SELF_GRAVITY: bool = true;
+
     fn accelerate(&mut self, s: Sources<'_>, acc: &mut [DVec3]) {
         let mut potential = std::mem::take(&mut self.potential);
         potential.resize(s.positions.len(), 0.0);
         acc.par_iter_mut().zip(potential.par_iter_mut()).enumerate().with_min_len(16).for_each(|(i, (a, phi))| {
-            let (g, p) = self.on_particle(&s, i);
+            let (g, p) = self.field_at(&s, i);
             *a += g;
             *phi = p;
         });

@@ -41,6 +41,9 @@ pub struct Sources<'a> {
 pub trait Gravity: Debug + Send + Sync + 'static {
     /// False for [`NoGravity`]: the core skips the gravity stage entirely.
     const ACTIVE: bool = true;
+    /// True for self-gravity (the field of the particles themselves), which
+    /// the core only accepts with the continuity equation for the density.
+    const SELF_GRAVITY: bool = false;
 
     /// Add the gravitational acceleration of every particle to `acc`.
     fn accelerate(&mut self, sources: Sources<'_>, acc: &mut [DVec3]);

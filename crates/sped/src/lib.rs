@@ -41,7 +41,9 @@ pub mod prelude {
         StopReason, scene,
     };
     pub use sped_eos::{AnyEos, EquationOfState, IdealGas, LinearElastic, Tillotson, TillotsonParameters};
-    pub use sped_gravity::{Gravity, NoGravity, UniformGravity};
+    pub use sped_gravity::{
+        BarnesHut, DirectSum, GRAVITATIONAL_CONSTANT, Gravity, Multipole, NoGravity, UniformGravity, UpdatePolicy,
+    };
     pub use sped_integrators::{Criterion, Integrator, Leapfrog, MidpointRk2, TimeStepControl};
     pub use sped_kernels::{CubicSpline, Gaussian, Kernel, WendlandC2, WendlandC4, smoothing_length_for_neighbours};
     pub use sped_math::{D1, D2, D3, DVec3, Dimension, SymTensor};

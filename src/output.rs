@@ -1,0 +1,100 @@
+//! Where examples write their files, and the plots they draw.
+
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Output folder of a case: `$SPED_OUTPUT/<case>` or `output/<case>`.
+pub fn dir(case: &str) -> PathBuf {
+    let base = std::env::var_os("SPED_OUTPUT").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("output"));
+    base.join(case)
+}
+
+/// Write `text` to `path` atomically (temp file, then rename).
+pub fn write_text(path: &Path, text: &str) -> std::io::Result<()> {
+    sped::core::snapshot::write_atomic(path, |w| w.write_all(text.as_bytes()))
+}
+
+/// One named line of a plot.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend label.
+    pub name: String,
+    /// Points (x, y).
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Axis scale.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Scale {
+    /// Linear.
+    Linear,
+    /// Logarithmic (positive values only).
+    Log,
+}
+
+/// Draw `series` as lines with markers into an SVG at `path` (atomically).
+pub fn plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    scales: (Scale, Scale),
+    series: &[Series],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let pts = || series.iter().flat_map(|s| s.points.iter().copied());
+    let ok = |v: f64, s: Scale| v.is_finite() && (s == Scale::Linear || v > 0.0);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, y) in pts() {
+        if ok(x, scales.0) && ok(y, scales.1) {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if !(x0 < x1) {
+        (x0, x1) = (x0 - 1.0, x0 + 1.0);
+    }
+    if !(y0 < y1) {
+        (y0, y1) = (y0 - 1.0, y0 + 1.0);
+    }
+    let pad = |lo: f64, hi: f64, s: Scale| match s {
+        Scale::Log => (lo / 1.5, hi * 1.5),
+        Scale::Linear => (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)),
+    };
+    let (x0, x1) = pad(x0, x1, scales.0);
+    let (y0, y1) = pad(y0, y1, scales.1);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 560)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut builder = ChartBuilder::on(&root);
+        builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(45).y_label_area_size(70);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart.configure_mesh().x_desc(x_label).y_desc(y_label).draw()?;
+                for (k, s) in series.iter().enumerate() {
+                    let color = Palette99::pick(k).to_rgba();
+                    let points: Vec<(f64, f64)> =
+                        s.points.iter().copied().filter(|&(x, y)| ok(x, scales.0) && ok(y, scales.1)).collect();
+                    chart
+                        .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?
+                        .label(s.name.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
+                }
+                chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+            }};
+        }
+        match scales {
+            (Scale::Log, Scale::Log) => draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?),
+            (Scale::Linear, Scale::Log) => draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
+            (Scale::Log, Scale::Linear) => draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
+            (Scale::Linear, Scale::Linear) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
+        }
+        root.present()?;
+    }
+    write_text(path, &svg)?;
+    Ok(())
+}
