@@ -4,8 +4,8 @@
 //!
 //! `cargo run --release --example bench [-- --particles N]`
 
-use sped::prelude::*;
 use sped::gravity::Sources;
+use sped::prelude::*;
 use sped_validation::bench::{block, block_with_gravity, side_for};
 use sped_validation::cases::gravity as gcase;
 use std::time::Instant;
@@ -152,15 +152,23 @@ fn gravity_table(side: usize) -> Result<Vec<serde_json::Value>, Box<dyn std::err
             let policy = UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 };
             let reuse = BarnesHut::new::<CubicSpline>(0.5)?.with_update(policy)?;
             let (t_reuse, _) = steps_time(side, reuse, steps)?;
-            for (name, t) in [("none", base), ("barnes_hut θ=0.5 quadrupole, every step", t_always), ("barnes_hut θ=0.5, reuse while moved < 0.05 h (≤ 20)", t_reuse)] {
+            for (name, t) in [
+                ("none", base),
+                ("barnes_hut θ=0.5 quadrupole, every step", t_always),
+                ("barnes_hut θ=0.5, reuse while moved < 0.05 h (≤ 20)", t_reuse),
+            ] {
                 println!("| {threads} | {name} | {:.1} | {:.2} |", t * 1e3, t / base);
-                out.push(serde_json::json!({"threads": threads, "gravity": name, "step_ms": t * 1e3, "ratio": t / base}));
+                out.push(
+                    serde_json::json!({"threads": threads, "gravity": name, "step_ms": t * 1e3, "ratio": t / base}),
+                );
             }
             Ok(())
         })?;
     }
     println!();
-    println!("| threads | particles | tree build (µs/particle) | build + walk (µs/particle) | multipoles/particle | pairs/particle |");
+    println!(
+        "| threads | particles | tree build (µs/particle) | build + walk (µs/particle) | multipoles/particle | pairs/particle |"
+    );
     println!("|---|---|---|---|---|---|");
     for n in [100_000usize, 1_000_000] {
         let (pos, mass, h, _) = gcase::unit_sphere(n);
@@ -193,7 +201,12 @@ fn gravity_table(side: usize) -> Result<Vec<serde_json::Value>, Box<dyn std::err
     let mut pot = vec![0.0; pos.len()];
     let s = Sources { positions: &pos, masses: &mass, smoothing_lengths: &h };
     let t = time(1, || direct.field(s, &mut acc, &mut pot)) / pos.len() as f64;
-    println!("direct summation, N = {}: {:.1} µs per particle ({} threads)", pos.len(), t * 1e6, rayon::current_num_threads());
+    println!(
+        "direct summation, N = {}: {:.1} µs per particle ({} threads)",
+        pos.len(),
+        t * 1e6,
+        rayon::current_num_threads()
+    );
     out.push(serde_json::json!({"direct_particles": pos.len(), "direct_us": t * 1e6}));
     Ok(out)
 }

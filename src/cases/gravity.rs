@@ -76,8 +76,11 @@ pub fn accuracy(
         tree.field(s, &mut acc, &mut pot);
         best = best.min(t.elapsed().as_secs_f64());
     }
-    let mut err: Vec<f64> =
-        sample.iter().zip(reference).map(|(&i, r)| (acc[i] - *r).length() / r.length().max(f64::MIN_POSITIVE)).collect();
+    let mut err: Vec<f64> = sample
+        .iter()
+        .zip(reference)
+        .map(|(&i, r)| (acc[i] - *r).length() / r.length().max(f64::MIN_POSITIVE))
+        .collect();
     err.sort_by(f64::total_cmp);
     let q = |f: f64| err[((err.len() as f64 * f) as usize).min(err.len() - 1)];
     let net = acc.iter().zip(mass).map(|(a, m)| *a * *m).sum::<DVec3>().length();
@@ -332,10 +335,7 @@ pub fn kepler(p: KeplerParams) -> Result<KeplerResult, SpedError> {
     }
     let n = particles.len();
     let body_of: Vec<u32> = particles.material.clone();
-    let materials = vec![
-        Material::new("body_a", eos.clone(), Fluid),
-        Material::new("body_b", eos, Fluid),
-    ];
+    let materials = vec![Material::new("body_a", eos.clone(), Fluid), Material::new("body_b", eos, Fluid)];
     let config = SphConfig {
         viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
         artificial_stress: None,

@@ -88,8 +88,7 @@ pub fn hcp_ball(centre: DVec3, radius: f64, dx: f64) -> Vec<DVec3> {
 /// density `density` and radius `radius`: `P = (2/3) π G ρ² (R² − r²)`
 /// (0 outside).
 pub fn uniform_sphere_pressure(density: f64, radius: f64, r: f64, gravitational_constant: f64) -> f64 {
-    (2.0 / 3.0 * std::f64::consts::PI * gravitational_constant * density * density * (radius * radius - r * r))
-        .max(0.0)
+    (2.0 / 3.0 * std::f64::consts::PI * gravitational_constant * density * density * (radius * radius - r * r)).max(0.0)
 }
 
 /// The density at which `eos` gives `pressure` at specific energy `energy`,

@@ -30,7 +30,7 @@
 use crate::direct::ordered_sum;
 use crate::octree::{Node, Octree};
 use crate::softening::KernelSoftening;
-use crate::{Gravity, Sources, GRAVITATIONAL_CONSTANT};
+use crate::{GRAVITATIONAL_CONSTANT, Gravity, Sources};
 use rayon::prelude::*;
 use sped_kernels::Kernel;
 use sped_math::{DVec3, ParameterError};
@@ -233,7 +233,8 @@ impl BarnesHut {
         let g = self.constant;
         self.field.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, out)| {
             let list = &lists[group_of[k] as usize];
-            let (a, p) = if quad { interact::<true>(tree, list, soft, k) } else { interact::<false>(tree, list, soft, k) };
+            let (a, p) =
+                if quad { interact::<true>(tree, list, soft, k) } else { interact::<false>(tree, list, soft, k) };
             *out = (a * g, p * g);
         });
         let field = &self.field;
@@ -390,7 +391,6 @@ impl Gravity for BarnesHut {
         "barnes_hut"
     }
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,7 @@
 //! Direct summation: the O(N²) reference.
 
 use crate::softening::KernelSoftening;
-use crate::{Gravity, Sources, GRAVITATIONAL_CONSTANT};
+use crate::{GRAVITATIONAL_CONSTANT, Gravity, Sources};
 use rayon::prelude::*;
 use sped_kernels::Kernel;
 use sped_math::{DVec3, ParameterError};
@@ -22,7 +22,12 @@ impl DirectSum {
     /// Direct summation with the gravitational constant of SI units and
     /// the softening of kernel `K`.
     pub fn new<K: Kernel>() -> Self {
-        Self { constant: GRAVITATIONAL_CONSTANT, softening: KernelSoftening::new::<K>(), potential: Vec::new(), last_potential_energy: None }
+        Self {
+            constant: GRAVITATIONAL_CONSTANT,
+            softening: KernelSoftening::new::<K>(),
+            potential: Vec::new(),
+            last_potential_energy: None,
+        }
     }
 
     /// Use another gravitational constant (e.g. 1 in code units).

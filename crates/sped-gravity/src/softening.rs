@@ -185,7 +185,13 @@ mod tests {
             for i in 1..100 {
                 let r = i as f64 * k / 100.0;
                 let (f, p) = s.pair(r, 1.0, 1.0);
-                assert!(f <= 1.0 / r.powi(3) * (1.0 + 1e-6) && p <= 1.0 / r * (1.0 + 1e-6), "{} r={r} f={f} {} p={p} {}", K::NAME, 1.0 / r.powi(3), 1.0 / r);
+                assert!(
+                    f <= 1.0 / r.powi(3) * (1.0 + 1e-6) && p <= 1.0 / r * (1.0 + 1e-6),
+                    "{} r={r} f={f} {} p={p} {}",
+                    K::NAME,
+                    1.0 / r.powi(3),
+                    1.0 / r
+                );
             }
         }
         check::<CubicSpline>();

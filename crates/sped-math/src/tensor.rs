@@ -211,10 +211,23 @@ impl SymTensor {
         t
     }
 
-    /// Largest eigenvalue (the maximum principal value).
+    /// Largest eigenvalue (the maximum principal value), in closed form
+    /// (the trigonometric solution of the characteristic cubic, Smith 1961,
+    /// Comm. ACM 4, 168): no iteration, a few transcendental calls.
     pub fn max_eigenvalue(&self) -> f64 {
-        let (l, _) = self.eigen();
-        l[0].max(l[1]).max(l[2])
+        let off = self.xy * self.xy + self.xz * self.xz + self.yz * self.yz;
+        if off == 0.0 {
+            return self.xx.max(self.yy).max(self.zz);
+        }
+        let q = self.trace() / 3.0;
+        let (a, b, c) = (self.xx - q, self.yy - q, self.zz - q);
+        let p2 = a * a + b * b + c * c + 2.0 * off;
+        let p = (p2 / 6.0).sqrt();
+        // det(A − qI) / (2 p³), clamped against round-off.
+        let det = a * (b * c - self.yz * self.yz) - self.xy * (self.xy * c - self.yz * self.xz)
+            + self.xz * (self.xy * self.yz - b * self.xz);
+        let r = (det / (2.0 * p * p * p)).clamp(-1.0, 1.0);
+        q + 2.0 * p * (r.acos() / 3.0).cos()
     }
 }
 
@@ -532,5 +545,23 @@ mod tests {
             prop_assert!(r.trace().abs() < 1e-10);
             prop_assert!(t.double_dot(&r).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn closed_form_max_eigenvalue_matches_jacobi() {
+        let mut seed = 99u64;
+        let mut r = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..2000 {
+            let t = SymTensor::new(r(), r(), r(), r(), r(), r());
+            let (l, _) = t.eigen();
+            let jac = l[0].max(l[1]).max(l[2]);
+            assert!((t.max_eigenvalue() - jac).abs() < 1e-9, "{t:?}");
+        }
+        // Degenerate: a multiple of the identity and a diagonal tensor.
+        assert_eq!(SymTensor::diagonal(2.0).max_eigenvalue(), 2.0);
+        assert_eq!(SymTensor::new(1.0, 3.0, -2.0, 0.0, 0.0, 0.0).max_eigenvalue(), 3.0);
     }
 }

@@ -14,11 +14,17 @@
 #![warn(missing_docs)]
 
 mod fluid;
+pub mod fracture;
 mod hooke;
+mod solid;
+pub mod strength;
 
 pub use fluid::Fluid;
+pub use fracture::{BenzAsphaug, DamageState, FractureModel, NoFracture, Weibull, deal_flaws};
 pub use hooke::HookeElastic;
+pub use solid::Solid;
 pub use sped_math::ParameterError;
+pub use strength::{Collins, Friction, Unlimited, VonMises, YieldCriterion};
 
 use sped_math::{Spin, SymTensor};
 use std::fmt::Debug;

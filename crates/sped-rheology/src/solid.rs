@@ -1,0 +1,86 @@
+//! A solid: Hooke's law, a yield criterion and a fracture model composed.
+
+use crate::fracture::{FractureModel, NoFracture};
+use crate::strength::{Unlimited, YieldCriterion};
+use crate::{HookeElastic, Rheology, StressInput, StressResponse};
+use sped_math::SymTensor;
+
+/// Hooke's law ([`HookeElastic`]) with a yield criterion `Y` and a fracture
+/// model `F`, each optional and zero-cost when absent
+/// ([`Unlimited`], [`NoFracture`]):
+///
+/// 1. damage `D` from the state;
+/// 2. the stored deviatoric stress is returned to the yield surface,
+///    `S → min(Y(P, u, D)/sqrt(J2), 1) S`;
+/// 3. the stress transmitted is `(1 − D) P` for `P < 0` (a damaged particle
+///    cannot hold tension) and `(1 − D) S` — unless `Y` carries the damage
+///    itself (Collins + friction, friction), where `S` is transmitted as
+///    limited so that damaged rock keeps its friction (Jutzi 2015);
+/// 4. flaws activate and damage grows under that stress;
+/// 5. `dS/dt` from Hooke's law with the Jaumann terms.
+///
+/// The seed's rock is `Solid<Collins, BenzAsphaug>`; a granular pile is
+/// `Solid<Friction, NoFracture>`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Solid<Y = Unlimited, F = NoFracture> {
+    /// Elasticity.
+    pub hooke: HookeElastic,
+    /// Yield criterion.
+    pub yield_criterion: Y,
+    /// Fracture model.
+    pub fracture: F,
+}
+
+impl<Y: YieldCriterion, F: FractureModel> Solid<Y, F> {
+    /// Compose the three models.
+    pub fn new(hooke: HookeElastic, yield_criterion: Y, fracture: F) -> Self {
+        Self { hooke, yield_criterion, fracture }
+    }
+}
+
+impl<Y: YieldCriterion, F: FractureModel> Rheology for Solid<Y, F> {
+    type State = F::State;
+
+    fn shear_modulus(&self) -> f64 {
+        self.hooke.shear_modulus()
+    }
+
+    #[inline(always)]
+    fn evaluate(
+        &self,
+        input: &StressInput,
+        stress: &mut SymTensor,
+        state: &mut F::State,
+        rate: &mut F::State,
+    ) -> StressResponse {
+        let damage = if F::ACTIVE { self.fracture.damage(state) } else { 0.0 };
+        if Y::LIMITS {
+            let y = self.yield_criterion.yield_stress(input.pressure, input.energy, damage).max(0.0);
+            let j2 = stress.j2();
+            if j2 > y * y {
+                *stress = *stress * (y / j2.sqrt());
+            }
+        }
+        let mut pressure = input.pressure;
+        let mut deviatoric = *stress;
+        if F::ACTIVE {
+            if pressure < 0.0 {
+                pressure *= 1.0 - damage;
+            }
+            if !Y::DAMAGE_IN_STRENGTH {
+                deviatoric = deviatoric * (1.0 - damage);
+            }
+            self.fracture.grow(input, pressure, &deviatoric, damage, state, rate);
+        }
+        StressResponse { pressure, deviatoric_stress: deviatoric, stress_rate: self.hooke.stress_rate(input, stress) }
+    }
+
+    fn name(&self) -> &'static str {
+        match (F::ACTIVE, Y::LIMITS) {
+            (false, false) => "hooke",
+            (false, true) => "hooke+yield",
+            (true, false) => "hooke+fracture",
+            (true, true) => "hooke+yield+fracture",
+        }
+    }
+}
