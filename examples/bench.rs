@@ -6,7 +6,7 @@
 
 use sped::gravity::Sources;
 use sped::prelude::*;
-use sped_validation::bench::{block, block_with_gravity, side_for};
+use sped_validation::bench::{block, block_with_gravity, rock_block, side_for};
 use sped_validation::cases::gravity as gcase;
 use std::time::Instant;
 
@@ -42,11 +42,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         pool.install(|| -> Result<(), SpedError> {
-            for kind in ["cell_list", "kd_tree"] {
-                let (search_s, rhs_s, step_s, np, pairs, bytes) = if kind == "cell_list" {
-                    measure(block::<CellList>(side))?
-                } else {
-                    measure(block::<KdTree>(side))?
+            for kind in ["cell_list", "kd_tree", "cell_list, seed's rock"] {
+                let (search_s, rhs_s, step_s, np, pairs, bytes) = match kind {
+                    "cell_list" => measure(block::<CellList>(side))?,
+                    "kd_tree" => measure(block::<KdTree>(side))?,
+                    _ => measure(rock_block::<CellList>(side))?,
                 };
                 let per = step_s / np as f64 * 1e6;
                 let gflops = FLOPS_PER_PAIR * pairs as f64 / rhs_s / 1e9;
@@ -86,10 +86,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-type Block<N> = Simulation<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, N>;
-
 /// (search s, rhs s, step s, particles, pairs, bytes/particle).
-fn measure<N: NeighbourSearch>(mut sim: Block<N>) -> Result<(f64, f64, f64, usize, usize, f64), SpedError> {
+fn measure<E: EquationOfState, R: Rheology, N: NeighbourSearch>(
+    mut sim: Simulation<D3, CubicSpline, E, R, NoGravity, Leapfrog, N>,
+) -> Result<(f64, f64, f64, usize, usize, f64), SpedError> {
     let np = sim.particles().len();
     let reps = 3;
     let mut err = None;

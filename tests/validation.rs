@@ -290,3 +290,83 @@ fn self_gravity_rejects_summation_density() {
     let r = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(g).build();
     assert!(matches!(r, Err(SpedError::Configuration(_))));
 }
+
+/// A 6³ basalt block of 0.1 m particles stretched by `v = ε̇ (x − x_c)`:
+/// the seed's rock (Tillotson, Hooke, Benz–Asphaug, Collins + friction).
+fn stretched_rock(rate: f64, seed: u64) -> Simulation<D3, CubicSpline, Tillotson, Solid<Collins, BenzAsphaug>> {
+    let dx = 0.1;
+    let side = 6;
+    let pts = scene::lattice::<D3>(DVec3::ZERO, DVec3::splat(side as f64 * dx), dx, |_| true);
+    let volume = pts.len() as f64 * dx * dx * dx;
+    let flaws = deal_flaws(Weibull::BASALT, volume, pts.len(), seed).unwrap();
+    let centre = DVec3::splat(0.5 * side as f64 * dx);
+    let mut particles = Particles::new();
+    let mut k = 0;
+    scene::add_body::<D3, _>(&mut particles, &pts, dx, 2700.0, 1.3 * dx, 0, ParticleKind::Free, |p| {
+        p.velocity = (p.position - centre) * rate;
+        p.rheology_state = flaws[k];
+        k += 1;
+    });
+    let rock = Solid::new(
+        HookeElastic::new(22.7e9).unwrap(),
+        Collins::sugiura_basalt(),
+        BenzAsphaug::new(26.7e9, 22.7e9, 2700.0, 9.0).unwrap(),
+    );
+    let eos = Tillotson::new(TillotsonParameters::BASALT).unwrap();
+    SimulationBuilder::new(D3, CubicSpline, vec![Material::new("basalt", eos, rock)], particles)
+        .config(block_config())
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn stretched_rock_fractures_reproducibly() {
+    // ε̇ = 50 /s: the tension ~ρ c_L ε̇ L/2 ≈ 190 MPa exceeds the weakest
+    // flaws' E ε_min ≈ 7 MPa within a few wave crossings.
+    let mut sim = stretched_rock(50.0, 3);
+    sim.run_steps(300).unwrap();
+    let d: Vec<f64> = sim.particles().rheology_state.iter().map(|s| s.damage()).collect();
+    assert!(d.iter().all(|d| (0.0..=1.0).contains(d)));
+    let damaged = d.iter().filter(|&&d| d > 0.5).count();
+    assert!(damaged > d.len() / 10, "only {damaged} of {} particles damaged", d.len());
+    // Tension is not carried by fully damaged particles.
+    let p = sim.particles();
+    for i in 0..p.len() {
+        assert!(p.rheology_state[i].active <= p.rheology_state[i].flaws);
+    }
+    // Same seed, same run; another seed, another run.
+    let mut again = stretched_rock(50.0, 3);
+    again.run_steps(300).unwrap();
+    assert_eq!(sim.state_hash(), again.state_hash());
+    let mut other = stretched_rock(50.0, 4);
+    other.run_steps(300).unwrap();
+    assert_ne!(sim.state_hash(), other.state_hash());
+    // Damage is a snapshot field.
+    let path = std::env::temp_dir().join(format!("sped-damage-{}.csv", std::process::id()));
+    sped::core::snapshot::write_csv(&path, sim.particles(), sim.time()).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.lines().nth(1).unwrap().contains("damage"), "{}", text.lines().nth(1).unwrap());
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn scenes_without_fracture_pay_nothing_for_it() {
+    let (materials, particles) = random_block(4);
+    let hooke = SimulationBuilder::new(D3, CubicSpline, materials, particles).build().unwrap();
+    let (_, particles) = random_block(4);
+    let solid = Solid::new(HookeElastic::new(22.7e9).unwrap(), Unlimited, NoFracture);
+    let eos = LinearElastic::new(2700.0, 26.7e9).unwrap();
+    let plain =
+        SimulationBuilder::new(D3, CubicSpline, vec![Material::new("b", eos, solid)], particles).build().unwrap();
+    assert_eq!(hooke.bytes_per_particle(), plain.bytes_per_particle());
+    // The fracture state (24 B) is stored and has its rate: two copies
+    // (the leapfrog keeps no saved state).
+    let rock = stretched_rock(1.0, 1);
+    let (_, particles) = random_block(6);
+    let (materials, _) = random_block(6);
+    let same_size =
+        SimulationBuilder::new(D3, CubicSpline, materials, particles).config(block_config()).build().unwrap();
+    let extra = rock.bytes_per_particle() - same_size.bytes_per_particle();
+    assert!((extra - 48.0).abs() < 1e-9, "{extra}");
+    assert_eq!(std::mem::size_of::<DamageState>(), 24);
+}

@@ -47,5 +47,8 @@ pub mod prelude {
     pub use sped_integrators::{Criterion, Integrator, Leapfrog, MidpointRk2, TimeStepControl};
     pub use sped_kernels::{CubicSpline, Gaussian, Kernel, WendlandC2, WendlandC4, smoothing_length_for_neighbours};
     pub use sped_math::{D1, D2, D3, DVec3, Dimension, SymTensor};
-    pub use sped_rheology::{Fluid, HookeElastic, Rheology};
+    pub use sped_rheology::{
+        BenzAsphaug, Collins, DamageState, Fluid, Friction, HookeElastic, NoFracture, Rheology, Solid, Unlimited,
+        VonMises, Weibull, deal_flaws,
+    };
 }
