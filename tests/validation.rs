@@ -360,7 +360,8 @@ fn scenes_without_fracture_pay_nothing_for_it() {
         SimulationBuilder::new(D3, CubicSpline, vec![Material::new("b", eos, solid)], particles).build().unwrap();
     assert_eq!(hooke.bytes_per_particle(), plain.bytes_per_particle());
     // The fracture state (24 B) is stored and has its rate: two copies
-    // (the leapfrog keeps no saved state).
+    // before the first step (the integrator's saved copy, a third, is
+    // allocated when the first step saves the state).
     let rock = stretched_rock(1.0, 1);
     let (_, particles) = random_block(6);
     let (materials, _) = random_block(6);
