@@ -371,3 +371,36 @@ fn scenes_without_fracture_pay_nothing_for_it() {
     assert!((extra - 48.0).abs() < 1e-9, "{extra}");
     assert_eq!(std::mem::size_of::<DamageState>(), 24);
 }
+
+#[test]
+fn tensile_bar_strength_rises_with_strain_rate_and_is_reproducible() {
+    use sped_validation::cases::tensile_bar::{self, BarParams};
+    let slow = tensile_bar::run(BarParams::new(1e3)).unwrap();
+    let fast = tensile_bar::run(BarParams::new(1e4)).unwrap();
+    // Rate dependence: measured 5.93e7 → 8.83e7 Pa (200 particles); the
+    // bar breaks (mean damage well above zero) in both.
+    assert!(fast.peak_stress > 1.2 * slow.peak_stress, "{slow:?} {fast:?}");
+    assert!(slow.mean_damage > 0.3 && fast.mean_damage > 0.3, "{slow:?} {fast:?}");
+    // Peak strain above the weakest flaw's: damage needs time to grow.
+    assert!(slow.peak_strain > slow.first_flaw_strain);
+    assert_eq!(slow.hash, tensile_bar::run(BarParams::new(1e3)).unwrap().hash);
+}
+
+#[test]
+#[ignore = "known gap: local slope 0.08–0.12 below 1e4 /s, 0.5+ above (issue 3 open)"]
+fn tensile_bar_follows_grady_kipp_scaling() {
+    use sped_validation::cases::tensile_bar::{self, BarParams};
+    let rates = [1e3, 3e3, 1e4, 3e4];
+    let r: Vec<_> = rates.iter().map(|&e| tensile_bar::run(BarParams::new(e)).unwrap()).collect();
+    // "Follows σ ∝ ε̇^{3/(m+3)}": every local slope within 15 % of 0.25, not
+    // just a straight fit through a bending curve (which gives 0.28 here).
+    for w in r.windows(2) {
+        let slope = (w[1].peak_stress / w[0].peak_stress).ln() / (w[1].strain_rate / w[0].strain_rate).ln();
+        assert!(
+            (slope - 0.25).abs() < 0.15 * 0.25,
+            "slope {slope} between {} and {} /s",
+            w[0].strain_rate,
+            w[1].strain_rate
+        );
+    }
+}

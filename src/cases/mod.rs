@@ -5,6 +5,7 @@ pub mod elastic_wave;
 pub mod gravity;
 pub mod oscillating_plate;
 pub mod rubber_rings;
+pub mod tensile_bar;
 
 /// Least-squares slope and intercept of `y` against `x`.
 pub fn linear_fit(x: &[f64], y: &[f64]) -> (f64, f64) {

@@ -1,0 +1,66 @@
+//! A basalt bar pulled at constant strain rate: peak tensile stress against
+//! strain rate, with the fitted slope beside the Grady–Kipp 3/(m+3) = 0.25.
+//!
+//! `cargo run --release --example tensile_bar [-- --rates r1,r2,...]`
+
+use sped_validation::cases::linear_fit;
+use sped_validation::cases::tensile_bar::{self, BarParams};
+use sped_validation::summary::{Headline, print};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let rates: Vec<f64> = args
+        .iter()
+        .position(|a| a == "--rates")
+        .and_then(|i| args.get(i + 1))
+        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
+        .unwrap_or_else(|| vec![1e2, 3e2, 1e3, 3e3, 1e4, 3e4, 1e5]);
+    let particles: usize = args
+        .iter()
+        .position(|a| a == "--particles")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    let mut rows = Vec::new();
+    for &r in &rates {
+        let res = tensile_bar::run(BarParams { particles, ..BarParams::new(r) })?;
+        eprintln!(
+            "ε̇ = {r:.1e} /s: peak {:.3e} Pa at strain {:.3e} (first flaw {:.3e}), mean D {:.2}, {} steps, {:.2} s",
+            res.peak_stress, res.peak_strain, res.first_flaw_strain, res.mean_damage, res.steps, res.wall_s
+        );
+        rows.push(res);
+    }
+    let x: Vec<f64> = rows.iter().map(|r| r.strain_rate.ln()).collect();
+    let y: Vec<f64> = rows.iter().map(|r| r.peak_stress.ln()).collect();
+    let (slope, _) = linear_fit(&x, &y);
+    eprintln!("fitted slope {slope:.3} (Grady–Kipp 0.25)");
+    let runs: Vec<Headline> = rows
+        .iter()
+        .map(|r| {
+            let mut h = Headline {
+                case: "tensile_bar/peak_stress".into(),
+                resolution: serde_json::json!({"particles": particles, "strain_rate": r.strain_rate}),
+                measured: r.peak_stress,
+                reference: f64::NAN,
+                wall_s: r.wall_s,
+                steps: r.steps,
+                ..Default::default()
+            };
+            h.extra.insert("peak_strain".into(), r.peak_strain.into());
+            h
+        })
+        .collect();
+    let head = Headline {
+        case: "tensile_bar/slope".into(),
+        resolution: serde_json::json!({"particles": particles, "rates": rates}),
+        measured: slope,
+        reference: 0.25,
+        wall_s: rows.iter().map(|r| r.wall_s).sum(),
+        steps: rows.iter().map(|r| r.steps).sum(),
+        ..Default::default()
+    };
+    let mut all = vec![head];
+    all.extend(runs);
+    print(&all, Default::default());
+    Ok(())
+}
