@@ -404,3 +404,38 @@ fn tensile_bar_follows_grady_kipp_scaling() {
         );
     }
 }
+
+#[test]
+fn granular_column_runout_matches_lube_on_both_branches() {
+    use sped_validation::cases::granular::{self, GranularParams, lube_runout};
+    for a in [1.0, 4.0] {
+        let r = granular::run(GranularParams::column(a)).unwrap();
+        // The bound: within 20 % of Lube et al. (2005) at a = 1 (linear
+        // branch) and a = 4 (power branch). Measured at 12 particles across
+        // the half-width: 1.10 vs 1.20 and 4.32 vs 4.79 (the runout grows
+        // with resolution: 3.42 at 8 across for a = 4).
+        let reference = lube_runout(a);
+        assert!((r.runout() - reference).abs() < 0.2 * reference, "a = {a}: {} vs {reference}", r.runout());
+        assert_eq!(r.detached, 0, "a = {a}");
+        assert!(r.kinetic_over_potential < 1e-3, "a = {a}: still moving, {r:?}");
+    }
+}
+
+#[test]
+fn granular_piles_stand_at_the_friction_angle() {
+    use sped_validation::cases::granular::{self, GranularParams, MU_D};
+    // sin φ = μ_d for √J2 ≤ μ_d P in plane strain (derivation in
+    // examples/angle_of_repose.rs): φ = 22.46°.
+    let phi = MU_D.asin().to_degrees();
+    let steep = granular::run(GranularParams { resolution: 12, ..GranularParams::wedge(35.0) }).unwrap();
+    // The bound: slumps to within 3° of φ (measured 21.4° at this
+    // resolution, 22.2° at 16 particles in the height).
+    assert!((steep.final_slope_deg - phi).abs() < 3.0, "{steep:?}");
+    assert_eq!(steep.detached, 0);
+    let gentle = granular::run(GranularParams { resolution: 12, ..GranularParams::wedge(15.0) }).unwrap();
+    // Stays: its slope unchanged to a degree and its kinetic energy below
+    // 1e-6 of its potential energy above the floor (measured 6e-10).
+    assert!((gentle.final_slope_deg - 15.0).abs() < 1.0, "{gentle:?}");
+    assert!(gentle.kinetic_over_potential < 1e-6, "{gentle:?}");
+    assert_eq!(gentle.detached, 0);
+}

@@ -2,6 +2,7 @@
 
 pub mod conservation;
 pub mod elastic_wave;
+pub mod granular;
 pub mod gravity;
 pub mod oscillating_plate;
 pub mod rubber_rings;
