@@ -335,7 +335,7 @@ pub fn kepler(p: KeplerParams) -> Result<KeplerResult, SpedError> {
     }
     let n = particles.len();
     let body_of: Vec<u32> = particles.material.clone();
-    let materials = vec![Material::new("body_a", eos.clone(), Fluid), Material::new("body_b", eos, Fluid)];
+    let materials = vec![Material::new("body_a", eos, Fluid), Material::new("body_b", eos, Fluid)];
     let config = SphConfig {
         viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
         artificial_stress: None,

@@ -227,7 +227,7 @@ impl Octree {
             let mut radius: f64 = 0.0;
             for k in r {
                 let d = pos[k] - com;
-                q = q + quadrupole_of(d, mass[k]);
+                q += quadrupole_of(d, mass[k]);
                 radius = radius.max(d.length());
             }
             node.centre_of_mass = com;
@@ -261,7 +261,7 @@ impl Octree {
             let mut radius: f64 = 0.0;
             for c in &self.nodes[children] {
                 let s = c.centre_of_mass - com;
-                q = q + c.quadrupole + quadrupole_of(s, c.mass);
+                q += c.quadrupole + quadrupole_of(s, c.mass);
                 radius = radius.max(s.length() + c.radius);
             }
             // The box bounds the particles too; keep the tighter radius.
