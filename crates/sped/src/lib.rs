@@ -24,6 +24,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub use sped_analysis as analysis;
 pub use sped_core as core;
 pub use sped_eos as eos;
 pub use sped_gravity as gravity;
