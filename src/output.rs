@@ -98,3 +98,46 @@ pub fn plot(
     write_text(path, &svg)?;
     Ok(())
 }
+
+/// Three orthogonal projections of a point set (on the planes of the axes
+/// `frame[0]`–`frame[1]`, `frame[0]`–`frame[2]`, `frame[1]`–`frame[2]`),
+/// each point coloured by `value ∈ [0, 1]` from blue (0) to red (1), into an
+/// SVG at `path` (atomically).
+pub fn projections(
+    path: &Path,
+    title: &str,
+    points: &[sped::math::DVec3],
+    value: &[f64],
+    frame: [sped::math::DVec3; 3],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let coords: Vec<[f64; 3]> = points.iter().map(|p| [p.dot(frame[0]), p.dot(frame[1]), p.dot(frame[2])]).collect();
+    let r = coords.iter().flat_map(|c| c.iter().map(|v| v.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE) * 1.05;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1200, 440)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let root = root.titled(title, ("sans-serif", 20))?;
+        let panels = root.split_evenly((1, 3));
+        for (panel, (i, j, name)) in panels.iter().zip([(0, 1, "a–b"), (0, 2, "a–c"), (1, 2, "b–c")]) {
+            let mut chart = ChartBuilder::on(panel)
+                .caption(name, ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(50)
+                .build_cartesian_2d(-r..r, -r..r)?;
+            chart.configure_mesh().disable_mesh().draw()?;
+            // Draw in order of the hidden coordinate so nearer points cover.
+            let hidden = 3 - i - j;
+            let mut order: Vec<usize> = (0..coords.len()).collect();
+            order.sort_by(|&a, &b| coords[a][hidden].total_cmp(&coords[b][hidden]));
+            chart.draw_series(order.iter().map(|&k| {
+                let v = value.get(k).copied().unwrap_or(0.0).clamp(0.0, 1.0);
+                let colour = RGBColor((255.0 * v) as u8, 40, (255.0 * (1.0 - v)) as u8);
+                Circle::new((coords[k][i], coords[k][j]), 2, colour.filled())
+            }))?;
+        }
+        root.present()?;
+    }
+    write_text(path, &svg)?;
+    Ok(())
+}

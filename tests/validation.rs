@@ -439,3 +439,22 @@ fn granular_piles_stand_at_the_friction_angle() {
     assert!(gentle.kinetic_over_potential < 1e-6, "{gentle:?}");
     assert_eq!(gentle.detached, 0);
 }
+
+#[test]
+fn short_collision_conserves_mass_and_momenta() {
+    use sped_validation::cases::collision::{self, CollisionParams};
+    let mut p = CollisionParams::new(150, 200.0, 30.0);
+    // Through contact and 600 s of the impact.
+    p.settle_time = 600.0;
+    let r = collision::run(&p).unwrap();
+    assert!(r.end_time > r.contact_time);
+    assert_eq!(r.mass_error, 0.0);
+    // Barnes–Hut forces are not exactly antisymmetric (net force ~1e-5 of
+    // Σ|ma|, see the gravity tests) and the gravity field is reused for up
+    // to 20 evaluations: momentum to 1e-3 of Σ m|v|. Angular momentum is
+    // not conserved exactly by the SPH stress forces (non-central with
+    // shear stress; drift shrinks with resolution): 5e-2 at 150 particles
+    // per body.
+    assert!(r.momentum_error < 1e-3, "{r:?}");
+    assert!(r.angular_momentum_error < 5e-2, "{r:?}");
+}

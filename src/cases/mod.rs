@@ -1,5 +1,6 @@
 //! The verification cases.
 
+pub mod collision;
 pub mod conservation;
 pub mod elastic_wave;
 pub mod granular;

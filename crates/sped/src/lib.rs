@@ -24,6 +24,8 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod collision;
+
 pub use sped_analysis as analysis;
 pub use sped_core as core;
 pub use sped_eos as eos;

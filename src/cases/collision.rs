@@ -1,0 +1,184 @@
+//! The seed's planetesimal collision: two 50 km basalt bodies, run until
+//! the largest remnant settles or an end time, then analysed.
+
+use sped::analysis::{Axes, ShapeClass, ShapeRules, caliper_axes, classify, find_clumps, inertia_axes, merge_bound};
+use sped::collision::{CollisionBuilder, Rock};
+use sped::prelude::*;
+use sped::rheology::DamageState;
+
+/// Parameters of one collision run.
+#[derive(Clone, Debug)]
+pub struct CollisionParams {
+    /// The scene.
+    pub scene: CollisionBuilder,
+    /// Time after contact to stop at the latest (s).
+    pub settle_time: f64,
+    /// Stop earlier when the remnant's non-rigid kinetic energy falls below
+    /// this fraction of its binding energy `(3/5) G M²/R`.
+    pub settle_fraction: f64,
+    /// Friends-of-friends linking length over the mean smoothing length.
+    pub linking: f64,
+}
+
+impl CollisionParams {
+    /// Equal basalt bodies of `particles` each; up to 8 free-fall times
+    /// (1/sqrt(Gρ) ≈ 2.4e3 s) after contact, or until the remnant's internal
+    /// motion has decayed to 1e-5 of its binding energy.
+    pub fn new(particles: usize, speed: f64, angle_deg: f64) -> Self {
+        Self {
+            scene: CollisionBuilder::equal_basalt(particles, speed, angle_deg),
+            settle_time: 8.0 * 2357.0,
+            settle_fraction: 1e-5,
+            linking: 1.5,
+        }
+    }
+}
+
+/// The outcome.
+#[derive(Clone, Debug)]
+pub struct CollisionResult {
+    /// Particles in all.
+    pub particles: usize,
+    /// Largest remnant mass (with its bound clumps) over the target mass.
+    pub mass_fraction: f64,
+    /// Mass of the connected body alone over the target mass.
+    pub body_fraction: f64,
+    /// Caliper axes of the largest remnant.
+    pub calipers: Axes,
+    /// Inertia-ellipsoid axes.
+    pub inertia: Axes,
+    /// Shape class.
+    pub class: ShapeClass,
+    /// Time at the end (s) and the time of contact.
+    pub end_time: f64,
+    /// Time of contact (s).
+    pub contact_time: f64,
+    /// True when the settle condition stopped the run, false at the end time.
+    pub settled: bool,
+    /// Steps.
+    pub steps: u64,
+    /// Wall seconds.
+    pub wall_s: f64,
+    /// Relative change of total momentum (over Σ m|v| at the start).
+    pub momentum_error: f64,
+    /// Relative change of total angular momentum (over its scale).
+    pub angular_momentum_error: f64,
+    /// Mass change.
+    pub mass_error: f64,
+    /// Positions of the remnant's particles relative to its centre of mass.
+    pub remnant_positions: Vec<DVec3>,
+    /// Their damage.
+    pub remnant_damage: Vec<f64>,
+}
+
+/// The largest remnant: the largest friends-of-friends clump (the connected
+/// body, whose shape is measured) and the mass of it together with every
+/// clump gravitationally bound to it (which will fall back on it).
+pub fn largest_remnant(p: &Particles<DamageState>, linking: f64, g: f64) -> (Vec<usize>, f64) {
+    let hbar = p.smoothing_length.iter().sum::<f64>() / p.len() as f64;
+    let clumps = find_clumps(&p.position, &p.velocity, &p.mass, linking * hbar);
+    let body = clumps.first().map(|c| c.members.clone()).unwrap_or_default();
+    let merged = merge_bound(clumps, g);
+    let mass = merged.iter().find(|c| body.first().is_some_and(|b| c.members.binary_search(b).is_ok())).map_or(0.0, |c| c.mass);
+    (body, mass)
+}
+
+/// Kinetic energy of `members` beyond their rigid translation and rotation,
+/// and their binding-energy scale `(3/5) G M² / R_eq`.
+fn internal_kinetic_energy(p: &Particles<DamageState>, members: &[usize], g: f64) -> (f64, f64) {
+    let m: f64 = members.iter().map(|&i| p.mass[i]).sum();
+    let x0 = members.iter().map(|&i| p.position[i] * p.mass[i]).sum::<DVec3>() / m;
+    let v0 = members.iter().map(|&i| p.velocity[i] * p.mass[i]).sum::<DVec3>() / m;
+    let mut l = DVec3::ZERO;
+    let mut inertia = SymTensor::ZERO;
+    let mut ke = 0.0;
+    for &i in members {
+        let d = p.position[i] - x0;
+        let u = p.velocity[i] - v0;
+        l += d.cross(u) * p.mass[i];
+        inertia += (SymTensor::diagonal(d.length_squared()) - SymTensor::outer(d)) * p.mass[i];
+        ke += 0.5 * p.mass[i] * u.length_squared();
+    }
+    // Rigid rotation ω = I⁻¹ L, by the eigen-decomposition of I.
+    let (vals, vecs) = inertia.eigen();
+    let mut omega = DVec3::ZERO;
+    for k in 0..3 {
+        if vals[k] > 0.0 {
+            omega += vecs[k] * (vecs[k].dot(l) / vals[k]);
+        }
+    }
+    let volume: f64 = members.iter().map(|&i| p.mass[i] / p.density[i]).sum();
+    let radius = (3.0 * volume / (4.0 * std::f64::consts::PI)).cbrt();
+    ((ke - 0.5 * omega.dot(l)).max(0.0), 0.6 * g * m * m / radius)
+}
+
+/// Run one collision.
+pub fn run(p: &CollisionParams) -> Result<CollisionResult, SpedError> {
+    let (particles, placement) = p.scene.particles()?;
+    let n = particles.len();
+    let target_mass: f64 = (0..n).filter(|&i| particles.material[i] == 0).map(|i| particles.mass[i]).sum();
+    let (eos, rock) = CollisionBuilder::material()?;
+    let materials: Vec<Material<Tillotson, Rock>> =
+        vec![Material::new("target", eos, rock), Material::new("impactor", eos, rock)];
+    let config = SphConfig {
+        viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
+        artificial_stress: None,
+        ..Default::default()
+    };
+    let g = p.scene.gravitational_constant;
+    let gravity = BarnesHut::new::<CubicSpline>(0.5)?
+        .with_constant(g)?
+        .with_update(UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 })?;
+    let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles)
+        .config(config)
+        .gravity(gravity)
+        .build()?;
+    let c0 = sim.conserved();
+    let contact = placement.time_to_contact;
+    let end = contact + p.settle_time;
+    sim.observe(Schedule::Steps(100), Progress::new("collision", end));
+    let mut settled = false;
+    let (linking, fraction) = (p.linking, p.settle_fraction);
+    let summary = sim.run(Some(end), None, |info, ps| {
+        if info.time > contact + 2.0 * 2357.0 && info.step % 500 == 0 {
+            let (members, _) = largest_remnant(ps, linking, g);
+            let (ke, bind) = internal_kinetic_energy(ps, &members, g);
+            if ke < fraction * bind {
+                settled = true;
+                return true;
+            }
+        }
+        false
+    })?;
+    let c1 = sim.conserved();
+    let ps = sim.particles();
+    let (members, m_lr) = largest_remnant(ps, p.linking, g);
+    let pos: Vec<DVec3> = members.iter().map(|&i| ps.position[i]).collect();
+    let mass: Vec<f64> = members.iter().map(|&i| ps.mass[i]).collect();
+    let m_body: f64 = mass.iter().sum();
+    let com = pos.iter().zip(&mass).map(|(x, m)| *x * *m).sum::<DVec3>() / m_body;
+    let rel: Vec<DVec3> = pos.iter().map(|x| *x - com).collect();
+    let dx = p.scene.spacing();
+    let calipers = caliper_axes(&rel, dx);
+    let inertia = inertia_axes(&rel, &mass);
+    let fraction = m_lr / target_mass;
+    let class = classify(&rel, &mass, &calipers, fraction, &ShapeRules::default());
+    Ok(CollisionResult {
+        particles: n,
+        mass_fraction: fraction,
+        body_fraction: m_body / target_mass,
+        calipers,
+        inertia,
+        class,
+        end_time: sim.time(),
+        contact_time: contact,
+        settled,
+        steps: summary.steps,
+        wall_s: summary.wall_seconds,
+        momentum_error: (c1.momentum - c0.momentum).length() / c0.momentum_scale,
+        angular_momentum_error: (c1.angular_momentum - c0.angular_momentum).length() / c0.angular_momentum_scale,
+        mass_error: (c1.mass - c0.mass).abs() / c0.mass,
+        remnant_positions: rel,
+        remnant_damage: members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
+    })
+}
