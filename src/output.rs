@@ -141,3 +141,50 @@ pub fn projections(
     write_text(path, &svg)?;
     Ok(())
 }
+
+/// A map over (angle, speed): one coloured cell per case with its label,
+/// the seed's three lines (v = 100 m/s, v sin θ = 30 m/s, θ = 30°) on top,
+/// into an SVG at `path` (atomically). `cells` are (θ, v, colour, label).
+pub fn impact_map(
+    path: &Path,
+    title: &str,
+    cells: &[(f64, f64, RGBColor, String)],
+    angle_step: f64,
+    speed_step: f64,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (t0, t1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.0), b.max(c.0)));
+    let (v0, v1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.1), b.max(c.1)));
+    let (t0, t1) = (t0 - 0.5 * angle_step, t1 + 0.5 * angle_step);
+    let (v0, v1) = (v0 - 0.5 * speed_step, v1 + 0.5 * speed_step);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 600)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, v0..v1)?;
+        chart.configure_mesh().disable_mesh().x_desc("impact angle θ (°)").y_desc("impact speed v (m/s)").draw()?;
+        chart.draw_series(cells.iter().map(|(t, v, c, _)| {
+            Rectangle::new(
+                [(t - 0.5 * angle_step, v - 0.5 * speed_step), (t + 0.5 * angle_step, v + 0.5 * speed_step)],
+                c.filled(),
+            )
+        }))?;
+        chart.draw_series(cells.iter().map(|(t, v, _, l)| Text::new(l.clone(), (*t - 0.4 * angle_step, *v), ("sans-serif", 12))))?;
+        let line = BLACK.stroke_width(2);
+        chart.draw_series(LineSeries::new(vec![(t0, 100.0), (t1, 100.0)], line))?.label("v = 100 m/s");
+        chart.draw_series(LineSeries::new(vec![(30.0, v0), (30.0, v1)], line))?.label("θ = 30°");
+        let shear: Vec<(f64, f64)> = (0..=100)
+            .map(|k| t0.max(1.0) + (t1 - t0.max(1.0)) * k as f64 / 100.0)
+            .map(|t| (t, 30.0 / t.to_radians().sin()))
+            .filter(|(_, v)| *v <= v1)
+            .collect();
+        chart.draw_series(LineSeries::new(shear, line))?.label("v sin θ = 30 m/s");
+        root.present()?;
+    }
+    write_text(path, &svg)?;
+    Ok(())
+}

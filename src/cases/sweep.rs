@@ -1,0 +1,137 @@
+//! A resumable sweep over impact speed and angle.
+//!
+//! Cases are numbered row-major over (speed, angle), so a cluster job array
+//! or GNU parallel can run case `i` alone. Each finished case is appended to
+//! one CSV as a single `write` on a file opened with `O_APPEND` (atomic for
+//! lines this short on local file systems, so concurrent runners do not
+//! interleave); a case already in the CSV is skipped, so an interrupted
+//! sweep resumes where it stopped without repeating or losing a case.
+
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::Path;
+
+/// The grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// Impact speeds (m/s).
+    pub speeds: Vec<f64>,
+    /// Impact angles (degrees).
+    pub angles: Vec<f64>,
+}
+
+impl Grid {
+    /// The full grid: 50, 100, …, 400 m/s × 5, 10, …, 45°.
+    pub fn full() -> Self {
+        Self { speeds: (1..=8).map(|k| 50.0 * k as f64).collect(), angles: (1..=9).map(|k| 5.0 * k as f64).collect() }
+    }
+    /// The documented subset: {50, 100, 200, 300, 400} × {5, 15, 30, 45}.
+    pub fn small() -> Self {
+        Self { speeds: vec![50.0, 100.0, 200.0, 300.0, 400.0], angles: vec![5.0, 15.0, 30.0, 45.0] }
+    }
+    /// Number of cases.
+    pub fn len(&self) -> usize {
+        self.speeds.len() * self.angles.len()
+    }
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Case `i`: (speed, angle).
+    pub fn case(&self, i: usize) -> Option<(f64, f64)> {
+        (i < self.len()).then(|| (self.speeds[i / self.angles.len()], self.angles[i % self.angles.len()]))
+    }
+}
+
+/// Header of the results CSV.
+pub const HEADER: &str = "v,theta,particles_per_body,mass_fraction,body_fraction,a_caliper,b_caliper,c_caliper,a_inertia,b_inertia,c_inertia,class,stop,end_time,steps,wall_s";
+
+/// Cases already in the CSV, as (speed, angle) keys.
+pub fn done(csv: &Path) -> Vec<(f64, f64)> {
+    let Ok(text) = std::fs::read_to_string(csv) else { return Vec::new() };
+    text.lines()
+        .skip(1)
+        .filter_map(|l| {
+            let mut it = l.split(',');
+            Some((it.next()?.parse().ok()?, it.next()?.parse().ok()?))
+        })
+        .collect()
+}
+
+/// Append one line (with the header first if the file is new), in one write.
+pub fn append(csv: &Path, line: &str) -> std::io::Result<()> {
+    if let Some(d) = csv.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d)?;
+    }
+    let mut f = OpenOptions::new().create(true).append(true).open(csv)?;
+    let text = if f.metadata()?.len() == 0 { format!("{HEADER}\n{line}\n") } else { format!("{line}\n") };
+    f.write_all(text.as_bytes())
+}
+
+/// Run every case of `grid` (or only `only`) not yet in `csv`, appending
+/// the line `run(v, θ)` returns. Stops at the first error, leaving the
+/// finished cases in place.
+pub fn run<E>(
+    csv: &Path,
+    grid: &Grid,
+    only: Option<usize>,
+    mut run: impl FnMut(f64, f64) -> Result<String, E>,
+) -> Result<usize, E>
+where
+    E: From<std::io::Error>,
+{
+    let finished = done(csv);
+    let mut count = 0;
+    for i in 0..grid.len() {
+        if only.is_some_and(|o| o != i) {
+            continue;
+        }
+        let Some((v, th)) = grid.case(i) else { continue };
+        if finished.iter().any(|&(a, b)| a == v && b == th) {
+            continue;
+        }
+        let line = run(v, th)?;
+        append(csv, &line)?;
+        count += 1;
+    }
+    Ok(count)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interrupted_sweep_resumes_without_repeating_or_losing_a_case() {
+        let dir = std::env::temp_dir().join(format!("sped-sweep-{}", std::process::id()));
+        let csv = dir.join("sweep.csv");
+        let _ = std::fs::remove_file(&csv);
+        let grid = Grid::small();
+        let line = |v: f64, th: f64| format!("{v},{th},1,0,0,0,0,0,0,0,0,x,end_time,0,0,0");
+        // First sitting: interrupted after 7 cases.
+        let mut calls = 0;
+        let r = run(&csv, &grid, None, |v, th| {
+            calls += 1;
+            if calls > 7 { Err(std::io::Error::other("killed")) } else { Ok(line(v, th)) }
+        });
+        assert!(r.is_err());
+        assert_eq!(done(&csv).len(), 7);
+        // One case by index, as a job array would.
+        assert_eq!(run(&csv, &grid, Some(12), |v, th| Ok::<_, std::io::Error>(line(v, th))).unwrap(), 1);
+        // Second sitting finishes the rest, running each remaining case once.
+        let mut seen = Vec::new();
+        let n = run(&csv, &grid, None, |v, th| {
+            seen.push((v, th));
+            Ok::<_, std::io::Error>(line(v, th))
+        })
+        .unwrap();
+        assert_eq!(n, grid.len() - 8);
+        let mut all = done(&csv);
+        assert_eq!(all.len(), grid.len());
+        all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        all.dedup();
+        assert_eq!(all.len(), grid.len(), "a case was repeated");
+        assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().next().unwrap(), HEADER);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
