@@ -8,9 +8,11 @@
 //! Cases are numbered row-major over (v, θ); `--index I` runs case I only
 //! (a job array), otherwise every case not yet in the CSV runs in turn.
 //! `--report` draws `mass_fraction.svg` and `shape_class.svg` beside the CSV
-//! with the seed's lines v = 100 m/s, v sin θ = 30 m/s and θ = 30°.
+//! with the seed's lines v = 100 m/s, v sin θ = 30 m/s and θ = 30° (black)
+//! and this library's estimates of the first two (blue).
 
 use plotters::style::RGBColor;
+use sped::analysis::estimates;
 use sped_validation::cases::collision::{self, CollisionParams};
 use sped_validation::cases::sweep::{self, Grid};
 use sped_validation::output;
@@ -54,7 +56,13 @@ fn report(csv: &PathBuf) -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect();
     let dir = csv.parent().map(PathBuf::from).unwrap_or_default();
-    output::impact_map(&dir.join("mass_fraction.svg"), "M_lr / M_target", &mass, da, ds)?;
+    // This library's versions of the seed's two estimates (blue lines).
+    let body = estimates::Body::sphere(50e3, 2700.0);
+    let g = sped::prelude::GRAVITATIONAL_CONSTANT;
+    let (_, v_crit) = estimates::critical_impact_speed(g, body, body, 40f64.to_radians().tan());
+    let (_, _, shear_crit) = estimates::critical_shear_speed(g, body, body, 0.3);
+    let lines = (v_crit, shear_crit);
+    output::impact_map(&dir.join("mass_fraction.svg"), "M_lr / M_target", &mass, da, ds, lines)?;
     let classes: Vec<_> = rows
         .iter()
         .map(|r| {
@@ -62,7 +70,7 @@ fn report(csv: &PathBuf) -> Result<(), Box<dyn std::error::Error>> {
             (num(r, 1), num(r, 0), class_colour(&name), name)
         })
         .collect();
-    output::impact_map(&dir.join("shape_class.svg"), "shape class of the largest remnant", &classes, da, ds)?;
+    output::impact_map(&dir.join("shape_class.svg"), "shape class of the largest remnant", &classes, da, ds, lines)?;
     eprintln!("maps written beside {}", csv.display());
     Ok(())
 }

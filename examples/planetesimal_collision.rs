@@ -53,6 +53,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         r.steps,
         r.wall_s
     );
+    let st = r.stage_times;
+    let per = r.wall_s / (r.steps as f64 * r.particles as f64) * 1e6;
+    let threads = rayon::current_num_threads();
+    eprintln!(
+        "{per:.2} µs per particle-step of wall time on {threads} threads ({:.2} per thread); shares of the run: \
+         neighbours {:.0} %, pass 1 {:.0} %, pass 2 {:.0} %, gravity {:.0} %, checks {:.0} %, analysis {:.1} %",
+        per * threads as f64,
+        100.0 * st.neighbours / r.wall_s,
+        100.0 * st.pass1 / r.wall_s,
+        100.0 * st.pass2 / r.wall_s,
+        100.0 * st.gravity / r.wall_s,
+        100.0 * st.checks / r.wall_s,
+        100.0 * r.analysis_s / r.wall_s
+    );
     let mut h = Headline {
         case: "planetesimal_collision".into(),
         resolution: serde_json::json!({"particles": r.particles, "per_body": particles}),
@@ -77,6 +91,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     e.insert("end_time_s".into(), r.end_time.into());
     e.insert("stop".into(), if r.settled { "settled" } else { "end_time" }.into());
     e.insert("momentum_error".into(), r.momentum_error.into());
+    e.insert("us_per_particle_step_per_thread".into(), (per * threads as f64).into());
+    e.insert(
+        "time_shares".into(),
+        serde_json::json!({"neighbours": st.neighbours / r.wall_s, "pass1": st.pass1 / r.wall_s, "pass2": st.pass2 / r.wall_s,
+            "gravity": st.gravity / r.wall_s, "checks": st.checks / r.wall_s, "analysis": r.analysis_s / r.wall_s}),
+    );
     e.insert("angular_momentum_error".into(), r.angular_momentum_error.into());
     print(&[h], Default::default());
     Ok(())

@@ -143,14 +143,17 @@ pub fn projections(
 }
 
 /// A map over (angle, speed): one coloured cell per case with its label,
-/// the seed's three lines (v = 100 m/s, v sin θ = 30 m/s, θ = 30°) on top,
-/// into an SVG at `path` (atomically). `cells` are (θ, v, colour, label).
+/// the seed's three lines (v = 100 m/s, v sin θ = 30 m/s, θ = 30°, black)
+/// and this library's estimates `estimates = (v_crit, (v sin θ)_crit)` (blue)
+/// on top, into an SVG at `path` (atomically). `cells` are (θ, v, colour,
+/// label).
 pub fn impact_map(
     path: &Path,
     title: &str,
     cells: &[(f64, f64, RGBColor, String)],
     angle_step: f64,
     speed_step: f64,
+    estimates: (f64, f64),
 ) -> Result<(), Box<dyn std::error::Error>> {
     let (t0, t1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.0), b.max(c.0)));
     let (v0, v1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.1), b.max(c.1)));
@@ -177,12 +180,17 @@ pub fn impact_map(
         let line = BLACK.stroke_width(2);
         chart.draw_series(LineSeries::new(vec![(t0, 100.0), (t1, 100.0)], line))?.label("v = 100 m/s");
         chart.draw_series(LineSeries::new(vec![(30.0, v0), (30.0, v1)], line))?.label("θ = 30°");
-        let shear: Vec<(f64, f64)> = (0..=100)
-            .map(|k| t0.max(1.0) + (t1 - t0.max(1.0)) * k as f64 / 100.0)
-            .map(|t| (t, 30.0 / t.to_radians().sin()))
-            .filter(|(_, v)| *v <= v1)
-            .collect();
-        chart.draw_series(LineSeries::new(shear, line))?.label("v sin θ = 30 m/s");
+        let shear = |s: f64| -> Vec<(f64, f64)> {
+            (0..=200)
+                .map(|k| t0.max(0.5) + (t1 - t0.max(0.5)) * k as f64 / 200.0)
+                .map(|t| (t, s / t.to_radians().sin()))
+                .filter(|(_, v)| *v <= v1 && *v >= v0)
+                .collect()
+        };
+        chart.draw_series(LineSeries::new(shear(30.0), line))?.label("v sin θ = 30 m/s");
+        let ours = RGBColor(0, 60, 200).stroke_width(2);
+        chart.draw_series(LineSeries::new(vec![(t0, estimates.0), (t1, estimates.0)], ours))?;
+        chart.draw_series(LineSeries::new(shear(estimates.1), ours))?;
         root.present()?;
     }
     write_text(path, &svg)?;

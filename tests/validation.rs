@@ -458,3 +458,18 @@ fn short_collision_conserves_mass_and_momenta() {
     assert!(r.momentum_error < 1e-3, "{r:?}");
     assert!(r.angular_momentum_error < 5e-2, "{r:?}");
 }
+
+#[test]
+fn sod_shock_tube_converges() {
+    use sped_validation::cases::sod;
+    let r: Vec<_> = [50, 100, 200].iter().map(|&n| sod::run::<CubicSpline, Leapfrog>(n, 5.0, 0.3).unwrap()).collect();
+    let x: Vec<f64> = r.iter().map(|r| -(r.particles as f64).ln()).collect();
+    let y: Vec<f64> = r.iter().map(|r| r.l1_density.ln()).collect();
+    let (order, _) = sped_validation::cases::linear_fit(&x, &y);
+    // The L1 error is dominated by the shock and contact, smeared over a few
+    // h: at most first order for any SPH scheme; measured 0.74 over these
+    // three resolutions (0.68 up to 400). Bound: above 0.55.
+    assert!(order > 0.55, "order {order}: {r:?}");
+    // Measured 6.34e-3 at 200 particles in the left half.
+    assert!(r[2].l1_density < 8e-3, "{r:?}");
+}

@@ -65,6 +65,10 @@ pub struct CollisionResult {
     pub angular_momentum_error: f64,
     /// Mass change.
     pub mass_error: f64,
+    /// Seconds per stage of the right-hand side.
+    pub stage_times: sped::core::StageTimes,
+    /// Seconds in the remnant analysis (settle checks and the final one).
+    pub analysis_s: f64,
     /// Positions of the remnant's particles relative to its centre of mass.
     pub remnant_positions: Vec<DVec3>,
     /// Their damage.
@@ -138,11 +142,14 @@ pub fn run(p: &CollisionParams) -> Result<CollisionResult, SpedError> {
     let end = contact + p.settle_time;
     sim.observe(Schedule::Steps(100), Progress::new("collision", end));
     let mut settled = false;
+    let mut analysis_s = 0.0;
     let (linking, fraction) = (p.linking, p.settle_fraction);
     let summary = sim.run(Some(end), None, |info, ps| {
         if info.time > contact + 2.0 * 2357.0 && info.step % 500 == 0 {
+            let t = std::time::Instant::now();
             let (members, _) = largest_remnant(ps, linking, g);
             let (ke, bind) = internal_kinetic_energy(ps, &members, g);
+            analysis_s += t.elapsed().as_secs_f64();
             if ke < fraction * bind {
                 settled = true;
                 return true;
@@ -152,6 +159,7 @@ pub fn run(p: &CollisionParams) -> Result<CollisionResult, SpedError> {
     })?;
     let c1 = sim.conserved();
     let ps = sim.particles();
+    let t_analysis = std::time::Instant::now();
     let (members, m_lr) = largest_remnant(ps, p.linking, g);
     let pos: Vec<DVec3> = members.iter().map(|&i| ps.position[i]).collect();
     let mass: Vec<f64> = members.iter().map(|&i| ps.mass[i]).collect();
@@ -163,6 +171,7 @@ pub fn run(p: &CollisionParams) -> Result<CollisionResult, SpedError> {
     let inertia = inertia_axes(&rel, &mass);
     let fraction = m_lr / target_mass;
     let class = classify(&rel, &mass, &calipers, fraction, &ShapeRules::default());
+    analysis_s += t_analysis.elapsed().as_secs_f64();
     Ok(CollisionResult {
         particles: n,
         mass_fraction: fraction,
@@ -178,6 +187,8 @@ pub fn run(p: &CollisionParams) -> Result<CollisionResult, SpedError> {
         momentum_error: (c1.momentum - c0.momentum).length() / c0.momentum_scale,
         angular_momentum_error: (c1.angular_momentum - c0.angular_momentum).length() / c0.angular_momentum_scale,
         mass_error: (c1.mass - c0.mass).abs() / c0.mass,
+        stage_times: sim.stage_times(),
+        analysis_s,
         remnant_positions: rel,
         remnant_damage: members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
     })

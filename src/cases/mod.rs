@@ -7,6 +7,7 @@ pub mod granular;
 pub mod gravity;
 pub mod oscillating_plate;
 pub mod rubber_rings;
+pub mod sod;
 pub mod sweep;
 pub mod tensile_bar;
 

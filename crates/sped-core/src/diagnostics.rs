@@ -92,3 +92,20 @@ mod tests {
         assert_eq!(one.to_bits(), two.to_bits());
     }
 }
+
+/// Wall-clock seconds spent in each stage of the right-hand side, summed
+/// over all evaluations (for performance reports; a few `Instant::now()`
+/// per evaluation).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    /// Neighbour search (list rebuilds and skin checks).
+    pub neighbours: f64,
+    /// Pass 1: velocity gradient, density rate, EOS and rheology.
+    pub pass1: f64,
+    /// Pass 2: accelerations, energy rates, viscosity, artificial stress.
+    pub pass2: f64,
+    /// Gravity.
+    pub gravity: f64,
+    /// Finite-state check and time-step limits.
+    pub checks: f64,
+}

@@ -32,7 +32,7 @@ mod system;
 pub use config::{
     ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SmoothingMode, SphConfig,
 };
-pub use diagnostics::Conserved;
+pub use diagnostics::{Conserved, StageTimes};
 pub use error::SpedError;
 pub use material::Material;
 pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch};

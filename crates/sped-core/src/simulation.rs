@@ -276,6 +276,11 @@ where
         &self.system.materials
     }
 
+    /// Seconds spent in each stage of the right-hand side so far.
+    pub fn stage_times(&self) -> crate::diagnostics::StageTimes {
+        self.system.stage_times
+    }
+
     /// The gravity model.
     pub fn gravity(&self) -> &G {
         &self.system.gravity

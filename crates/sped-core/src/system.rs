@@ -141,6 +141,7 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     pairs: Pairs,
     pub(crate) pass2: Vec<Pass2>,
     pub(crate) state_rate: Vec<R::State>,
+    pub(crate) stage_times: crate::diagnostics::StageTimes,
     volume: Vec<f64>,
     saved: Saved<R::State>,
     lists: ListState,
@@ -182,6 +183,7 @@ where
             pairs: Pairs::default(),
             pass2: vec![Pass2::default(); n],
             state_rate: vec![R::State::default(); n],
+            stage_times: Default::default(),
             volume: vec![0.0; n],
             saved: Saved::default(),
             lists: ListState::default(),
@@ -759,7 +761,9 @@ where
                 .with_min_len(4096)
                 .for_each(|(h, (m, rho))| *h = eta * D::root(m / rho));
         }
+        let t0 = std::time::Instant::now();
         self.update_neighbours()?;
+        let t1 = std::time::Instant::now();
         if self.config.density == DensityMode::Summation {
             self.density_summation();
         }
@@ -772,10 +776,20 @@ where
                 .for_each(|(v, (m, rho))| *v = m / rho);
         }
         self.pass1();
+        let t2 = std::time::Instant::now();
         self.pass2();
+        let t3 = std::time::Instant::now();
         self.add_gravity();
+        let t4 = std::time::Instant::now();
         self.check_finite()?;
         self.compute_limits();
+        let t5 = std::time::Instant::now();
+        let st = &mut self.stage_times;
+        st.neighbours += (t1 - t0).as_secs_f64();
+        st.pass1 += (t2 - t1).as_secs_f64();
+        st.pass2 += (t3 - t2).as_secs_f64();
+        st.gravity += (t4 - t3).as_secs_f64();
+        st.checks += (t5 - t4).as_secs_f64();
         Ok(())
     }
 

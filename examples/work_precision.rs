@@ -1,0 +1,151 @@
+//! Work–precision: error against run time and particle count for the cases
+//! with an exact or analytic reference, for each kernel (at equal neighbour
+//! number) and each integrator, with a time-step-factor scan, fitted
+//! convergence orders, CSV and log–log SVG plots in
+//! `output/work_precision/`, and the table of `docs/verification.md`'s
+//! work–precision section regenerated from the runs.
+//!
+//! `cargo run --release --example work_precision [-- --quick]`
+
+use sped::kernels::Kernel;
+use sped::prelude::*;
+use sped_validation::cases::gravity;
+use sped_validation::cases::linear_fit;
+use sped_validation::cases::sod;
+use sped_validation::output::{self, Scale, Series};
+use std::fmt::Write as _;
+
+/// One measured point.
+#[derive(Clone, Debug)]
+struct Point {
+    case: &'static str,
+    method: String,
+    particles: usize,
+    error: f64,
+    wall_s: f64,
+}
+
+fn sod_points<K: Kernel, I: Integrator + Default>(name: &str, resolutions: &[usize], out: &mut Vec<Point>) -> Result<(), SpedError> {
+    for &n in resolutions {
+        let r = sod::run::<K, I>(n, 5.0, 0.3)?;
+        eprintln!("sod {name} n={n}: L1 {:.3e} ({} particles, {} steps, {:.2} s)", r.l1_density, r.particles, r.steps, r.wall_s);
+        out.push(Point { case: "sod_l1_density", method: name.into(), particles: r.particles, error: r.l1_density, wall_s: r.wall_s });
+    }
+    Ok(())
+}
+
+/// Observed order: slope of log error against log spacing (N^{-1/d}).
+fn order(points: &[&Point], dim: f64) -> f64 {
+    let x: Vec<f64> = points.iter().map(|p| -(p.particles as f64).ln() / dim).collect();
+    let y: Vec<f64> = points.iter().map(|p| p.error.ln()).collect();
+    linear_fit(&x, &y).0
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let res: Vec<usize> = if quick { vec![50, 100, 200, 400] } else { vec![50, 100, 200, 400, 800] };
+    let mut pts = Vec::new();
+    sod_points::<CubicSpline, Leapfrog>("cubic_spline/leapfrog", &res, &mut pts)?;
+    sod_points::<WendlandC2, Leapfrog>("wendland_c2/leapfrog", &res, &mut pts)?;
+    sod_points::<WendlandC4, Leapfrog>("wendland_c4/leapfrog", &res, &mut pts)?;
+    sod_points::<Gaussian, Leapfrog>("gaussian/leapfrog", &res, &mut pts)?;
+    sod_points::<CubicSpline, MidpointRk2>("cubic_spline/rk2", &res, &mut pts)?;
+    // Time-step factor scan at one resolution.
+    for c in [0.1, 0.2, 0.3, 0.5] {
+        let r = sod::run::<CubicSpline, Leapfrog>(200, 5.0, c)?;
+        eprintln!("sod courant {c}: L1 {:.3e} ({:.2} s)", r.l1_density, r.wall_s);
+        pts.push(Point { case: "sod_courant_scan", method: format!("courant {c}"), particles: r.particles, error: r.l1_density, wall_s: r.wall_s });
+    }
+    // Tree force error (99th percentile) against θ: "resolution" is θ.
+    let (pos, mass, h, _) = gravity::unit_sphere(if quick { 10_000 } else { 30_000 });
+    let (sample, reference, _) = gravity::direct_sample(&pos, &mass, &h, (pos.len() / 2000).max(1));
+    for m in [Multipole::Monopole, Multipole::Quadrupole] {
+        for theta in [1.0, 0.7, 0.5, 0.3] {
+            let r = gravity::accuracy(&pos, &mass, &h, &sample, &reference, theta, m);
+            pts.push(Point {
+                case: "tree_force_p99",
+                method: format!("{m:?}"),
+                particles: pos.len(),
+                error: r.p99,
+                wall_s: r.seconds_per_particle * pos.len() as f64,
+            });
+        }
+    }
+    // Binding energy of a uniform sphere against −3GM²/(5R), by N.
+    for n in [1_000usize, 3_000, 10_000, 30_000] {
+        let t = std::time::Instant::now();
+        let b = gravity::binding_energy(n, false);
+        pts.push(Point {
+            case: "sphere_binding_energy",
+            method: "barnes_hut θ=0.5".into(),
+            particles: b.particles,
+            error: (b.tree - b.reference).abs() / b.reference.abs(),
+            wall_s: t.elapsed().as_secs_f64(),
+        });
+    }
+    let dir = output::dir("work_precision");
+    let mut csv = String::from("case,method,particles,error,wall_s\n");
+    for p in &pts {
+        writeln!(csv, "{},{},{},{:.6e},{:.6e}", p.case, p.method, p.particles, p.error, p.wall_s)?;
+    }
+    output::write_text(&dir.join("work_precision.csv"), &csv)?;
+    let mut table = String::from(
+        "| case | method | finest particles | finest error | observed order | time to error ≤ target (s) |\n|---|---|---|---|---|---|\n",
+    );
+    let mut summary = Vec::new();
+    for case in ["sod_l1_density", "sod_courant_scan", "tree_force_p99", "sphere_binding_energy"] {
+        let mut methods: Vec<String> = pts.iter().filter(|p| p.case == case).map(|p| p.method.clone()).collect();
+        methods.dedup();
+        let mut series = Vec::new();
+        // Target: the largest finest-resolution error among the methods, so
+        // every method reaches it and the fastest can be named.
+        let target = methods
+            .iter()
+            .filter_map(|m| pts.iter().filter(|p| p.case == case && &p.method == m).map(|p| p.error).reduce(f64::min))
+            .fold(0.0, f64::max);
+        let mut best: Option<(String, f64)> = None;
+        for m in &methods {
+            let mine: Vec<&Point> = pts.iter().filter(|p| p.case == case && &p.method == m).collect();
+            series.push(Series { name: m.clone(), points: mine.iter().map(|p| (p.wall_s, p.error)).collect() });
+            let finest = mine.iter().max_by_key(|p| p.particles).copied().ok_or("empty")?;
+            let ord = if case.starts_with("sod_l1") || case == "sphere_binding_energy" { order(&mine, if case == "sphere_binding_energy" { 3.0 } else { 1.0 }) } else { f64::NAN };
+            let reach = mine.iter().filter(|p| p.error <= target).map(|p| p.wall_s).fold(f64::INFINITY, f64::min);
+            if reach.is_finite() && best.as_ref().is_none_or(|b| reach < b.1) {
+                best = Some((m.clone(), reach));
+            }
+            writeln!(
+                table,
+                "| {case} | {m} | {} | {:.3e} | {} | {} |",
+                finest.particles,
+                finest.error,
+                if ord.is_finite() { format!("{ord:.2}") } else { "—".into() },
+                if reach.is_finite() { format!("{reach:.3}") } else { "—".into() }
+            )?;
+            if ord.is_finite() {
+                summary.push(serde_json::json!({"case": case, "method": m, "order": ord, "finest_error": finest.error}));
+            }
+        }
+        if let Some((m, t)) = best {
+            writeln!(table, "| {case} | **fastest to {target:.2e}** | | | | {m}: {t:.3} |")?;
+        }
+        output::plot(&dir.join(format!("{case}.svg")), case, "wall time (s)", "error", (Scale::Log, Scale::Log), &series)?;
+    }
+    println!("{table}");
+    // Regenerate the docs section between its markers.
+    let doc = std::path::Path::new("docs/verification.md");
+    if let Ok(text) = std::fs::read_to_string(doc) {
+        let (a, b) = ("<!-- work-precision:begin -->", "<!-- work-precision:end -->");
+        if let (Some(i), Some(j)) = (text.find(a), text.find(b)) {
+            let new = format!("{}{a}\n{table}\nMade by `cargo run --release --example work_precision{}`; plots and CSV in `output/work_precision/`.\n{}", &text[..i], if quick { " -- --quick" } else { "" }, &text[j..]);
+            output::write_text(doc, &new)?;
+        }
+    }
+    let sod_cubic = summary.iter().find(|s| s["method"] == "cubic_spline/leapfrog" && s["case"] == "sod_l1_density").cloned();
+    println!(
+        "{}",
+        serde_json::json!({"case": "work_precision", "resolution": {"sod_resolutions": res}, "measured": sod_cubic.as_ref().map(|s| s["order"].clone()),
+            "reference": 1.0, "rel_err": serde_json::Value::Null, "quantity": "observed L1 order of the Sod density, cubic spline + leapfrog",
+            "wall_s": pts.iter().map(|p| p.wall_s).sum::<f64>(), "steps": 0, "runs": summary})
+    );
+    Ok(())
+}
