@@ -25,11 +25,24 @@ struct Point {
     wall_s: f64,
 }
 
-fn sod_points<K: Kernel, I: Integrator + Default>(name: &str, resolutions: &[usize], out: &mut Vec<Point>) -> Result<(), SpedError> {
+fn sod_points<K: Kernel, I: Integrator + Default>(
+    name: &str,
+    resolutions: &[usize],
+    out: &mut Vec<Point>,
+) -> Result<(), SpedError> {
     for &n in resolutions {
         let r = sod::run::<K, I>(n, 5.0, 0.3)?;
-        eprintln!("sod {name} n={n}: L1 {:.3e} ({} particles, {} steps, {:.2} s)", r.l1_density, r.particles, r.steps, r.wall_s);
-        out.push(Point { case: "sod_l1_density", method: name.into(), particles: r.particles, error: r.l1_density, wall_s: r.wall_s });
+        eprintln!(
+            "sod {name} n={n}: L1 {:.3e} ({} particles, {} steps, {:.2} s)",
+            r.l1_density, r.particles, r.steps, r.wall_s
+        );
+        out.push(Point {
+            case: "sod_l1_density",
+            method: name.into(),
+            particles: r.particles,
+            error: r.l1_density,
+            wall_s: r.wall_s,
+        });
     }
     Ok(())
 }
@@ -54,7 +67,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for c in [0.1, 0.2, 0.3, 0.5] {
         let r = sod::run::<CubicSpline, Leapfrog>(200, 5.0, c)?;
         eprintln!("sod courant {c}: L1 {:.3e} ({:.2} s)", r.l1_density, r.wall_s);
-        pts.push(Point { case: "sod_courant_scan", method: format!("courant {c}"), particles: r.particles, error: r.l1_density, wall_s: r.wall_s });
+        pts.push(Point {
+            case: "sod_courant_scan",
+            method: format!("courant {c}"),
+            particles: r.particles,
+            error: r.l1_density,
+            wall_s: r.wall_s,
+        });
     }
     // Tree force error (99th percentile) against θ: "resolution" is θ.
     let (pos, mass, h, _) = gravity::unit_sphere(if quick { 10_000 } else { 30_000 });
@@ -108,7 +127,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mine: Vec<&Point> = pts.iter().filter(|p| p.case == case && &p.method == m).collect();
             series.push(Series { name: m.clone(), points: mine.iter().map(|p| (p.wall_s, p.error)).collect() });
             let finest = mine.iter().max_by_key(|p| p.particles).copied().ok_or("empty")?;
-            let ord = if case.starts_with("sod_l1") || case == "sphere_binding_energy" { order(&mine, if case == "sphere_binding_energy" { 3.0 } else { 1.0 }) } else { f64::NAN };
+            let ord = if case.starts_with("sod_l1") || case == "sphere_binding_energy" {
+                order(&mine, if case == "sphere_binding_energy" { 3.0 } else { 1.0 })
+            } else {
+                f64::NAN
+            };
             let reach = mine.iter().filter(|p| p.error <= target).map(|p| p.wall_s).fold(f64::INFINITY, f64::min);
             if reach.is_finite() && best.as_ref().is_none_or(|b| reach < b.1) {
                 best = Some((m.clone(), reach));
@@ -122,13 +145,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if reach.is_finite() { format!("{reach:.3}") } else { "—".into() }
             )?;
             if ord.is_finite() {
-                summary.push(serde_json::json!({"case": case, "method": m, "order": ord, "finest_error": finest.error}));
+                summary
+                    .push(serde_json::json!({"case": case, "method": m, "order": ord, "finest_error": finest.error}));
             }
         }
         if let Some((m, t)) = best {
             writeln!(table, "| {case} | **fastest to {target:.2e}** | | | | {m}: {t:.3} |")?;
         }
-        output::plot(&dir.join(format!("{case}.svg")), case, "wall time (s)", "error", (Scale::Log, Scale::Log), &series)?;
+        output::plot(
+            &dir.join(format!("{case}.svg")),
+            case,
+            "wall time (s)",
+            "error",
+            (Scale::Log, Scale::Log),
+            &series,
+        )?;
     }
     println!("{table}");
     // Regenerate the docs section between its markers.
@@ -136,11 +167,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Ok(text) = std::fs::read_to_string(doc) {
         let (a, b) = ("<!-- work-precision:begin -->", "<!-- work-precision:end -->");
         if let (Some(i), Some(j)) = (text.find(a), text.find(b)) {
-            let new = format!("{}{a}\n{table}\nMade by `cargo run --release --example work_precision{}`; plots and CSV in `output/work_precision/`.\n{}", &text[..i], if quick { " -- --quick" } else { "" }, &text[j..]);
+            let new = format!(
+                "{}{a}\n{table}\nMade by `cargo run --release --example work_precision{}`; plots and CSV in `output/work_precision/`.\n{}",
+                &text[..i],
+                if quick { " -- --quick" } else { "" },
+                &text[j..]
+            );
             output::write_text(doc, &new)?;
         }
     }
-    let sod_cubic = summary.iter().find(|s| s["method"] == "cubic_spline/leapfrog" && s["case"] == "sod_l1_density").cloned();
+    let sod_cubic =
+        summary.iter().find(|s| s["method"] == "cubic_spline/leapfrog" && s["case"] == "sod_l1_density").cloned();
     println!(
         "{}",
         serde_json::json!({"case": "work_precision", "resolution": {"sod_resolutions": res}, "measured": sod_cubic.as_ref().map(|s| s["order"].clone()),

@@ -176,7 +176,9 @@ pub fn impact_map(
                 c.filled(),
             )
         }))?;
-        chart.draw_series(cells.iter().map(|(t, v, _, l)| Text::new(l.clone(), (*t - 0.4 * angle_step, *v), ("sans-serif", 12))))?;
+        chart.draw_series(
+            cells.iter().map(|(t, v, _, l)| Text::new(l.clone(), (*t - 0.4 * angle_step, *v), ("sans-serif", 12))),
+        )?;
         let line = BLACK.stroke_width(2);
         chart.draw_series(LineSeries::new(vec![(t0, 100.0), (t1, 100.0)], line))?.label("v = 100 m/s");
         chart.draw_series(LineSeries::new(vec![(30.0, v0), (30.0, v1)], line))?.label("θ = 30°");

@@ -473,3 +473,23 @@ fn sod_shock_tube_converges() {
     // Measured 6.34e-3 at 200 particles in the left half.
     assert!(r[2].l1_density < 8e-3, "{r:?}");
 }
+
+#[test]
+fn stiff_and_extreme_cases_never_reach_nan() {
+    use sped_validation::cases::stability;
+    let runs = [
+        stability::expansion_into_vacuum(200).unwrap(),
+        stability::slow_spin(2000).unwrap(),
+        stability::extreme_poisson(1e9, 1e11, 300).unwrap(),
+        stability::extreme_poisson(1e12, 1e9, 300).unwrap(),
+        stability::hypervelocity_impact(200).unwrap(),
+        stability::rubble_pile(200).unwrap(),
+    ];
+    for r in &runs {
+        eprintln!("{}: {} steps, energy error {:.2e}, {} ({})", r.case, r.steps, r.energy_error, r.outcome, r.note);
+        assert!(!r.non_finite, "{r:?}");
+        assert_eq!(r.outcome, "finished", "{r:?}");
+    }
+    // The slow spinner keeps its energy: leapfrog with c_L/v ≈ 1e4.
+    assert!(runs[1].energy_error < 1e-3, "{:?}", runs[1]);
+}

@@ -83,7 +83,10 @@ pub fn largest_remnant(p: &Particles<DamageState>, linking: f64, g: f64) -> (Vec
     let clumps = find_clumps(&p.position, &p.velocity, &p.mass, linking * hbar);
     let body = clumps.first().map(|c| c.members.clone()).unwrap_or_default();
     let merged = merge_bound(clumps, g);
-    let mass = merged.iter().find(|c| body.first().is_some_and(|b| c.members.binary_search(b).is_ok())).map_or(0.0, |c| c.mass);
+    let mass = merged
+        .iter()
+        .find(|c| body.first().is_some_and(|b| c.members.binary_search(b).is_ok()))
+        .map_or(0.0, |c| c.mass);
     (body, mass)
 }
 
@@ -133,10 +136,8 @@ pub fn run(p: &CollisionParams) -> Result<CollisionResult, SpedError> {
     let gravity = BarnesHut::new::<CubicSpline>(0.5)?
         .with_constant(g)?
         .with_update(UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 })?;
-    let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles)
-        .config(config)
-        .gravity(gravity)
-        .build()?;
+    let mut sim =
+        SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity).build()?;
     let c0 = sim.conserved();
     let contact = placement.time_to_contact;
     let end = contact + p.settle_time;

@@ -8,6 +8,7 @@ pub mod gravity;
 pub mod oscillating_plate;
 pub mod rubber_rings;
 pub mod sod;
+pub mod stability;
 pub mod sweep;
 pub mod tensile_bar;
 

@@ -105,7 +105,11 @@ pub struct SodResult {
 /// Run the tube with `n` particles in [0, 0.5] (the left state), kernel
 /// `K` at `h = η m/ρ` with η for about `neighbours` neighbours, integrator
 /// `I`, Courant factor `courant`.
-pub fn run<K: Kernel, I: Integrator + Default>(n: usize, neighbours: f64, courant: f64) -> Result<SodResult, SpedError> {
+pub fn run<K: Kernel, I: Integrator + Default>(
+    n: usize,
+    neighbours: f64,
+    courant: f64,
+) -> Result<SodResult, SpedError> {
     let dx_l = 0.5 / n as f64;
     let dx_r = 8.0 * dx_l;
     let mass = LEFT.0 * dx_l;
@@ -153,7 +157,13 @@ pub fn run<K: Kernel, I: Integrator + Default>(n: usize, neighbours: f64, couran
             len += dv;
         }
     }
-    Ok(SodResult { resolution: n, particles: total, l1_density: err / len, steps: summary.steps, wall_s: summary.wall_seconds })
+    Ok(SodResult {
+        resolution: n,
+        particles: total,
+        l1_density: err / len,
+        steps: summary.steps,
+        wall_s: summary.wall_seconds,
+    })
 }
 
 #[cfg(test)]

@@ -217,7 +217,8 @@ impl CollisionBuilder {
                 (placement.impactor_position, placement.impactor_velocity)
             };
             for i in 0..p.len() {
-                let mut init = ParticleInit::new(p.position[i] + x0, p.mass[i], p.density[i], p.smoothing_length[i], k as u32);
+                let mut init =
+                    ParticleInit::new(p.position[i] + x0, p.mass[i], p.density[i], p.smoothing_length[i], k as u32);
                 init.velocity = v0;
                 init.rheology_state = flaws[i];
                 out.push(init);
