@@ -79,7 +79,15 @@ struct InteractionList {
     nodes: Vec<u32>,
     ranges: Vec<(u32, u32)>,
     stack: Vec<u32>,
+    /// Accepted nodes packed for the far-field loop, in f32, relative to
+    /// the group's centre: x, y, z, mass, Qxx, Qyy, Qzz, Qxy, Qxz, Qyz, each
+    /// padded to a multiple of [`LANES`] with massless entries.
+    packed: [Vec<f32>; 10],
+    centre: DVec3,
 }
+
+/// Width of the far-field loop's blocks (the compiler vectorises them).
+const LANES: usize = 8;
 
 /// Self-gravity by a Barnes–Hut octree (see the module documentation).
 #[derive(Clone, Debug)]
@@ -297,38 +305,92 @@ fn walk(nodes: &[Node], list: &mut InteractionList, theta: f64, kappa: f64) {
             }
         }
     }
+    // Pack the far field. f32 keeps 7 digits, far below the 1e-3 error of
+    // the multipole approximation at θ ≤ 1; positions are taken relative to
+    // the group's centre so that the differences lose nothing.
+    list.centre = group.centre_of_mass;
+    let padded = list.nodes.len().div_ceil(LANES) * LANES;
+    for f in &mut list.packed {
+        f.clear();
+        f.reserve(padded);
+    }
+    for &id in &list.nodes {
+        let n = &nodes[id as usize];
+        let d = n.centre_of_mass - list.centre;
+        let q = &n.quadrupole;
+        let v = [d.x, d.y, d.z, n.mass, q.xx, q.yy, q.zz, q.xy, q.xz, q.yz];
+        for (f, x) in list.packed.iter_mut().zip(v) {
+            f.push(x as f32);
+        }
+    }
+    // Massless padding far away: contributes exactly zero.
+    for _ in list.nodes.len()..padded {
+        for (k, f) in list.packed.iter_mut().enumerate() {
+            f.push(if k == 0 { 1e15 } else { 0.0 });
+        }
+    }
+}
+
+/// Far field (without G) at offset `x` from the group's centre: blocks of
+/// [`LANES`] packed nodes in f32, summed per lane and then in f64.
+#[inline(always)]
+fn far_field<const QUAD: bool>(list: &InteractionList, x: DVec3) -> (DVec3, f64) {
+    let [px, py, pz, pm, qxx, qyy, qzz, qxy, qxz, qyz] = &list.packed;
+    let (x0, y0, z0) = (x.x as f32, x.y as f32, x.z as f32);
+    let mut ax = [0f32; LANES];
+    let mut ay = [0f32; LANES];
+    let mut az = [0f32; LANES];
+    let mut ph = [0f32; LANES];
+    let block = |v: &[f32], b: usize| -> [f32; LANES] {
+        let mut out = [0f32; LANES];
+        out.copy_from_slice(&v[b..b + LANES]);
+        out
+    };
+    for b in (0..pm.len()).step_by(LANES) {
+        let (px, py, pz, pm) = (block(px, b), block(py, b), block(pz, b), block(pm, b));
+        let (qxx, qyy, qzz) = (block(qxx, b), block(qyy, b), block(qzz, b));
+        let (qxy, qxz, qyz) = (block(qxy, b), block(qxz, b), block(qyz, b));
+        for k in 0..LANES {
+            let l = k;
+            let (dx, dy, dz) = (x0 - px[k], y0 - py[k], z0 - pz[k]);
+            let r2 = dx * dx + dy * dy + dz * dz;
+            let rinv = 1.0 / r2.sqrt();
+            let rinv2 = rinv * rinv;
+            let mr3 = pm[k] * rinv * rinv2;
+            let (mut fx, mut fy, mut fz) = (-dx * mr3, -dy * mr3, -dz * mr3);
+            let mut p = -pm[k] * rinv;
+            if QUAD {
+                let qdx = qxx[k] * dx + qxy[k] * dy + qxz[k] * dz;
+                let qdy = qxy[k] * dx + qyy[k] * dy + qyz[k] * dz;
+                let qdz = qxz[k] * dx + qyz[k] * dy + qzz[k] * dz;
+                let dqd = dx * qdx + dy * qdy + dz * qdz;
+                let rinv5 = rinv * rinv2 * rinv2;
+                let c = 2.5 * dqd * rinv2;
+                fx += (qdx - dx * c) * rinv5;
+                fy += (qdy - dy * c) * rinv5;
+                fz += (qdz - dz * c) * rinv5;
+                p -= 0.5 * dqd * rinv5;
+            }
+            ax[l] += fx;
+            ay[l] += fy;
+            az[l] += fz;
+            ph[l] += p;
+        }
+    }
+    let sum = |v: [f32; LANES]| v.iter().map(|&x| x as f64).sum::<f64>();
+    (DVec3::new(sum(ax), sum(ay), sum(az)), sum(ph))
 }
 
 /// Field (without G) at tree-order particle `k` from its group's list.
 #[inline(always)]
 fn interact<const QUAD: bool>(tree: &Octree, list: &InteractionList, soft: &KernelSoftening, k: usize) -> (DVec3, f64) {
-    let nodes = tree.nodes();
     let pos = tree.positions();
     let mass = tree.masses();
     let hs = tree.smoothing_lengths();
     let x = pos[k];
     let hi = hs[k];
     let kappa2 = soft.support() * soft.support();
-    let mut a = DVec3::ZERO;
-    let mut phi = 0.0;
-    for &id in &list.nodes {
-        let node = &nodes[id as usize];
-        let d = x - node.centre_of_mass;
-        let r2 = d.length_squared();
-        let rinv = 1.0 / r2.sqrt();
-        let rinv2 = rinv * rinv;
-        let mr3 = node.mass * rinv * rinv2;
-        a -= d * mr3;
-        phi -= node.mass * rinv;
-        if QUAD {
-            let q = &node.quadrupole;
-            let qd = q.dot(d);
-            let dqd = d.dot(qd);
-            let rinv5 = rinv * rinv2 * rinv2;
-            a += (qd - d * (2.5 * dqd * rinv2)) * rinv5;
-            phi -= 0.5 * dqd * rinv5;
-        }
-    }
+    let (mut a, mut phi) = far_field::<QUAD>(list, x - list.centre);
     for &(first, count) in &list.ranges {
         for j in first as usize..(first + count) as usize {
             let d = x - pos[j];
