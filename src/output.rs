@@ -2,6 +2,73 @@
 
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Register a TrueType font for the plots' text (plotters lays text out with
+/// `ab_glyph` for both backends): `$SPED_FONT`, else DejaVu Sans or
+/// Liberation Sans where Linux distributions put them, or Arial on macOS.
+/// Returns false when none is found: the PNG copies are then skipped and
+/// the SVG fails with a message asking for `SPED_FONT`.
+pub fn png_font() -> bool {
+    static READY: OnceLock<bool> = OnceLock::new();
+    *READY.get_or_init(|| {
+        let mut candidates: Vec<PathBuf> = std::env::var_os("SPED_FONT").map(PathBuf::from).into_iter().collect();
+        candidates.extend(
+            [
+                "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+                "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+                "/usr/share/fonts/TTF/DejaVuSans.ttf",
+                "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+                "/System/Library/Fonts/Supplemental/Arial.ttf",
+            ]
+            .map(PathBuf::from),
+        );
+        for c in candidates {
+            if let Ok(bytes) = std::fs::read(&c) {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
+                    return true;
+                }
+            }
+        }
+        false
+    })
+}
+
+/// Draw `$body` (with the drawing area bound to `$root`) into an SVG at
+/// `$path` and, when a font is available, a PNG beside it, each written
+/// atomically (temp file, then rename).
+macro_rules! render_both {
+    ($path:expr, $size:expr, $root:ident => $body:block) => {{
+        let path: &Path = $path;
+        let font = png_font();
+        let mut svg = String::new();
+        {
+            let $root = SVGBackend::with_string(&mut svg, $size).into_drawing_area();
+            let draw = || -> Result<(), Box<dyn std::error::Error>> {
+                $body
+                $root.present()?;
+                Ok(())
+            };
+            draw().map_err(|e| -> Box<dyn std::error::Error> {
+                if font { e } else { format!("{e}: no TrueType font found for the plots' text; set SPED_FONT to a .ttf file").into() }
+            })?;
+        }
+        write_text(path, &svg)?;
+        if font {
+            let png = path.with_extension("png");
+            // The encoder picks the format from the extension: keep `.png`.
+            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let tmp = path.with_file_name(format!(".{stem}.{}.tmp.png", std::process::id()));
+            {
+                let $root = BitMapBackend::new(&tmp, $size).into_drawing_area();
+                $body
+                $root.present()?;
+            }
+            std::fs::rename(&tmp, &png)?;
+        }
+    }};
+}
 
 /// Output folder of a case: `$SPED_OUTPUT/<case>` or `output/<case>`.
 pub fn dir(case: &str) -> PathBuf {
@@ -32,7 +99,8 @@ pub enum Scale {
     Log,
 }
 
-/// Draw `series` as lines with markers into an SVG at `path` (atomically).
+/// Draw `series` as lines with markers into an SVG at `path` and a PNG
+/// beside it (atomically).
 pub fn plot(
     path: &Path,
     title: &str,
@@ -64,9 +132,7 @@ pub fn plot(
     };
     let (x0, x1) = pad(x0, x1, scales.0);
     let (y0, y1) = pad(y0, y1, scales.1);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 560)).into_drawing_area();
+    render_both!(path, (800, 560), root => {
         root.fill(&WHITE)?;
         let mut builder = ChartBuilder::on(&root);
         builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(45).y_label_area_size(70);
@@ -93,9 +159,7 @@ pub fn plot(
             (Scale::Log, Scale::Linear) => draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
             (Scale::Linear, Scale::Linear) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
         }
-        root.present()?;
-    }
-    write_text(path, &svg)?;
+    });
     Ok(())
 }
 
@@ -112,9 +176,7 @@ pub fn projections(
 ) -> Result<(), Box<dyn std::error::Error>> {
     let coords: Vec<[f64; 3]> = points.iter().map(|p| [p.dot(frame[0]), p.dot(frame[1]), p.dot(frame[2])]).collect();
     let r = coords.iter().flat_map(|c| c.iter().map(|v| v.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE) * 1.05;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1200, 440)).into_drawing_area();
+    render_both!(path, (1200, 440), root => {
         root.fill(&WHITE)?;
         let root = root.titled(title, ("sans-serif", 20))?;
         let panels = root.split_evenly((1, 3));
@@ -136,9 +198,7 @@ pub fn projections(
                 Circle::new((coords[k][i], coords[k][j]), 2, colour.filled())
             }))?;
         }
-        root.present()?;
-    }
-    write_text(path, &svg)?;
+    });
     Ok(())
 }
 
@@ -159,9 +219,7 @@ pub fn impact_map(
     let (v0, v1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.1), b.max(c.1)));
     let (t0, t1) = (t0 - 0.5 * angle_step, t1 + 0.5 * angle_step);
     let (v0, v1) = (v0 - 0.5 * speed_step, v1 + 0.5 * speed_step);
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (800, 600)).into_drawing_area();
+    render_both!(path, (800, 600), root => {
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 20))
@@ -193,8 +251,6 @@ pub fn impact_map(
         let ours = RGBColor(0, 60, 200).stroke_width(2);
         chart.draw_series(LineSeries::new(vec![(t0, estimates.0), (t1, estimates.0)], ours))?;
         chart.draw_series(LineSeries::new(shear(estimates.1), ours))?;
-        root.present()?;
-    }
-    write_text(path, &svg)?;
+    });
     Ok(())
 }

@@ -356,20 +356,24 @@ fn far_field<const QUAD: bool>(list: &InteractionList, x: DVec3) -> (DVec3, f64)
             let r2 = dx * dx + dy * dy + dz * dz;
             let rinv = 1.0 / r2.sqrt();
             let rinv2 = rinv * rinv;
-            let mr3 = pm[k] * rinv * rinv2;
-            let (mut fx, mut fy, mut fz) = (-dx * mr3, -dy * mr3, -dz * mr3);
+            // Work with the unit vector n = d/r: products like d·Q·d reach
+            // M R² r² (1e39 for planetesimals a few hundred km apart), past
+            // the f32 range; n·Q·n stays at M R².
+            let (nx, ny, nz) = (dx * rinv, dy * rinv, dz * rinv);
+            let mr2 = pm[k] * rinv2;
+            let (mut fx, mut fy, mut fz) = (-nx * mr2, -ny * mr2, -nz * mr2);
             let mut p = -pm[k] * rinv;
             if QUAD {
-                let qdx = qxx[k] * dx + qxy[k] * dy + qxz[k] * dz;
-                let qdy = qxy[k] * dx + qyy[k] * dy + qyz[k] * dz;
-                let qdz = qxz[k] * dx + qyz[k] * dy + qzz[k] * dz;
-                let dqd = dx * qdx + dy * qdy + dz * qdz;
-                let rinv5 = rinv * rinv2 * rinv2;
-                let c = 2.5 * dqd * rinv2;
-                fx += (qdx - dx * c) * rinv5;
-                fy += (qdy - dy * c) * rinv5;
-                fz += (qdz - dz * c) * rinv5;
-                p -= 0.5 * dqd * rinv5;
+                let qnx = qxx[k] * nx + qxy[k] * ny + qxz[k] * nz;
+                let qny = qxy[k] * nx + qyy[k] * ny + qyz[k] * nz;
+                let qnz = qxz[k] * nx + qyz[k] * ny + qzz[k] * nz;
+                let nqn = nx * qnx + ny * qny + nz * qnz;
+                let rinv4 = rinv2 * rinv2;
+                let c = 2.5 * nqn;
+                fx += (qnx - nx * c) * rinv4;
+                fy += (qny - ny * c) * rinv4;
+                fz += (qnz - nz * c) * rinv4;
+                p -= 0.5 * nqn * rinv2 * rinv;
             }
             ax[l] += fx;
             ay[l] += fy;
@@ -551,5 +555,29 @@ mod tests {
         }
         // At most three reuses in a row.
         assert_eq!((t.stats().full, t.stats().reused), (3, 4));
+    }
+
+    #[test]
+    fn far_particles_in_si_units_stay_finite_and_accurate() {
+        // Two 50 km bodies of 1.4e18 kg and a fragment 500 km away: the
+        // quadrupole terms must not overflow the f32 far field.
+        let (mut p, _, _) = ball(2000);
+        let n = p.len();
+        for (k, x) in p.iter_mut().enumerate() {
+            *x = *x * 5e4 + if k < n / 2 { DVec3::ZERO } else { DVec3::new(1.2e5, 3e4, 0.0) };
+        }
+        p.push(DVec3::new(-2.5e5, -3.2e5, 0.0));
+        let n = p.len();
+        let m = vec![2.8e18 / n as f64; n];
+        let h = vec![4e3; n];
+        let s = Sources { positions: &p, masses: &m, smoothing_lengths: &h };
+        let mut t = BarnesHut::new::<CubicSpline>(0.5).unwrap();
+        let mut a = vec![DVec3::ZERO; n];
+        let mut phi = vec![0.0; n];
+        t.field(s, &mut a, &mut phi);
+        let d = DirectSum::new::<CubicSpline>();
+        let (exact, _) = d.field_at(&s, n - 1);
+        assert!(a.iter().all(|a| a.is_finite()) && phi.iter().all(|p| p.is_finite()));
+        assert!((a[n - 1] - exact).length() < 1e-3 * exact.length(), "{:?} vs {exact:?}", a[n - 1]);
     }
 }
