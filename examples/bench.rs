@@ -43,6 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         pool.install(|| -> Result<(), SpedError> {
             for kind in ["cell_list", "kd_tree", "cell_list, seed's rock"] {
+                eprintln!("bench: {threads} thread(s), {kind} ...");
                 let (search_s, rhs_s, step_s, np, pairs, bytes) = match kind {
                     "cell_list" => measure(block::<CellList>(side))?,
                     "kd_tree" => measure(block::<KdTree>(side))?,
@@ -146,6 +147,7 @@ fn gravity_table(side: usize) -> Result<Vec<serde_json::Value>, Box<dyn std::err
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         pool.install(|| -> Result<(), SpedError> {
             let steps = 21;
+            eprintln!("bench: {threads} thread(s), step with and without gravity ...");
             let (base, _) = steps_time(side, NoGravity, steps)?;
             let always = BarnesHut::new::<CubicSpline>(0.5)?;
             let (t_always, _) = steps_time(side, always, steps)?;
@@ -175,6 +177,7 @@ fn gravity_table(side: usize) -> Result<Vec<serde_json::Value>, Box<dyn std::err
         for threads in [1usize, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
             pool.install(|| -> Result<(), SpedError> {
+                eprintln!("bench: tree on {} particles, {threads} thread(s) ...", pos.len());
                 let build = gcase::build_time(&pos, &mass, &h);
                 let mut tree = BarnesHut::new::<CubicSpline>(0.5)?.with_constant(1.0)?;
                 let mut acc = vec![DVec3::ZERO; pos.len()];

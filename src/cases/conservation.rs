@@ -80,11 +80,13 @@ pub fn run(p: ConservationParams) -> Result<ConservationResult, SpedError> {
             .config(config)
             .integrator(MidpointRk2)
             .build()?;
+        sim.observe(Schedule::Steps(50), Progress::steps("conservation", p.steps));
         let c0 = sim.conserved();
         let s = sim.run_steps(p.steps)?;
         (s, c0, sim.conserved())
     } else {
         let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).build()?;
+        sim.observe(Schedule::Steps(50), Progress::steps("conservation", p.steps));
         let c0 = sim.conserved();
         let s = sim.run_steps(p.steps)?;
         (s, c0, sim.conserved())

@@ -71,6 +71,7 @@ impl Schedule {
 pub struct Progress {
     bar: indicatif::ProgressBar,
     end: f64,
+    steps: Option<u64>,
 }
 
 impl std::fmt::Debug for Progress {
@@ -94,7 +95,12 @@ impl Progress {
                 .progress_chars("=> "),
         );
         bar.set_prefix(label.to_string());
-        Self { bar, end }
+        Self { bar, end, steps: None }
+    }
+
+    /// A bar for a run of `steps` steps (counted from the first observed).
+    pub fn steps(label: &str, steps: u64) -> Self {
+        Self { steps: Some(steps), ..Self::new(label, 0.0) }
     }
 }
 
@@ -103,7 +109,11 @@ impl<S> Observer<S> for Progress {
         "progress"
     }
     fn observe(&mut self, obs: &Observation<'_, S>) -> Result<(), String> {
-        let frac = if self.end > 0.0 { (obs.info.time / self.end).clamp(0.0, 1.0) } else { 0.0 };
+        let frac = match self.steps {
+            Some(n) if n > 0 => (obs.info.step as f64 / n as f64).clamp(0.0, 1.0),
+            _ if self.end > 0.0 => (obs.info.time / self.end).clamp(0.0, 1.0),
+            _ => 0.0,
+        };
         self.bar.set_position((frac * 1000.0) as u64);
         self.bar.set_message(format!(
             "t={:.3e} step {} dt={:.2e} ({})",
