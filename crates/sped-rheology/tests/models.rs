@@ -161,3 +161,29 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn von_mises_limits_at_constant_yield_and_fracture_scales_stress() {
+    // Elastic + von Mises: J2 capped at Y whatever the pressure.
+    let vm = Solid::new(HookeElastic::new(1e9).unwrap(), VonMises::new(1e6).unwrap(), NoFracture);
+    for p in [-1e8, 0.0, 1e9] {
+        let mut s = sym([3e6, -1e6, 0.0, 2e6, 0.0, 1e6]);
+        vm.evaluate(&input(p, 0.0, SymTensor::ZERO), &mut s, &mut (), &mut ());
+        assert!((s.j2().sqrt() - 1e6).abs() < 1e-6 * 1e6);
+    }
+    // Elastic + fracture (no strength law): the transmitted deviatoric
+    // stress is (1 − D) S, the stored one is left alone.
+    let ef = Solid::new(
+        HookeElastic::new(22.7e9).unwrap(),
+        Unlimited,
+        BenzAsphaug::new(26.7e9, 22.7e9, 2700.0, 9.0).unwrap(),
+    );
+    let mut state = DamageState { damage_cbrt: 0.5f64.cbrt(), min_strain: 1e-3, max_strain: 2e-3, flaws: 2, active: 1 };
+    let mut s = sym([1e6, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let before = s;
+    let mut rate = DamageState::default();
+    let r = ef.evaluate(&input(-2e6, 0.0, SymTensor::ZERO), &mut s, &mut state, &mut rate);
+    assert_eq!(s, before);
+    assert!((r.deviatoric_stress - before * 0.5).max_abs() < 1e-6);
+    assert!((r.pressure + 1e6).abs() < 1e-6);
+}
