@@ -232,7 +232,12 @@ fn snapshots_are_written_for_paraview_and_csv() {
     // is written again so that the final state is always on disk.
     let files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
     assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "vtu")).count(), 4, "{files:?}");
+    assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "pvd")).count(), 1, "{files:?}");
     assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "csv")).count(), 4);
+    // One ParaView index listing the four VTU files in time order.
+    let pvd = std::fs::read_to_string(dir.join("block.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 4, "{pvd}");
+    assert!(pvd.contains("block_00000.vtu") && pvd.contains("block_00003.vtu"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

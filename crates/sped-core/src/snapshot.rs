@@ -154,12 +154,20 @@ pub struct Snapshots {
     formats: Formats,
     count: usize,
     written: Vec<PathBuf>,
+    series: Vec<(f64, String)>,
 }
 
 impl Snapshots {
-    /// Snapshots into `dir` with file prefix `prefix`.
+    /// Snapshots into `dir` with file prefix `prefix`. With VTU on, a
+    /// `<prefix>.pvd` time-series index beside them is rewritten (atomically)
+    /// after every snapshot, so ParaView opens the run as one animation.
     pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>, formats: Formats) -> Self {
-        Self { dir: dir.into(), prefix: prefix.into(), formats, count: 0, written: Vec::new() }
+        Self { dir: dir.into(), prefix: prefix.into(), formats, count: 0, written: Vec::new(), series: Vec::new() }
+    }
+
+    /// Path of the `.pvd` index.
+    pub fn pvd_path(&self) -> PathBuf {
+        self.dir.join(format!("{}.pvd", self.prefix))
     }
 
     /// Paths written so far.
@@ -184,10 +192,29 @@ impl<S: RheologyState> Observer<S> for Snapshots {
         if self.formats.vtu {
             let p = base.with_extension("vtu");
             write_vtu(&p, obs.particles, t).map_err(|e| format!("{}: {e}", p.display()))?;
+            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             self.written.push(p);
+            self.series.push((t, name));
+            let pvd = self.pvd_path();
+            write_pvd(&pvd, &self.series).map_err(|e| format!("{}: {e}", pvd.display()))?;
         }
         Ok(())
     }
+}
+
+/// A ParaView time-series index (`.pvd`) of `(time, file)` entries, files
+/// relative to the index's folder; written atomically.
+pub fn write_pvd(path: &Path, series: &[(f64, String)]) -> std::io::Result<()> {
+    write_atomic(path, |w| {
+        writeln!(w, r#"<?xml version="1.0"?>"#)?;
+        writeln!(w, r#"<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">"#)?;
+        writeln!(w, "  <Collection>")?;
+        for (t, f) in series {
+            writeln!(w, r#"    <DataSet timestep="{t:e}" group="" part="0" file="{f}"/>"#)?;
+        }
+        writeln!(w, "  </Collection>")?;
+        writeln!(w, "</VTKFile>")
+    })
 }
 
 #[cfg(test)]
