@@ -9,6 +9,7 @@
 
 use sped::kernels::Kernel;
 use sped::prelude::*;
+use sped_validation::cases::elastic_wave::{self, Sides, WaveParams};
 use sped_validation::cases::gravity;
 use sped_validation::cases::linear_fit;
 use sped_validation::cases::sod;
@@ -47,6 +48,40 @@ fn sod_points<K: Kernel, I: Integrator + Default>(
     Ok(())
 }
 
+/// P-wave speed error at pulse widths of `widths` spacings (bar 25 pulse
+/// widths long, periodic sides), kernel `K` at the cubic spline's neighbour
+/// number for h = 1.3 dx.
+fn wave_points<K: Kernel, I: Integrator + Default>(
+    name: &str,
+    widths: &[f64],
+    out: &mut Vec<Point>,
+) -> Result<(), SpedError> {
+    let neighbours = sped::kernels::neighbours_for_smoothing_length::<CubicSpline, D3>(1.3);
+    let h_over_dx = smoothing_length_for_neighbours::<K, D3>(neighbours, 1.0);
+    for &w in widths {
+        let p = WaveParams {
+            length_cells: (25.0 * w) as usize,
+            pulse_width_cells: w,
+            h_over_dx,
+            ..WaveParams::example(Sides::Periodic)
+        };
+        let r = elastic_wave::run_with::<K, I>(p)?;
+        let err = (r.speed - r.reference).abs() / r.reference;
+        eprintln!(
+            "wave {name} width {w}: {:.1} m/s, error {err:.3e} ({} particles, {:.1} s)",
+            r.speed, r.particles, r.wall_s
+        );
+        out.push(Point {
+            case: "p_wave_speed",
+            method: name.into(),
+            particles: r.particles,
+            error: err,
+            wall_s: r.wall_s,
+        });
+    }
+    Ok(())
+}
+
 /// Observed order: slope of log error against log spacing (N^{-1/d}).
 fn order(points: &[&Point], dim: f64) -> f64 {
     let x: Vec<f64> = points.iter().map(|p| -(p.particles as f64).ln() / dim).collect();
@@ -63,6 +98,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     sod_points::<WendlandC4, Leapfrog>("wendland_c4/leapfrog", &res, &mut pts)?;
     sod_points::<Gaussian, Leapfrog>("gaussian/leapfrog", &res, &mut pts)?;
     sod_points::<CubicSpline, MidpointRk2>("cubic_spline/rk2", &res, &mut pts)?;
+    let widths: &[f64] = if quick { &[4.0, 6.0, 8.0, 12.0] } else { &[6.0, 8.0, 12.0, 16.0] };
+    wave_points::<CubicSpline, Leapfrog>("cubic_spline/leapfrog", widths, &mut pts)?;
+    wave_points::<WendlandC2, Leapfrog>("wendland_c2/leapfrog", widths, &mut pts)?;
+    wave_points::<WendlandC4, Leapfrog>("wendland_c4/leapfrog", widths, &mut pts)?;
+    wave_points::<Gaussian, Leapfrog>("gaussian/leapfrog", widths, &mut pts)?;
+    wave_points::<CubicSpline, MidpointRk2>("cubic_spline/rk2", widths, &mut pts)?;
     // Time-step factor scan at one resolution.
     for c in [0.1, 0.2, 0.3, 0.5] {
         let r = sod::run::<CubicSpline, Leapfrog>(200, 5.0, c)?;
@@ -112,7 +153,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| case | method | finest particles | finest error | observed order | time to error ≤ target (s) |\n|---|---|---|---|---|---|\n",
     );
     let mut summary = Vec::new();
-    for case in ["sod_l1_density", "sod_courant_scan", "tree_force_p99", "sphere_binding_energy"] {
+    for case in ["sod_l1_density", "sod_courant_scan", "p_wave_speed", "tree_force_p99", "sphere_binding_energy"] {
         let mut methods: Vec<String> = pts.iter().filter(|p| p.case == case).map(|p| p.method.clone()).collect();
         methods.dedup();
         let mut series = Vec::new();

@@ -132,6 +132,13 @@ fn peak_position(p: &Particles<()>, dx: f64, layers: usize, buf: &mut [(f64, usi
 /// Run the case: a right-moving Gaussian pulse with the stress and density
 /// of a simple wave, tracked from 20 % to 70 % of the bar.
 pub fn run(params: WaveParams) -> Result<WaveResult, SpedError> {
+    run_with::<CubicSpline, Leapfrog>(params)
+}
+
+/// The same with kernel `K` and integrator `I` (for work–precision runs).
+pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(
+    params: WaveParams,
+) -> Result<WaveResult, SpedError> {
     let WaveParams { length_cells, width_cells, dx, h_over_dx, pulse_width_cells, sides, kernel_correction } = params;
     let h = h_over_dx * dx;
     let (length, width) = (length_cells as f64 * dx, width_cells as f64 * dx);
@@ -189,7 +196,10 @@ pub fn run(params: WaveParams) -> Result<WaveResult, SpedError> {
         viscosity: None,
         ..Default::default()
     };
-    let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).build()?;
+    let mut sim = SimulationBuilder::new(D3, K::default(), materials, particles)
+        .config(config)
+        .integrator(I::default())
+        .build()?;
     let t_end = 0.5 * length / speed;
     let mut times = Vec::new();
     let mut peaks = Vec::new();
