@@ -39,5 +39,5 @@ pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch};
 pub use observer::{Observation, Observer, Progress, Schedule, StepInfo};
 pub use particles::{ParticleInit, ParticleKind, Particles};
 pub use simulation::{RunSummary, Simulation, SimulationBuilder, StopReason};
-pub use snapshot::{Formats, Snapshots};
+pub use snapshot::{FieldSet, Formats, Snapshots};
 pub use system::SphSystem;

@@ -25,8 +25,50 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::
     fs::rename(&tmp, path)
 }
 
+/// Which fields a snapshot holds. Positions are always written (the x, y, z
+/// columns of a CSV, the points of a VTU); the others by name: `velocity`,
+/// `stress` (the deviatoric stress), `id`, `material`, `kind`, `mass`,
+/// `density`, `energy`, `pressure`, `sound_speed`, `smoothing_length`, and
+/// the rheology's state fields (`damage`, …, [`RheologyState::FIELDS`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct FieldSet {
+    names: Option<Vec<String>>,
+}
+
+const SCALARS: [&str; 9] =
+    ["id", "material", "kind", "mass", "density", "energy", "pressure", "sound_speed", "smoothing_length"];
+
+impl FieldSet {
+    /// Every field.
+    pub fn all() -> Self {
+        Self { names: None }
+    }
+
+    /// Only `names` (and positions), checked against the fields a particle
+    /// store with rheology state `S` has: an unknown name is an error that
+    /// lists the known ones.
+    pub fn only<S: RheologyState>(names: &[&str]) -> Result<Self, crate::SpedError> {
+        let known: Vec<&str> =
+            ["position", "velocity", "stress"].into_iter().chain(SCALARS).chain(S::FIELDS.iter().copied()).collect();
+        for n in names {
+            if !known.contains(n) {
+                return Err(crate::SpedError::Configuration(format!(
+                    "snapshot field `{n}` is unknown; expected one of: {}",
+                    known.join(", ")
+                )));
+            }
+        }
+        Ok(Self { names: Some(names.iter().map(|s| s.to_string()).collect()) })
+    }
+
+    /// True when `name` is written.
+    pub fn includes(&self, name: &str) -> bool {
+        self.names.as_ref().is_none_or(|v| v.iter().any(|n| n == name))
+    }
+}
+
 /// Names and values of the scalar columns of a snapshot.
-fn scalar_columns<S: RheologyState>(p: &Particles<S>) -> Vec<(String, Vec<f64>)> {
+fn scalar_columns<S: RheologyState>(p: &Particles<S>, fields: &FieldSet) -> Vec<(String, Vec<f64>)> {
     let mut cols: Vec<(String, Vec<f64>)> = vec![
         ("id".into(), p.id.iter().map(|&x| x as f64).collect()),
         ("material".into(), p.material.iter().map(|&x| x as f64).collect()),
@@ -41,6 +83,7 @@ fn scalar_columns<S: RheologyState>(p: &Particles<S>) -> Vec<(String, Vec<f64>)>
     for (k, name) in S::FIELDS.iter().enumerate() {
         cols.push((name.to_string(), p.rheology_state.iter().map(|s| s.field(k)).collect()));
     }
+    cols.retain(|(name, _)| fields.includes(name));
     cols
 }
 
@@ -48,25 +91,47 @@ const STRESS: [&str; 6] = ["s_xx", "s_yy", "s_zz", "s_xy", "s_xz", "s_yz"];
 
 /// Write a CSV with one row per particle and a header naming every column.
 pub fn write_csv<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64) -> std::io::Result<()> {
-    let cols = scalar_columns(p);
+    write_csv_fields(path, p, time, &FieldSet::all())
+}
+
+/// [`write_csv`] with a field selection.
+pub fn write_csv_fields<S: RheologyState>(
+    path: &Path,
+    p: &Particles<S>,
+    time: f64,
+    fields: &FieldSet,
+) -> std::io::Result<()> {
+    let cols = scalar_columns(p, fields);
+    let (vel, stress) = (fields.includes("velocity"), fields.includes("stress"));
     write_atomic(path, |w| {
         writeln!(w, "# time = {time:e}")?;
-        write!(w, "x,y,z,vx,vy,vz")?;
+        write!(w, "x,y,z")?;
+        if vel {
+            write!(w, ",vx,vy,vz")?;
+        }
         for (name, _) in &cols {
             write!(w, ",{name}")?;
         }
-        for s in STRESS {
-            write!(w, ",{s}")?;
+        if stress {
+            for s in STRESS {
+                write!(w, ",{s}")?;
+            }
         }
         writeln!(w)?;
         for i in 0..p.len() {
-            let (x, v) = (p.position[i], p.velocity[i]);
-            write!(w, "{:e},{:e},{:e},{:e},{:e},{:e}", x.x, x.y, x.z, v.x, v.y, v.z)?;
+            let x = p.position[i];
+            write!(w, "{:e},{:e},{:e}", x.x, x.y, x.z)?;
+            if vel {
+                let v = p.velocity[i];
+                write!(w, ",{:e},{:e},{:e}", v.x, v.y, v.z)?;
+            }
             for (_, c) in &cols {
                 write!(w, ",{:e}", c[i])?;
             }
-            for s in p.deviatoric_stress[i].to_array() {
-                write!(w, ",{s:e}")?;
+            if stress {
+                for s in p.deviatoric_stress[i].to_array() {
+                    write!(w, ",{s:e}")?;
+                }
             }
             writeln!(w)?;
         }
@@ -77,8 +142,19 @@ pub fn write_csv<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64) -> 
 /// Write an unstructured-grid VTU (ASCII) of vertex cells with every field
 /// as point data; ParaView opens it directly.
 pub fn write_vtu<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64) -> std::io::Result<()> {
+    write_vtu_fields(path, p, time, &FieldSet::all())
+}
+
+/// [`write_vtu`] with a field selection.
+pub fn write_vtu_fields<S: RheologyState>(
+    path: &Path,
+    p: &Particles<S>,
+    time: f64,
+    fields: &FieldSet,
+) -> std::io::Result<()> {
     let n = p.len();
-    let cols = scalar_columns(p);
+    let cols = scalar_columns(p, fields);
+    let (vel, stress) = (fields.includes("velocity"), fields.includes("stress"));
     write_atomic(path, |w| {
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
         writeln!(
@@ -99,17 +175,24 @@ pub fn write_vtu<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64) -> 
             }
             writeln!(w, "\n</DataArray>")?;
         }
-        writeln!(w, r#"<DataArray type="Float64" Name="velocity" NumberOfComponents="3" format="ascii">"#)?;
-        for v in &p.velocity {
-            write!(w, "{:e} {:e} {:e} ", v.x, v.y, v.z)?;
+        if vel {
+            writeln!(w, r#"<DataArray type="Float64" Name="velocity" NumberOfComponents="3" format="ascii">"#)?;
+            for v in &p.velocity {
+                write!(w, "{:e} {:e} {:e} ", v.x, v.y, v.z)?;
+            }
+            writeln!(w, "\n</DataArray>")?;
         }
-        writeln!(w, "\n</DataArray>")?;
-        writeln!(w, r#"<DataArray type="Float64" Name="deviatoric_stress" NumberOfComponents="6" format="ascii">"#)?;
-        for s in &p.deviatoric_stress {
-            // ParaView's symmetric-tensor order: xx yy zz xy yz xz.
-            write!(w, "{:e} {:e} {:e} {:e} {:e} {:e} ", s.xx, s.yy, s.zz, s.xy, s.yz, s.xz)?;
+        if stress {
+            writeln!(
+                w,
+                r#"<DataArray type="Float64" Name="deviatoric_stress" NumberOfComponents="6" format="ascii">"#
+            )?;
+            for s in &p.deviatoric_stress {
+                // ParaView's symmetric-tensor order: xx yy zz xy yz xz.
+                write!(w, "{:e} {:e} {:e} {:e} {:e} {:e} ", s.xx, s.yy, s.zz, s.xy, s.yz, s.xz)?;
+            }
+            writeln!(w, "\n</DataArray>")?;
         }
-        writeln!(w, "\n</DataArray>")?;
         writeln!(w, "</PointData>")?;
         writeln!(w, r#"<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">"#)?;
         for x in &p.position {
@@ -155,6 +238,7 @@ pub struct Snapshots {
     count: usize,
     written: Vec<PathBuf>,
     series: Vec<(f64, String)>,
+    fields: FieldSet,
 }
 
 impl Snapshots {
@@ -162,7 +246,21 @@ impl Snapshots {
     /// `<prefix>.pvd` time-series index beside them is rewritten (atomically)
     /// after every snapshot, so ParaView opens the run as one animation.
     pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>, formats: Formats) -> Self {
-        Self { dir: dir.into(), prefix: prefix.into(), formats, count: 0, written: Vec::new(), series: Vec::new() }
+        Self {
+            dir: dir.into(),
+            prefix: prefix.into(),
+            formats,
+            count: 0,
+            written: Vec::new(),
+            series: Vec::new(),
+            fields: FieldSet::all(),
+        }
+    }
+
+    /// Write only these fields (see [`FieldSet::only`]).
+    pub fn with_fields(mut self, fields: FieldSet) -> Self {
+        self.fields = fields;
+        self
     }
 
     /// Path of the `.pvd` index.
@@ -186,12 +284,12 @@ impl<S: RheologyState> Observer<S> for Snapshots {
         let t = obs.info.time;
         if self.formats.csv {
             let p = base.with_extension("csv");
-            write_csv(&p, obs.particles, t).map_err(|e| format!("{}: {e}", p.display()))?;
+            write_csv_fields(&p, obs.particles, t, &self.fields).map_err(|e| format!("{}: {e}", p.display()))?;
             self.written.push(p);
         }
         if self.formats.vtu {
             let p = base.with_extension("vtu");
-            write_vtu(&p, obs.particles, t).map_err(|e| format!("{}: {e}", p.display()))?;
+            write_vtu_fields(&p, obs.particles, t, &self.fields).map_err(|e| format!("{}: {e}", p.display()))?;
             let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             self.written.push(p);
             self.series.push((t, name));
@@ -243,6 +341,16 @@ mod tests {
             .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().ends_with(".tmp"))
             .count();
         assert_eq!(leftovers, 0);
+        // A selection keeps positions and the chosen fields only.
+        let sel = FieldSet::only::<()>(&["density", "velocity"]).unwrap();
+        write_csv_fields(&dir.join("b.csv"), &p, 1.5, &sel).unwrap();
+        let csv = fs::read_to_string(dir.join("b.csv")).unwrap();
+        assert_eq!(csv.lines().nth(1).unwrap(), "x,y,z,vx,vy,vz,density");
+        write_vtu_fields(&dir.join("b.vtu"), &p, 1.5, &FieldSet::only::<()>(&["pressure"]).unwrap()).unwrap();
+        let vtu = fs::read_to_string(dir.join("b.vtu")).unwrap();
+        assert!(vtu.contains(r#"Name="pressure""#) && !vtu.contains(r#"Name="velocity""#));
+        let err = FieldSet::only::<()>(&["damage"]).unwrap_err().to_string();
+        assert!(err.contains("`damage`") && err.contains("density"), "{err}");
         fs::remove_dir_all(&dir).unwrap();
     }
 }
