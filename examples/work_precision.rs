@@ -5,13 +5,14 @@
 //! `output/work_precision/`, and the table of `docs/verification.md`'s
 //! work–precision section regenerated from the runs.
 //!
-//! `cargo run --release --example work_precision [-- --quick]`
+//! `cargo run --release --example work_precision [-- --quick] [-- --plate]`
 
 use sped::kernels::Kernel;
 use sped::prelude::*;
 use sped_validation::cases::elastic_wave::{self, Sides, WaveParams};
 use sped_validation::cases::gravity;
 use sped_validation::cases::linear_fit;
+use sped_validation::cases::oscillating_plate::{self, PlateParams};
 use sped_validation::cases::sod;
 use sped_validation::output::{self, Scale, Series};
 use std::fmt::Write as _;
@@ -82,6 +83,30 @@ fn wave_points<K: Kernel, I: Integrator + Default>(
     Ok(())
 }
 
+/// Bending period error of the oscillating plate at `rows` particles across,
+/// kernel `K` at the cubic spline's 2D neighbour number for h = 1.3 dx.
+fn plate_points<K: Kernel, I: Integrator + Default>(
+    name: &str,
+    rows: &[usize],
+    out: &mut Vec<Point>,
+) -> Result<(), SpedError> {
+    let neighbours = sped::kernels::neighbours_for_smoothing_length::<CubicSpline, D2>(1.3);
+    let h_over_dx = smoothing_length_for_neighbours::<K, D2>(neighbours, 1.0);
+    for &r in rows {
+        let res = oscillating_plate::run_with::<K, I>(PlateParams { rows: r, h_over_dx, ..PlateParams::example() })?;
+        let err = (res.period - res.reference).abs() / res.reference;
+        eprintln!("plate {name} rows {r}: period {:.4} s, error {err:.3e} ({:.1} s)", res.period, res.wall_s);
+        out.push(Point {
+            case: "plate_period",
+            method: name.into(),
+            particles: res.particles,
+            error: err,
+            wall_s: res.wall_s,
+        });
+    }
+    Ok(())
+}
+
 /// Observed order: slope of log error against log spacing (N^{-1/d}).
 fn order(points: &[&Point], dim: f64) -> f64 {
     let x: Vec<f64> = points.iter().map(|p| -(p.particles as f64).ln() / dim).collect();
@@ -104,6 +129,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     wave_points::<WendlandC4, Leapfrog>("wendland_c4/leapfrog", widths, &mut pts)?;
     wave_points::<Gaussian, Leapfrog>("gaussian/leapfrog", widths, &mut pts)?;
     wave_points::<CubicSpline, MidpointRk2>("cubic_spline/rk2", widths, &mut pts)?;
+    // The plate is slow (minutes per run at H/10): only with --plate.
+    if std::env::args().any(|a| a == "--plate") {
+        let rows = [4, 5, 7, 10];
+        plate_points::<CubicSpline, Leapfrog>("cubic_spline/leapfrog", &rows, &mut pts)?;
+        plate_points::<WendlandC2, Leapfrog>("wendland_c2/leapfrog", &rows, &mut pts)?;
+        plate_points::<WendlandC4, Leapfrog>("wendland_c4/leapfrog", &rows, &mut pts)?;
+        plate_points::<Gaussian, Leapfrog>("gaussian/leapfrog", &rows, &mut pts)?;
+        plate_points::<CubicSpline, MidpointRk2>("cubic_spline/rk2", &rows, &mut pts)?;
+    }
     // Time-step factor scan at one resolution.
     for c in [0.1, 0.2, 0.3, 0.5] {
         let r = sod::run::<CubicSpline, Leapfrog>(200, 5.0, c)?;
@@ -153,7 +187,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| case | method | finest particles | finest error | observed order | time to error ≤ target (s) |\n|---|---|---|---|---|---|\n",
     );
     let mut summary = Vec::new();
-    for case in ["sod_l1_density", "sod_courant_scan", "p_wave_speed", "tree_force_p99", "sphere_binding_energy"] {
+    for case in [
+        "sod_l1_density",
+        "sod_courant_scan",
+        "p_wave_speed",
+        "plate_period",
+        "tree_force_p99",
+        "sphere_binding_energy",
+    ] {
         let mut methods: Vec<String> = pts.iter().filter(|p| p.case == case).map(|p| p.method.clone()).collect();
         methods.dedup();
         let mut series = Vec::new();

@@ -78,6 +78,11 @@ pub struct PlateResult {
 /// Run one plate to 1.3 thin-plate periods and time the tip's zero
 /// crossings (down at ≈ T/2, up at ≈ T, interpolated linearly).
 pub fn run(p: PlateParams) -> Result<PlateResult, SpedError> {
+    run_with::<CubicSpline, Leapfrog>(p)
+}
+
+/// The same with kernel `K` and integrator `I` (for work–precision runs).
+pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(p: PlateParams) -> Result<PlateResult, SpedError> {
     let dx = THICKNESS / p.rows as f64;
     let h = p.h_over_dx * dx;
     let bulk = YOUNG / (3.0 * (1.0 - 2.0 * POISSON));
@@ -111,7 +116,10 @@ pub fn run(p: PlateParams) -> Result<PlateResult, SpedError> {
         kernel_correction: p.kernel_correction,
         ..Default::default()
     };
-    let mut sim = SimulationBuilder::new(D2, CubicSpline, materials, particles).config(config).build()?;
+    let mut sim = SimulationBuilder::new(D2, K::default(), materials, particles)
+        .config(config)
+        .integrator(I::default())
+        .build()?;
     let reference = thin_plate_period();
     let e0 = sim.conserved();
     let tip_y = |p: &Particles<()>| {
