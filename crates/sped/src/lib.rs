@@ -38,10 +38,10 @@ pub use sped_rheology as rheology;
 /// The common names.
 pub mod prelude {
     pub use sped_core::{
-        ArtificialStress, ArtificialViscosity, CellList, Conserved, DensityMode, Formats, KdTree, KernelCorrection,
-        Material, NeighbourSearch, Observation, Observer, ParticleInit, ParticleKind, Particles, Periodicity, Progress,
-        RunSummary, Schedule, Simulation, SimulationBuilder, SmoothingMode, Snapshots, SpedError, SphConfig, StepInfo,
-        StopReason, scene,
+        ArtificialStress, ArtificialViscosity, CellList, Conserved, DensityMode, FieldSet, Formats, KdTree,
+        KernelCorrection, Material, NeighbourSearch, Observation, Observer, ParticleInit, ParticleKind, Particles,
+        Periodicity, Progress, RunSummary, Schedule, Simulation, SimulationBuilder, SmoothingMode, Snapshots,
+        SpedError, SphConfig, StepInfo, StopReason, scene,
     };
     pub use sped_eos::{AnyEos, EquationOfState, IdealGas, LinearElastic, Tillotson, TillotsonParameters};
     pub use sped_gravity::{
