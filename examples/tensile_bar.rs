@@ -1,7 +1,8 @@
 //! A basalt bar pulled at constant strain rate: peak tensile stress against
 //! strain rate, with the fitted slope beside the Grady–Kipp 3/(m+3) = 0.25.
 //!
-//! `cargo run --release --example tensile_bar [-- --rates r1,r2,...]`
+//! `cargo run --release --example tensile_bar [-- --rates r1,r2,...] [--particles N] [--width W]`
+//! (`--width W`: a 3D bar of W × W particles across with free sides).
 
 use sped_validation::cases::linear_fit;
 use sped_validation::cases::tensile_bar::{self, BarParams};
@@ -21,9 +22,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .and_then(|i| args.get(i + 1))
         .and_then(|s| s.parse().ok())
         .unwrap_or(200);
+    let width: usize = args
+        .iter()
+        .position(|a| a == "--width")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
     let mut rows = Vec::new();
     for &r in &rates {
-        let res = tensile_bar::run(BarParams { particles, ..BarParams::new(r) })?;
+        let bar = BarParams { particles, ..BarParams::new(r) };
+        let res = if width > 0 { tensile_bar::run_3d(bar, width)? } else { tensile_bar::run(bar)? };
         eprintln!(
             "ε̇ = {r:.1e} /s: peak {:.3e} Pa at strain {:.3e} (first flaw {:.3e}), mean D {:.2}, {} steps, {:.2} s",
             res.peak_stress, res.peak_strain, res.first_flaw_strain, res.mean_damage, res.steps, res.wall_s

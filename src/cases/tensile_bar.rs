@@ -77,24 +77,47 @@ fn mean_stress(p: &Particles<DamageState>) -> f64 {
 /// Pull the bar until its stress has dropped below a third of the peak
 /// (or to ten times the strain of the peak).
 pub fn run(p: BarParams) -> Result<BarResult, SpedError> {
+    run_dim::<D1>(p, 1)
+}
+
+/// The same bar in 3D with `width × width` particles across and free
+/// lateral surfaces (uniaxial stress instead of uniaxial strain).
+pub fn run_3d(p: BarParams, width: usize) -> Result<BarResult, SpedError> {
+    run_dim::<D3>(p, width)
+}
+
+fn run_dim<D: Dimension>(p: BarParams, width: usize) -> Result<BarResult, SpedError> {
     let dx = p.dx;
     let boundary = 3;
     let total = p.particles + 2 * boundary;
     let length = total as f64 * dx;
-    let volume = p.particles as f64 * dx * dx * dx;
-    let flaws = deal_flaws(Weibull::BASALT, volume, p.particles, p.seed)?;
+    let across = if D::DIM == 3 { width } else { 1 };
+    let free = p.particles * across * across;
+    let volume = free as f64 * dx * dx * dx;
+    let flaws = deal_flaws(Weibull::BASALT, volume, free, p.seed)?;
     let first_flaw_strain = flaws.iter().map(|f| f.min_strain as f64).fold(f64::INFINITY, f64::min);
     let mut particles = Particles::new();
+    let mut k = 0;
     for i in 0..total {
-        let x = (i as f64 + 0.5) * dx;
-        let mut init = ParticleInit::new(DVec3::new(x, 0.0, 0.0), RHO * dx, RHO, 1.3 * dx, 0);
-        init.velocity = DVec3::new(p.strain_rate * (x - 0.5 * length), 0.0, 0.0);
-        if i < boundary || i >= total - boundary {
-            init.kind = ParticleKind::Boundary;
-        } else {
-            init.rheology_state = flaws[i - boundary];
+        for j in 0..across {
+            for l in 0..across {
+                let x = (i as f64 + 0.5) * dx;
+                let pos = if D::DIM == 3 {
+                    DVec3::new(x, (j as f64 + 0.5) * dx, (l as f64 + 0.5) * dx)
+                } else {
+                    DVec3::new(x, 0.0, 0.0)
+                };
+                let mut init = ParticleInit::new(pos, RHO * D::pow(dx), RHO, 1.3 * dx, 0);
+                init.velocity = DVec3::new(p.strain_rate * (x - 0.5 * length), 0.0, 0.0);
+                if i < boundary || i >= total - boundary {
+                    init.kind = ParticleKind::Boundary;
+                } else {
+                    init.rheology_state = flaws[k];
+                    k += 1;
+                }
+                particles.push(init);
+            }
         }
-        particles.push(init);
     }
     let rock = Solid::new(HookeElastic::new(SHEAR)?, Unlimited, BenzAsphaug::new(BULK, SHEAR, RHO, Weibull::BASALT.m)?);
     let eos = Tillotson::new(TillotsonParameters::BASALT)?;
@@ -106,10 +129,11 @@ pub fn run(p: BarParams) -> Result<BarResult, SpedError> {
     let t_first = first_flaw_strain / p.strain_rate;
     let mut control = TimeStepControl::default();
     control.max_dt = t_first / p.steps_to_first_flaw;
-    let mut sim = SimulationBuilder::new(D1, CubicSpline, vec![Material::new("basalt", eos, rock)], particles)
-        .config(config)
-        .time_step(control)
-        .build()?;
+    let mut sim =
+        SimulationBuilder::new(D::default(), CubicSpline, vec![Material::new("basalt", eos, rock)], particles)
+            .config(config)
+            .time_step(control)
+            .build()?;
     let mut peak = (f64::NEG_INFINITY, 0.0);
     let rate = p.strain_rate;
     let summary = sim.run(None, Some(200_000), |info, ps| {
