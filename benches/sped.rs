@@ -1,12 +1,16 @@
 //! Criterion benchmarks of the hot loops, one binary with groups:
 //! neighbour search (cell list vs kd-tree), the right-hand side, the whole
-//! step, and the per-particle models (EOS, kernel).
+//! step (elastic and the seed's rock), gravity (tree build, walk, direct
+//! summation), and the per-particle models (EOS, kernel, rheology).
 //!
 //! `cargo bench --bench sped` (the throughput table is `--example bench`).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use sped::gravity::{Octree, Sources};
 use sped::prelude::*;
-use sped_validation::bench::{block, h_over_dx};
+use sped::rheology::{BenzAsphaug, Collins, DamageState, StressInput, Weibull};
+use sped_validation::bench::{block, h_over_dx, rock_block};
+use sped_validation::cases::gravity::unit_sphere;
 use std::hint::black_box;
 
 const SIDE: usize = 30; // 27 000 particles: large enough to leave the caches.
@@ -32,6 +36,27 @@ fn rhs_and_step(c: &mut Criterion) {
     let mut sim = block::<CellList>(SIDE);
     g.bench_function("step", |b| b.iter(|| sim.step()));
     g.bench_function("build", |b| b.iter_batched(|| (), |_| block::<CellList>(10), BatchSize::SmallInput));
+    let mut rock = rock_block::<CellList>(SIDE);
+    g.bench_function("step_seeds_rock", |b| b.iter(|| rock.step()));
+    g.finish();
+}
+
+fn gravity(c: &mut Criterion) {
+    let mut g = c.benchmark_group("gravity");
+    g.sample_size(10);
+    let (pos, mass, h, _) = unit_sphere(30_000);
+    let mut tree = Octree::new(8);
+    g.bench_function("octree_build_30k", |b| b.iter(|| tree.build(black_box(&pos), &mass, &h)));
+    let s = Sources { positions: &pos, masses: &mass, smoothing_lengths: &h };
+    let mut bh = BarnesHut::new::<CubicSpline>(0.5).expect("valid").with_constant(1.0).expect("valid");
+    let mut acc = vec![DVec3::ZERO; pos.len()];
+    g.bench_function("barnes_hut_walk_30k_theta_0.5", |b| b.iter(|| bh.accelerate(s, &mut acc)));
+    let (small, m, hs, _) = unit_sphere(3_000);
+    let d = DirectSum::new::<CubicSpline>().with_constant(1.0).expect("valid");
+    let mut a = vec![DVec3::ZERO; small.len()];
+    let mut p = vec![0.0; small.len()];
+    let s = Sources { positions: &small, masses: &m, smoothing_lengths: &hs };
+    g.bench_function("direct_3k", |b| b.iter(|| d.field(s, &mut a, &mut p)));
     g.finish();
 }
 
@@ -42,11 +67,37 @@ fn models(c: &mut Criterion) {
     g.bench_function("tillotson_1024", |b| {
         b.iter(|| rho.iter().map(|&r| t.evaluate(black_box(r), 1e6).pressure).sum::<f64>())
     });
+    let rock = Solid::new(
+        HookeElastic::new(22.7e9).expect("valid"),
+        Collins::sugiura_basalt(),
+        BenzAsphaug::new(26.7e9, 22.7e9, 2700.0, Weibull::BASALT.m).expect("valid"),
+    );
+    let input = StressInput {
+        density: 2700.0,
+        pressure: -1e7,
+        sound_speed: 3145.0,
+        strain_rate: SymTensor::new(1e-3, -5e-4, -5e-4, 2e-4, 0.0, 0.0),
+        smoothing_length: 10.0,
+        ..Default::default()
+    };
+    let flaws = DamageState { damage_cbrt: 0.0, min_strain: 1e-4, max_strain: 3e-4, flaws: 8, active: 0 };
+    g.bench_function("rock_rheology_1024", |b| {
+        b.iter(|| {
+            let mut sum = 0.0;
+            for k in 0..1024 {
+                let mut stress = SymTensor::new(1e7 + k as f64, -5e6, -5e6, 1e6, 0.0, 0.0);
+                let mut state = flaws;
+                let mut rate = DamageState::default();
+                sum += rock.evaluate(black_box(&input), &mut stress, &mut state, &mut rate).pressure;
+            }
+            sum
+        })
+    });
     g.bench_function("cubic_spline_gradient_1024", |b| {
         b.iter(|| (0..1024).map(|i| CubicSpline::gradient_factor::<D3>(black_box(i as f64 * 2e-3), 1.0)).sum::<f64>())
     });
     g.finish();
 }
 
-criterion_group!(benches, neighbours, rhs_and_step, models);
+criterion_group!(benches, neighbours, rhs_and_step, gravity, models);
 criterion_main!(benches);
