@@ -351,7 +351,6 @@ fn far_field<const QUAD: bool>(list: &InteractionList, x: DVec3) -> (DVec3, f64)
         let (qxx, qyy, qzz) = (block(qxx, b), block(qyy, b), block(qzz, b));
         let (qxy, qxz, qyz) = (block(qxy, b), block(qxz, b), block(qyz, b));
         for k in 0..LANES {
-            let l = k;
             let (dx, dy, dz) = (x0 - px[k], y0 - py[k], z0 - pz[k]);
             let r2 = dx * dx + dy * dy + dz * dz;
             let rinv = 1.0 / r2.sqrt();
@@ -375,10 +374,10 @@ fn far_field<const QUAD: bool>(list: &InteractionList, x: DVec3) -> (DVec3, f64)
                 fz += (qnz - nz * c) * rinv4;
                 p -= 0.5 * nqn * rinv2 * rinv;
             }
-            ax[l] += fx;
-            ay[l] += fy;
-            az[l] += fz;
-            ph[l] += p;
+            ax[k] += fx;
+            ay[k] += fy;
+            az[k] += fz;
+            ph[k] += p;
         }
     }
     let sum = |v: [f32; LANES]| v.iter().map(|&x| x as f64).sum::<f64>();
