@@ -1,14 +1,18 @@
 //! The oscillating plate (Gray, Monaghan & Swift 2001): period against
-//! thin-plate theory (0.2541 s) at dx = H/10; `--convergence` adds H/5 and
-//! H/20 with the run time of each.
+//! thin-plate theory (0.2541 s) at dx = H/10, in the total-Lagrangian
+//! solver for elastic structures (the headline) and in the
+//! updated-Lagrangian solver the collisions use; `--convergence` adds H/5
+//! and H/20 with the run time of each.
 //!
-//! `cargo run --release --example oscillating_plate [-- --convergence] [--rows N] [--epsilon E] [--h H] [--correction none|velocity|full|quadratic]`
+//! `cargo run --release --example oscillating_plate [-- --convergence] [--formulation both|total|updated] [--rows N] [--h H] [--hourglass A] [--epsilon E] [--correction none|velocity|full|quadratic]`
 //!
-//! `--rows N` runs dx = H/N alone; `--epsilon E` sets the artificial
-//! stress's strength (0.3, Gray et al. 2001; 0 turns it off); `--h` is h/dx
-//! (1.3) and `--correction` the kernel-gradient correction (velocity gradient).
+//! `--rows N` runs dx = H/N alone; `--h` is h/dx (1.3); `--hourglass` the
+//! total-Lagrangian hourglass stiffness (1); `--epsilon E` the
+//! updated-Lagrangian artificial stress's strength (0.3, Gray et al. 2001;
+//! 0 turns it off) and `--correction` its kernel-gradient correction
+//! (velocity gradient).
 
-use sped_validation::cases::oscillating_plate::{self, PlateParams};
+use sped_validation::cases::oscillating_plate::{self, Formulation, PlateParams};
 use sped_validation::summary::{Headline, print};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -22,6 +26,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let epsilon: f64 = arg("--epsilon").and_then(|e| e.parse().ok()).unwrap_or(0.3);
     let h_over_dx: f64 = arg("--h").and_then(|e| e.parse().ok()).unwrap_or(1.3);
+    let hourglass: f64 = arg("--hourglass").and_then(|e| e.parse().ok()).unwrap_or(1.0);
+    let formulations = match arg("--formulation").as_deref() {
+        Some("total") => vec![Formulation::TotalLagrangian],
+        Some("updated") => vec![Formulation::UpdatedLagrangian],
+        _ => vec![Formulation::TotalLagrangian, Formulation::UpdatedLagrangian],
+    };
     let kernel_correction = match arg("--correction").as_deref() {
         Some("none") => sped::prelude::KernelCorrection::None,
         Some("full") => sped::prelude::KernelCorrection::Full,
@@ -29,8 +39,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         _ => sped::prelude::KernelCorrection::VelocityGradient,
     };
     let mut runs = Vec::new();
-    for &r in &rows {
+    for (formulation, r) in formulations.iter().flat_map(|&f| rows.iter().map(move |&r| (f, r))) {
         let params = PlateParams {
+            formulation,
+            hourglass,
             rows: r,
             artificial_stress: epsilon > 0.0,
             artificial_stress_epsilon: epsilon,
@@ -38,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             kernel_correction,
             ..PlateParams::example()
         };
-        eprintln!("oscillating_plate: dx = H/{r} ...");
+        eprintln!("oscillating_plate: {}, dx = H/{r} ...", formulation.name());
         let res = oscillating_plate::run(params)?;
         eprintln!(
             "  period {:.4} s (thin plate {:.4} s), tip amplitude {:.2e} m, {} particles, {} steps, {:.1} s, energy error {:.2e}",
@@ -54,6 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..Default::default()
         };
         h.extra.insert("quantity".into(), "period (s)".into());
+        h.extra.insert("formulation".into(), formulation.name().into());
         h.extra.insert("vf".into(), params.vf.into());
         h.extra.insert("tip_amplitude_m".into(), res.amplitude.into());
         h.extra.insert("energy_error".into(), res.energy_error.into());

@@ -106,16 +106,26 @@ fn quadratic_gradient_stiffens_the_plate() {
 }
 
 /// The issue's target for the plate: period within 5 % of thin-plate theory
-/// at dx = H/10. Updated-Lagrangian SPH gives a plate too soft in bending:
-/// 15 % long with the first-order gradient, 12.5 % with the quadratic one
-/// (the rest is the surface particles' momentum equation; see
-/// docs/verification.md), so this does not hold yet; run it with
-/// `cargo test -- --ignored` when working on it.
+/// at dx = H/10. The total-Lagrangian solver for elastic structures meets
+/// it: 2.8 % long (H/5 6.3 %, H/20 1.5 %, converging at order ≈ 1.3 towards
+/// ≈ 0.7 % above thin-plate theory, which neglects shear deformation and
+/// rotary inertia). The updated-Lagrangian solver is 15 % long here (12.5 %
+/// with the quadratic gradient; docs/verification.md). Besides the 5 % of
+/// the issue, the error must shrink from H/5 to H/10 and the energy hold
+/// to the leapfrog's error (measured 7e-7 of the kinetic energy; 1e-5).
 #[test]
-#[ignore = "known gap: bending period 12.5-15 % long (issue 2 open)"]
 fn oscillating_plate_period_within_5_percent() {
-    let r = oscillating_plate::run(oscillating_plate::PlateParams::example()).unwrap();
-    assert!((r.period / r.reference - 1.0).abs() < 0.05, "period {} vs {}", r.period, r.reference);
+    use oscillating_plate::PlateParams;
+    let fine = oscillating_plate::run(PlateParams::total_lagrangian()).unwrap();
+    let coarse = oscillating_plate::run(PlateParams { rows: 5, ..PlateParams::total_lagrangian() }).unwrap();
+    let err = |r: &oscillating_plate::PlateResult| (r.period / r.reference - 1.0).abs();
+    eprintln!(
+        "total-Lagrangian plate: H/5 {:.4} s, H/10 {:.4} s (thin plate {:.4} s)",
+        coarse.period, fine.period, fine.reference
+    );
+    assert!(err(&fine) < 0.05, "period {} vs {}", fine.period, fine.reference);
+    assert!(err(&fine) < err(&coarse), "no convergence: {} then {}", coarse.period, fine.period);
+    assert!(fine.energy_error < 1e-5, "{}", fine.energy_error);
 }
 
 fn random_block(n_side: usize) -> (Vec<Material<LinearElastic, HookeElastic>>, Particles<()>) {

@@ -1,12 +1,41 @@
 //! The oscillating plate of Gray, Monaghan & Swift (2001): a 2D plane-strain
 //! cantilever, clamped over L/4, set swinging in its first bending mode.
 //! Thin-plate theory gives ω² = E H² k⁴ / (12 ρ (1 − ν²)), T = 0.2541 s.
+//!
+//! Two formulations: the updated-Lagrangian solver ([`Simulation`], the
+//! one collisions use) and the total-Lagrangian solver for elastic
+//! structures ([`sped::core::total_lagrangian`]), which is the one that
+//! meets thin-plate theory at this resolution.
 
+use sped::core::total_lagrangian::{SolidConfig, SolidParticle, StVenantKirchhoff, TotalLagrangianSolid};
 use sped::prelude::*;
+
+/// Which solver runs the plate.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Formulation {
+    /// [`Simulation`]: current-configuration gradients, Hooke in rate
+    /// form, artificial viscosity and stress.
+    UpdatedLagrangian,
+    /// [`TotalLagrangianSolid`]: reference-configuration quadratic fit,
+    /// Saint Venant–Kirchhoff, hourglass control.
+    TotalLagrangian,
+}
+
+impl Formulation {
+    /// Short name for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::UpdatedLagrangian => "updated_lagrangian",
+            Self::TotalLagrangian => "total_lagrangian",
+        }
+    }
+}
 
 /// Parameters.
 #[derive(Copy, Clone, Debug)]
 pub struct PlateParams {
+    /// Solver.
+    pub formulation: Formulation,
     /// Particle rows across the thickness (dx = H / rows).
     pub rows: usize,
     /// Tip velocity amplitude over the bulk sound speed.
@@ -19,19 +48,27 @@ pub struct PlateParams {
     pub artificial_stress: bool,
     /// Its strength ε (Gray et al. 2001: 0.3).
     pub artificial_stress_epsilon: f64,
+    /// Hourglass stiffness α of the total-Lagrangian solver.
+    pub hourglass: f64,
 }
 
 impl PlateParams {
-    /// Gray et al.'s resolution, dx = H/10.
+    /// Gray et al.'s resolution, dx = H/10, updated-Lagrangian.
     pub fn example() -> Self {
         Self {
+            formulation: Formulation::UpdatedLagrangian,
             rows: 10,
             vf: 0.01,
             h_over_dx: 1.3,
             kernel_correction: KernelCorrection::VelocityGradient,
             artificial_stress: true,
             artificial_stress_epsilon: 0.3,
+            hourglass: 1.0,
         }
+    }
+    /// The same resolution in the total-Lagrangian solver.
+    pub fn total_lagrangian() -> Self {
+        Self { formulation: Formulation::TotalLagrangian, ..Self::example() }
     }
     /// The CI test: dx = H/5.
     pub fn ci() -> Self {
@@ -81,13 +118,25 @@ pub struct PlateResult {
 /// Run one plate to 1.3 thin-plate periods and time the tip's zero
 /// crossings (down at ≈ T/2, up at ≈ T, interpolated linearly).
 pub fn run(p: PlateParams) -> Result<PlateResult, SpedError> {
-    run_with::<CubicSpline, Leapfrog>(p)
+    match p.formulation {
+        Formulation::UpdatedLagrangian => run_with::<CubicSpline, Leapfrog>(p),
+        Formulation::TotalLagrangian => run_total_lagrangian::<CubicSpline>(p),
+    }
 }
 
-/// The same with kernel `K` and integrator `I` (for work–precision runs).
-pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(p: PlateParams) -> Result<PlateResult, SpedError> {
+/// The mode shape's initial velocity field and the plate's lattice: `n`
+/// rows of spacing H/n centred on y = 0 (the plate is exactly H thick),
+/// clamped over L/4 (x < 0).
+struct Setup {
+    dx: f64,
+    points: Vec<DVec3>,
+    bulk: f64,
+    shear: f64,
+    velocity: Vec<f64>,
+}
+
+fn setup(p: &PlateParams) -> Setup {
     let dx = THICKNESS / p.rows as f64;
-    let h = p.h_over_dx * dx;
     let bulk = YOUNG / (3.0 * (1.0 - 2.0 * POISSON));
     let shear = YOUNG / (2.0 * (1.0 + POISSON));
     let c0 = (bulk / DENSITY).sqrt();
@@ -95,17 +144,102 @@ pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(p: PlateParam
     let (s, c, sh, ch) = (KL.sin(), KL.cos(), KL.sinh(), KL.cosh());
     let (m, n, q) = (s + sh, c + ch, 2.0 * (c * sh - s * ch));
     let mode = |x: f64| (m * ((k * x).cos() - (k * x).cosh()) - n * ((k * x).sin() - (k * x).sinh())) / q;
-    // n rows of spacing H/n centred on y = 0: the plate is exactly H thick.
     let lo = DVec3::new(-LENGTH / 4.0, -0.5 * THICKNESS, 0.0);
     let hi = DVec3::new(LENGTH, 0.5 * THICKNESS, 0.0);
     let points = scene::lattice::<D2>(lo, hi, dx, |_| true);
+    let velocity = points.iter().map(|x| if x.x < 0.0 { 0.0 } else { p.vf * c0 * mode(x.x) }).collect();
+    Setup { dx, points, bulk, shear, velocity }
+}
+
+/// Times the tip's zero crossings (down at ≈ T/2, up at ≈ T, interpolated
+/// linearly) and its largest excursion.
+#[derive(Default)]
+struct TipClock {
+    prev: Option<(f64, f64)>,
+    crossings: Vec<f64>,
+    amplitude: f64,
+}
+
+impl TipClock {
+    fn record(&mut self, time: f64, y: f64) {
+        self.amplitude = self.amplitude.max(y.abs());
+        if let Some((t0, y_prev)) = self.prev
+            && (y_prev > 0.0) != (y > 0.0)
+        {
+            self.crossings.push(t0 + (time - t0) * y_prev / (y_prev - y));
+        }
+        self.prev = Some((time, y));
+    }
+    /// Crossings at ≈ T/2 and ≈ T: the average of the two estimates 2·t₁ and t₂.
+    fn period(&self) -> f64 {
+        match self.crossings.as_slice() {
+            [a, b, ..] => 0.5 * (2.0 * a + b),
+            [a] => 2.0 * a,
+            [] => f64::NAN,
+        }
+    }
+}
+
+/// The plate in the total-Lagrangian solver (kernel `K`, h = `h_over_dx`
+/// dx, leapfrog at Courant 0.3 of h / c_L; no artificial viscosity or
+/// stress: the solver needs neither).
+pub fn run_total_lagrangian<K: sped::kernels::Kernel>(p: PlateParams) -> Result<PlateResult, SpedError> {
+    let st = setup(&p);
+    let particles: Vec<SolidParticle> = st
+        .points
+        .iter()
+        .zip(&st.velocity)
+        .map(|(&x, &v)| SolidParticle {
+            position: x,
+            velocity: DVec3::new(0.0, v, 0.0),
+            volume: st.dx * st.dx,
+            fixed: x.x < 0.0,
+        })
+        .collect();
+    let tip: Vec<usize> = (0..particles.len()).filter(|&i| particles[i].position.x > LENGTH - st.dx).collect();
+    let material = StVenantKirchhoff::new(DENSITY, YOUNG, POISSON)?;
+    let config = SolidConfig { smoothing_length: p.h_over_dx * st.dx, hourglass: p.hourglass, courant: 0.3 };
+    let start = std::time::Instant::now();
+    let mut solid = TotalLagrangianSolid::<K, D2>::new(material, config, &particles)?;
+    let tip_y =
+        |s: &TotalLagrangianSolid<K, D2>| tip.iter().map(|&i| s.positions()[i].y).sum::<f64>() / tip.len() as f64;
+    let y0 = tip_y(&solid);
+    let e0 = solid.energy();
+    let reference = thin_plate_period();
+    let end = 1.3 * reference;
+    let progress = Progress::new("oscillating_plate (total Lagrangian)", end);
+    let mut clock = TipClock::default();
+    while solid.time() < end {
+        solid.step()?;
+        clock.record(solid.time(), tip_y(&solid) - y0);
+        if solid.steps() % 200 == 0 {
+            progress.update(solid.time(), solid.steps(), solid.time_step(), "CFL");
+        }
+    }
+    progress.clear();
+    let e1 = solid.energy();
+    Ok(PlateResult {
+        period: clock.period(),
+        reference,
+        amplitude: clock.amplitude,
+        particles: particles.len(),
+        steps: solid.steps(),
+        wall_s: start.elapsed().as_secs_f64(),
+        energy_error: (e1.total() - e0.total()).abs() / e0.kinetic,
+    })
+}
+
+/// The same with kernel `K` and integrator `I` (for work–precision runs).
+pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(p: PlateParams) -> Result<PlateResult, SpedError> {
+    let Setup { dx, points, bulk, shear, velocity } = setup(&p);
+    let h = p.h_over_dx * dx;
     let mut particles = Particles::new();
-    for &x in &points {
+    for (&x, &v) in points.iter().zip(&velocity) {
         let mut init = ParticleInit::new(x, DENSITY * dx * dx, DENSITY, h, 0);
         if x.x < 0.0 {
             init.kind = ParticleKind::Boundary;
         } else {
-            init.velocity = DVec3::new(0.0, p.vf * c0 * mode(x.x), 0.0);
+            init.velocity = DVec3::new(0.0, v, 0.0);
         }
         particles.push(init);
     }
@@ -140,30 +274,16 @@ pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(p: PlateParam
     };
     let y0 = tip_y(sim.particles());
     sim.observe(Schedule::Steps(200), Progress::new("oscillating_plate", 1.3 * reference));
-    let mut prev = (0.0, 0.0);
-    let mut crossings = Vec::new();
-    let mut amplitude: f64 = 0.0;
+    let mut clock = TipClock::default();
     let summary = sim.run(Some(1.3 * reference), None, |info, particles| {
-        let y = tip_y(particles) - y0;
-        amplitude = amplitude.max(y.abs());
-        let (t0, y_prev) = prev;
-        if info.step > 1 && (y_prev > 0.0) != (y > 0.0) {
-            crossings.push(t0 + (info.time - t0) * y_prev / (y_prev - y));
-        }
-        prev = (info.time, y);
+        clock.record(info.time, tip_y(particles) - y0);
         false
     })?;
-    // Crossings at ≈ T/2 and ≈ T: average the two estimates 2·t₁ and t₂.
-    let period = match crossings.as_slice() {
-        [a, b, ..] => 0.5 * (2.0 * a + b),
-        [a] => 2.0 * a,
-        [] => f64::NAN,
-    };
     let e1 = sim.conserved();
     Ok(PlateResult {
-        period,
+        period: clock.period(),
         reference,
-        amplitude,
+        amplitude: clock.amplitude,
         particles: n_particles,
         steps: summary.steps,
         wall_s: summary.wall_seconds,

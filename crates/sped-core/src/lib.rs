@@ -32,6 +32,7 @@ pub mod scene;
 mod simulation;
 pub mod snapshot;
 mod system;
+pub mod total_lagrangian;
 
 pub use checkpoint::{Checkpoint, CheckpointEvery, CheckpointHeader};
 pub use config::{

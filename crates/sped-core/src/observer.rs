@@ -102,6 +102,23 @@ impl Progress {
     pub fn steps(label: &str, steps: u64) -> Self {
         Self { steps: Some(steps), ..Self::new(label, 0.0) }
     }
+
+    /// Shows time `time` and step `step` (for drivers other than
+    /// [`crate::Simulation`], which calls it through [`Observer`]).
+    pub fn update(&self, time: f64, step: u64, dt: f64, criterion: &str) {
+        let frac = match self.steps {
+            Some(n) if n > 0 => (step as f64 / n as f64).clamp(0.0, 1.0),
+            _ if self.end > 0.0 => (time / self.end).clamp(0.0, 1.0),
+            _ => 0.0,
+        };
+        self.bar.set_position((frac * 1000.0) as u64);
+        self.bar.set_message(format!("t={time:.3e} step {step} dt={dt:.2e} ({criterion})"));
+    }
+
+    /// Removes the bar.
+    pub fn clear(&self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 impl<S> Observer<S> for Progress {
@@ -109,20 +126,11 @@ impl<S> Observer<S> for Progress {
         "progress"
     }
     fn observe(&mut self, obs: &Observation<'_, S>) -> Result<(), String> {
-        let frac = match self.steps {
-            Some(n) if n > 0 => (obs.info.step as f64 / n as f64).clamp(0.0, 1.0),
-            _ if self.end > 0.0 => (obs.info.time / self.end).clamp(0.0, 1.0),
-            _ => 0.0,
-        };
-        self.bar.set_position((frac * 1000.0) as u64);
-        self.bar.set_message(format!(
-            "t={:.3e} step {} dt={:.2e} ({})",
-            obs.info.time, obs.info.step, obs.info.dt, obs.info.criterion
-        ));
+        self.update(obs.info.time, obs.info.step, obs.info.dt, &obs.info.criterion.to_string());
         Ok(())
     }
     fn finish(&mut self, _obs: &Observation<'_, S>) -> Result<(), String> {
-        self.bar.finish_and_clear();
+        self.clear();
         Ok(())
     }
 }

@@ -86,53 +86,11 @@ impl Fit {
         Tensor3::ZERO
     }
 
-    /// Gaussian elimination with partial pivoting on the leading `n × n`
-    /// block (the normal equations are symmetric positive semi-definite;
-    /// pivoting keeps nearly singular fits from amplifying round-off).
+    /// The gradient from the leading `n × n` block (`n = d`: the linear fit).
     fn solve_with(&self, n: usize) -> Option<Tensor3> {
-        let mut m = [[0.0; MAX_BASIS]; MAX_BASIS];
-        let mut x = [[0.0; 3]; MAX_BASIS];
-        let mut scale: f64 = 0.0;
-        for p in 0..n {
-            for q in 0..n {
-                m[p][q] = if q >= p { self.a[p][q] } else { self.a[q][p] };
-            }
-            scale = scale.max(m[p][p].abs());
-            x[p] = self.rhs[p];
-        }
-        if !(scale > 0.0) {
+        let mut x = self.rhs;
+        if !solve_normal(&self.a, &mut x, n) {
             return None;
-        }
-        for k in 0..n {
-            let pivot = (k..n).max_by(|&a, &b| m[a][k].abs().total_cmp(&m[b][k].abs()))?;
-            // In units of h the entries are O(Σ w): a pivot 1e-10 of that
-            // is a neighbourhood without extent along some monomial.
-            if !(m[pivot][k].abs() > 1e-10 * scale) {
-                return None;
-            }
-            m.swap(k, pivot);
-            x.swap(k, pivot);
-            let inv = 1.0 / m[k][k];
-            for r in k + 1..n {
-                let f = m[r][k] * inv;
-                if f != 0.0 {
-                    for c in k..n {
-                        m[r][c] -= f * m[k][c];
-                    }
-                    for c in 0..3 {
-                        x[r][c] -= f * x[k][c];
-                    }
-                }
-            }
-        }
-        for k in (0..n).rev() {
-            for c in 0..3 {
-                let mut v = x[k][c];
-                for q in k + 1..n {
-                    v -= m[k][q] * x[q][c];
-                }
-                x[k][c] = v / m[k][k];
-            }
         }
         let mut grad = Tensor3::ZERO;
         for (beta, xb) in x.iter().enumerate().take(self.d) {
@@ -142,6 +100,64 @@ impl Fit {
         }
         Some(grad)
     }
+}
+
+/// Solves the leading `n × n` block of normal equations `a` (upper triangle
+/// stored) for `C` right-hand sides in place, by Gaussian elimination with
+/// partial pivoting (the matrix is symmetric positive semi-definite;
+/// pivoting keeps nearly singular fits from amplifying round-off). Returns
+/// false, leaving `rhs` undefined, where the block is singular.
+pub(crate) fn solve_normal<const C: usize>(
+    a: &[[f64; MAX_BASIS]; MAX_BASIS],
+    rhs: &mut [[f64; C]; MAX_BASIS],
+    n: usize,
+) -> bool {
+    let mut m = [[0.0; MAX_BASIS]; MAX_BASIS];
+    let mut scale: f64 = 0.0;
+    for p in 0..n {
+        for q in 0..n {
+            m[p][q] = if q >= p { a[p][q] } else { a[q][p] };
+        }
+        scale = scale.max(m[p][p].abs());
+    }
+    if !(scale > 0.0) {
+        return false;
+    }
+    let x = rhs;
+    for k in 0..n {
+        let Some(pivot) = (k..n).max_by(|&a, &b| m[a][k].abs().total_cmp(&m[b][k].abs())) else {
+            return false;
+        };
+        // In units of h the entries are O(Σ w): a pivot 1e-10 of that is a
+        // neighbourhood without extent along some monomial.
+        if !(m[pivot][k].abs() > 1e-10 * scale) {
+            return false;
+        }
+        m.swap(k, pivot);
+        x.swap(k, pivot);
+        let inv = 1.0 / m[k][k];
+        for r in k + 1..n {
+            let f = m[r][k] * inv;
+            if f != 0.0 {
+                for c in k..n {
+                    m[r][c] -= f * m[k][c];
+                }
+                for c in 0..C {
+                    x[r][c] -= f * x[k][c];
+                }
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        for c in 0..C {
+            let mut v = x[k][c];
+            for q in k + 1..n {
+                v -= m[k][q] * x[q][c];
+            }
+            x[k][c] = v / m[k][k];
+        }
+    }
+    true
 }
 
 #[cfg(test)]

@@ -368,6 +368,8 @@ pub struct Tensor3 {
 impl Tensor3 {
     /// The zero tensor.
     pub const ZERO: Self = Self { m: [[0.0; 3]; 3] };
+    /// The identity.
+    pub const IDENTITY: Self = Self { m: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
 
     /// `a ⊗ b`, i.e. `m[α][β] = a^α b^β`.
     #[inline]
