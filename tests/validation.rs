@@ -89,7 +89,7 @@ fn oscillating_plate_swings_and_conserves_energy() {
 /// The quadratic-consistent velocity gradient removes the part of the
 /// plate's softness that comes from the surface rows' strain (evaluated at
 /// their neighbourhood's centroid by the first-order gradient): at H/5 the
-/// period drops from 0.351 s to 0.335 s (38 % → 32 % long). 0.97 leaves
+/// period drops from 0.3375 s to 0.3200 s (33 % → 26 % long). 0.97 leaves
 /// room for round-off-level changes and fails if the fit changes nothing;
 /// the swing stays clean and energy conserved as in the test above.
 #[test]
@@ -107,7 +107,7 @@ fn quadratic_gradient_stiffens_the_plate() {
 
 /// The target for the plate: period within 5 % of thin-plate theory
 /// at dx = H/10. The total-Lagrangian solver for elastic structures meets
-/// it: 2.8 % long (H/5 6.3 %, H/20 1.5 %, converging at order ≈ 1.3 towards
+/// it: 2.8 % long (H/5 6.3 %, H/7 4.2 %, H/20 1.5 %, converging at order ≈ 1.3 towards
 /// ≈ 0.7 % above thin-plate theory, which neglects shear deformation and
 /// rotary inertia). The updated-Lagrangian solver is 15 % long here (12.5 %
 /// with the quadratic gradient; docs/verification.md). Besides the 5 % of

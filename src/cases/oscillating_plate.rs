@@ -126,7 +126,7 @@ pub fn run(p: PlateParams) -> Result<PlateResult, SpedError> {
 
 /// The mode shape's initial velocity field and the plate's lattice: `n`
 /// rows of spacing H/n centred on y = 0 (the plate is exactly H thick),
-/// clamped over L/4 (x < 0).
+/// clamped over ≈ L/4 (x < 0).
 struct Setup {
     dx: f64,
     points: Vec<DVec3>,
@@ -144,7 +144,12 @@ fn setup(p: &PlateParams) -> Setup {
     let (s, c, sh, ch) = (KL.sin(), KL.cos(), KL.sinh(), KL.cosh());
     let (m, n, q) = (s + sh, c + ch, 2.0 * (c * sh - s * ch));
     let mode = |x: f64| (m * ((k * x).cos() - (k * x).cosh()) - n * ((k * x).sin() - (k * x).sinh())) / q;
-    let lo = DVec3::new(-LENGTH / 4.0, -0.5 * THICKNESS, 0.0);
+    // Whole columns inside the clamp, so that the clamp line x = 0 falls
+    // between two columns at every resolution and the free part spans
+    // exactly [0, L] (with L/4 / dx a half-integer, as at H/5 and H/7, a
+    // column would sit on x = 0 and lengthen the free part by dx).
+    let clamp_columns = (0.25 * LENGTH / dx).round();
+    let lo = DVec3::new(-clamp_columns * dx, -0.5 * THICKNESS, 0.0);
     let hi = DVec3::new(LENGTH, 0.5 * THICKNESS, 0.0);
     let points = scene::lattice::<D2>(lo, hi, dx, |_| true);
     let velocity = points.iter().map(|x| if x.x < 0.0 { 0.0 } else { p.vf * c0 * mode(x.x) }).collect();
@@ -181,7 +186,7 @@ impl TipClock {
 }
 
 /// The plate in the total-Lagrangian solver (kernel `K`, h = `h_over_dx`
-/// dx, leapfrog at Courant 0.3 of h / c_L; no artificial viscosity or
+/// dx, leapfrog at half its stability limit; no artificial viscosity or
 /// stress: the solver needs neither).
 pub fn run_total_lagrangian<K: sped::kernels::Kernel>(p: PlateParams) -> Result<PlateResult, SpedError> {
     let st = setup(&p);
@@ -198,7 +203,7 @@ pub fn run_total_lagrangian<K: sped::kernels::Kernel>(p: PlateParams) -> Result<
         .collect();
     let tip: Vec<usize> = (0..particles.len()).filter(|&i| particles[i].position.x > LENGTH - st.dx).collect();
     let material = StVenantKirchhoff::new(DENSITY, YOUNG, POISSON)?;
-    let config = SolidConfig { smoothing_length: p.h_over_dx * st.dx, hourglass: p.hourglass, courant: 0.3 };
+    let config = SolidConfig { smoothing_length: p.h_over_dx * st.dx, hourglass: p.hourglass, courant: 0.5 };
     let start = std::time::Instant::now();
     let mut solid = TotalLagrangianSolid::<K, D2>::new(material, config, &particles)?;
     let tip_y =

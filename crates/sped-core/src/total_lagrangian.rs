@@ -130,9 +130,18 @@ pub struct SolidConfig {
     pub smoothing_length: f64,
     /// Hourglass stiffness α (dimensionless, in units of `E V_i / h²`).
     pub hourglass: f64,
-    /// Time step over `h / c_L`.
+    /// Time step as a fraction of the leapfrog's stability limit `2/ω_max`,
+    /// `ω_max` the highest frequency of the linearised system at the
+    /// reference state (measured at construction). The leapfrog's energy
+    /// error in a mode of frequency ω is of order `(ω dt)²/8`; 0.3 keeps the
+    /// smooth modes of a structure at 1e-6 (the plate) while a sudden release
+    /// that rings the highest modes errs by a few per cent.
     pub courant: f64,
 }
+
+/// Power iterations for the highest frequency (the estimate is within a
+/// few per cent of the top of the spectrum after a few dozen).
+const POWER_ITERATIONS: usize = 40;
 
 /// Per-pair data of the reference neighbourhoods, fixed at `t = 0`.
 #[derive(Clone, Debug, Default)]
@@ -173,7 +182,9 @@ struct Pairs {
 /// for _ in 0..200 {
 ///     solid.step().unwrap();
 /// }
-/// assert!(e0.strain > 0.0 && (solid.energy().total() - e0.total()).abs() < 1e-3 * e0.total());
+/// // The sudden release rings the highest modes, where the leapfrog's
+/// // energy error is ≈ (ω dt)²/8 ≈ 1 % at this Courant fraction.
+/// assert!(e0.strain > 0.0 && (solid.energy().total() - e0.total()).abs() < 5e-2 * e0.total());
 /// ```
 #[derive(Clone, Debug)]
 pub struct TotalLagrangianSolid<K: Kernel, D: Dimension> {
@@ -347,11 +358,71 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
             particle_energy: vec![(0.0, 0.0); n],
             time: 0.0,
             steps: 0,
-            dt: config.courant * h / material.longitudinal_speed(),
+            dt: 0.0,
             _model: PhantomData,
         };
+        let omega = solid.highest_frequency()?;
+        solid.dt = 2.0 * config.courant / omega;
         solid.compute_forces()?;
         Ok(solid)
+    }
+
+    /// The highest angular frequency of the system linearised about the
+    /// reference state: power iteration on `M⁻¹K`, with `K v` from the
+    /// forces of a displacement `10⁻⁶ h · v` (`|v|_∞ = 1`) (linear to round-off), and
+    /// the Rayleigh quotient `vᵀKv / vᵀMv` as the estimate. It converges
+    /// from below; the Courant fraction leaves the margin. Leaves the
+    /// particles at their reference positions.
+    fn highest_frequency(&mut self) -> Result<f64, SpedError> {
+        let d = D::DIM;
+        let mut seed: u64 = 0x5eed;
+        let mut v: Vec<DVec3> = (0..self.len())
+            .map(|i| {
+                let mut c = [0.0; 3];
+                for x in c.iter_mut().take(d) {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    *x = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+                }
+                if self.fixed[i] { DVec3::ZERO } else { DVec3::from_array(c) }
+            })
+            .collect();
+        let h = self.config.smoothing_length;
+        let mut lambda: f64 = 0.0;
+        for _ in 0..POWER_ITERATIONS {
+            let norm = v.iter().map(|x| x.abs().max_element()).fold(0.0, f64::max);
+            if !(norm > 0.0) {
+                break;
+            }
+            for dv in v.iter_mut() {
+                *dv /= norm;
+            }
+            let scale = 1e-6 * h;
+            for ((x, &x0), dv) in self.position.iter_mut().zip(&self.reference).zip(&v) {
+                *x = x0 + *dv * scale;
+            }
+            self.compute_forces()?;
+            let (mut vkv, mut vmv) = (0.0, 0.0);
+            for ((dv, a), &m) in v.iter_mut().zip(&self.acceleration).zip(&self.mass) {
+                let kv = *a * (-1.0 / scale);
+                vkv += m * dv.dot(kv);
+                vmv += m * dv.length_squared();
+                *dv = kv;
+            }
+            if vmv > 0.0 {
+                lambda = lambda.max(vkv / vmv);
+            }
+        }
+        self.position.copy_from_slice(&self.reference);
+        let omega = lambda.sqrt();
+        if !(omega.is_finite() && omega > 0.0) {
+            return Err(SpedError::InvalidParticle {
+                particle: 0,
+                field: "highest frequency",
+                value: omega,
+                expected: "finite and > 0 (a solid with free particles and neighbours)",
+            });
+        }
+        Ok(omega)
     }
 
     /// Current positions.
@@ -786,6 +857,43 @@ mod tests {
         // (ω dt)² ~ 1e-3 of the oscillating part; 1e-2 fails on a blow-up.
         assert!(drift < 1e-2, "energy drift {drift:e}");
         assert!(e1.strain > 0.0);
+    }
+
+    /// The measured stability limit is the real one: at 0.9 of it a
+    /// randomly disturbed body rings with bounded energy for 2000 steps, at
+    /// 1.1 of it the same body blows up (so the power iteration misses
+    /// `ω_max` by less than ≈ 10 %; measured: stable up to 0.95, energy ×100
+    /// at 1.0, overflow from 1.05).
+    #[test]
+    fn time_step_sits_at_the_stability_limit() {
+        let dx = 0.1;
+        let particles = block::<D2>([8, 6, 1], dx, 0.2);
+        let run = |courant: f64| {
+            let mut solid = TotalLagrangianSolid::<CubicSpline, D2>::new(
+                material(),
+                SolidConfig { courant, ..config(dx) },
+                &particles,
+            )
+            .unwrap();
+            let mut seed: u64 = 5;
+            let mut r = move || {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            let noise: Vec<DVec3> = (0..particles.len()).map(|_| DVec3::new(r(), r(), 0.0) * (1e-4 * dx)).collect();
+            solid.deform(|i, x| x + noise[i]).unwrap();
+            let e0 = solid.energy().total();
+            for _ in 0..2000 {
+                if solid.step().is_err() {
+                    return f64::INFINITY;
+                }
+            }
+            solid.energy().total() / e0
+        };
+        let stable = run(0.9);
+        let unstable = run(1.1);
+        assert!((0.5..2.0).contains(&stable), "energy ratio {stable} at 0.9 of the limit");
+        assert!(!(unstable < 1e3), "energy ratio {unstable} at 1.1 of the limit");
     }
 
     #[test]
