@@ -1,11 +1,13 @@
 //! Criterion benchmarks of the hot loops, one binary with groups:
 //! neighbour search (cell list vs kd-tree), the right-hand side, the whole
 //! step (elastic and the seed's rock), gravity (tree build, walk, direct
-//! summation), and the per-particle models (EOS, kernel, rheology).
+//! summation), the per-particle models (EOS, kernel, rheology), and the
+//! total-Lagrangian solid's step (2D plate, 3D block).
 //!
 //! `cargo bench --bench sped` (the throughput table is `--example bench`).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use sped::core::total_lagrangian::{SolidConfig, SolidParticle, StVenantKirchhoff, TotalLagrangianSolid};
 use sped::gravity::{Octree, Sources};
 use sped::prelude::*;
 use sped::rheology::{BenzAsphaug, Collins, DamageState, StressInput, Weibull};
@@ -99,5 +101,35 @@ fn models(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, neighbours, rhs_and_step, gravity, models);
+/// A total-Lagrangian block `n[0] × n[1] × n[2]`, spacing 1, disturbed so
+/// that the forces are not zero.
+fn solid<D: Dimension>(n: [usize; 3]) -> TotalLagrangianSolid<CubicSpline, D> {
+    let mut particles = Vec::new();
+    for i in 0..n[0] {
+        for j in 0..n[1] {
+            for k in 0..n[2] {
+                let position = DVec3::new(i as f64, j as f64, k as f64);
+                particles.push(SolidParticle { position, velocity: DVec3::ZERO, volume: 1.0, fixed: i == 0 });
+            }
+        }
+    }
+    let material = StVenantKirchhoff::new(1000.0, 2e6, 0.3975).expect("valid material");
+    let config = SolidConfig { smoothing_length: 1.3, hourglass: 1.0, courant: 0.5 };
+    let mut s = TotalLagrangianSolid::new(material, config, &particles).expect("valid solid");
+    s.deform(|_, x| x + DVec3::new(0.0, 1e-3 * x.x * x.x, 0.0)).expect("finite");
+    s
+}
+
+fn total_lagrangian(c: &mut Criterion) {
+    let mut g = c.benchmark_group("total_lagrangian");
+    g.sample_size(20);
+    // The plate at H/10: 125 columns × 10 rows.
+    let mut plate = solid::<D2>([125, 10, 1]);
+    g.bench_function("step_2d_1250", |b| b.iter(|| plate.step()));
+    let mut block = solid::<D3>([20, 20, 20]);
+    g.bench_function("step_3d_8000", |b| b.iter(|| block.step()));
+    g.finish();
+}
+
+criterion_group!(benches, neighbours, rhs_and_step, gravity, models, total_lagrangian);
 criterion_main!(benches);
