@@ -423,7 +423,8 @@ where
                         let hi = h[i];
                         // ∂v^α/∂x^β = Σ_j V_j (v_j − v_i)^α ∂_β W_ij
                         let mut grad = Tensor3::ZERO;
-                        let mut moment = Tensor3::ZERO;
+                        // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
+                        let mut moment = SymTensor::ZERO;
                         let mut c = 0usize;
                         for &j in lists.of(i) {
                             let j = j as usize;
@@ -447,7 +448,13 @@ where
                             let gw = d * f;
                             grad.add_outer((vel[j] - vi) * volume[j], gw);
                             if correct {
-                                moment.add_outer(d * (-volume[j]), gw);
+                                let e = d * (-volume[j] * f);
+                                moment.xx += e.x * d.x;
+                                moment.yy += e.y * d.y;
+                                moment.zz += e.z * d.z;
+                                moment.xy += e.x * d.y;
+                                moment.xz += e.x * d.z;
+                                moment.yz += e.y * d.z;
                             }
                         }
                         *count = c as u32;
@@ -467,7 +474,7 @@ where
                         }
                         let mut correction = IDENTITY3;
                         if correct {
-                            if let Some(inv) = moment.inverse_block(D::DIM) {
+                            if let Some(inv) = moment.to_tensor3().inverse_block(D::DIM) {
                                 grad = grad.matmul(&inv);
                                 if full {
                                     correction = inv.transposed();
@@ -573,18 +580,18 @@ where
                     let vij = vi - vel[j];
                     let mut force = t.dot(gw);
                     if use_visc {
-                        let vr = vij.dot(d);
-                        if vr < 0.0 {
-                            // One division for both quotients (the other
-                            // two are products with it): μ = h̄ v·x/den, Π = …/ρ̄.
-                            let den = r2 + eps2 * hij * hij;
-                            let rho_sum = rho_i + nj.density;
-                            let q = 1.0 / (den * rho_sum);
-                            let mu = hij * vr * rho_sum * q;
-                            let pi = (-alpha * (ci + nj.sound_speed) * mu + 2.0 * beta * mu * mu) * (den * q);
-                            force -= gw * pi;
-                            mu_max = mu_max.max(-mu);
-                        }
+                        // Branch-free: approaching and receding pairs come
+                        // in no predictable order, and a mispredicted branch
+                        // costs more than the arithmetic. One division for
+                        // both quotients: μ = h̄ min(v·x, 0)/den, Π = …/ρ̄.
+                        let vr = vij.dot(d).min(0.0);
+                        let den = r2 + eps2 * hij * hij;
+                        let rho_sum = rho_i + nj.density;
+                        let q = 1.0 / (den * rho_sum);
+                        let mu = hij * vr * rho_sum * q;
+                        let pi = (-alpha * (ci + nj.sound_speed) * mu + 2.0 * beta * mu * mu) * (den * q);
+                        force -= gw * pi;
+                        mu_max = mu_max.max(-mu);
                     }
                     let mj = nj.mass;
                     a += force * mj;

@@ -129,27 +129,22 @@ impl Kernel for CubicSpline {
             _ => 1.0 / PI,
         }
     }
+    // Both pieces are evaluated and one selected: neighbours come in no
+    // order of distance, so a branch on q < 1 is mispredicted often, and
+    // costs more than the other piece's few operations.
     #[inline(always)]
     fn shape(q: f64, _dim: usize) -> f64 {
-        if q < 1.0 {
-            1.0 - 1.5 * q * q + 0.75 * q * q * q
-        } else if q < 2.0 {
-            let t = 2.0 - q;
-            0.25 * t * t * t
-        } else {
-            0.0
-        }
+        let t = (2.0 - q).max(0.0);
+        let inner = 1.0 - 1.5 * q * q + 0.75 * q * q * q;
+        let outer = 0.25 * t * t * t;
+        if q < 1.0 { inner } else { outer }
     }
     #[inline(always)]
     fn shape_derivative_over_q(q: f64, _dim: usize) -> f64 {
-        if q < 1.0 {
-            -3.0 + 2.25 * q
-        } else if q < 2.0 {
-            let t = 2.0 - q;
-            -0.75 * t * t / q
-        } else {
-            0.0
-        }
+        let t = (2.0 - q).max(0.0);
+        let inner = -3.0 + 2.25 * q;
+        let outer = -0.75 * t * t / q;
+        if q < 1.0 { inner } else { outer }
     }
 }
 

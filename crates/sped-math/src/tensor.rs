@@ -45,6 +45,12 @@ impl SymTensor {
         Self::new(v.x * v.x, v.y * v.y, v.z * v.z, v.x * v.y, v.x * v.z, v.y * v.z)
     }
 
+    /// The same tensor as a general [`Tensor3`].
+    #[inline]
+    pub fn to_tensor3(&self) -> Tensor3 {
+        Tensor3 { m: [[self.xx, self.xy, self.xz], [self.xy, self.yy, self.yz], [self.xz, self.yz, self.zz]] }
+    }
+
     /// Trace `T^γγ`.
     #[inline]
     pub fn trace(&self) -> f64 {
