@@ -3,6 +3,7 @@
 
 use crate::observer::{Observation, Observer};
 use crate::particles::Particles;
+use sped_math::{DVec3, SymTensor};
 use sped_rheology::RheologyState;
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -191,10 +192,37 @@ pub fn write_vtu_extra<S: RheologyState>(
     fields: &FieldSet,
     extra: &[(&str, &[f64])],
 ) -> std::io::Result<()> {
-    let n = p.len();
     let mut cols = scalar_columns(p, fields);
-    push_extra(&mut cols, extra, n)?;
-    let (vel, stress) = (fields.includes("velocity"), fields.includes("stress"));
+    push_extra(&mut cols, extra, p.len())?;
+    let scalars: Vec<(&str, &[f64])> = cols.iter().map(|(name, c)| (name.as_ref(), c.as_ref())).collect();
+    let mut vectors: Vec<(&str, &[DVec3])> = Vec::new();
+    if fields.includes("velocity") {
+        vectors.push(("velocity", &p.velocity));
+    }
+    let mut tensors: Vec<(&str, &[SymTensor])> = Vec::new();
+    if fields.includes("stress") {
+        tensors.push(("deviatoric_stress", &p.deviatoric_stress));
+    }
+    write_vtu_points(path, time, &p.position, &PointData { scalars, vectors, tensors })
+}
+
+/// Named per-point arrays of a VTU snapshot, each with one entry per point.
+#[derive(Clone, Debug, Default)]
+pub struct PointData<'a> {
+    /// Scalar fields.
+    pub scalars: Vec<(&'a str, &'a [f64])>,
+    /// Vector fields.
+    pub vectors: Vec<(&'a str, &'a [DVec3])>,
+    /// Symmetric-tensor fields.
+    pub tensors: Vec<(&'a str, &'a [SymTensor])>,
+}
+
+/// Write points and their data as an unstructured-grid VTU (ASCII, vertex
+/// cells), atomically; the writer behind [`write_vtu`], for solvers with
+/// their own stores (e.g. [`crate::total_lagrangian`]).
+pub fn write_vtu_points(path: &Path, time: f64, points: &[DVec3], data: &PointData<'_>) -> std::io::Result<()> {
+    let n = points.len();
+    check_lengths(n, data)?;
     write_atomic(path, |w| {
         writeln!(w, r#"<?xml version="1.0"?>"#)?;
         writeln!(
@@ -208,26 +236,23 @@ pub fn write_vtu_extra<S: RheologyState>(
         )?;
         writeln!(w, r#"<Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#)?;
         writeln!(w, "<PointData>")?;
-        for (name, c) in &cols {
+        for (name, c) in &data.scalars {
             writeln!(w, r#"<DataArray type="Float64" Name="{name}" format="ascii">"#)?;
-            for x in c {
+            for x in c.iter() {
                 write!(w, "{x:e} ")?;
             }
             writeln!(w, "\n</DataArray>")?;
         }
-        if vel {
-            writeln!(w, r#"<DataArray type="Float64" Name="velocity" NumberOfComponents="3" format="ascii">"#)?;
-            for v in &p.velocity {
+        for (name, c) in &data.vectors {
+            writeln!(w, r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="3" format="ascii">"#)?;
+            for v in c.iter() {
                 write!(w, "{:e} {:e} {:e} ", v.x, v.y, v.z)?;
             }
             writeln!(w, "\n</DataArray>")?;
         }
-        if stress {
-            writeln!(
-                w,
-                r#"<DataArray type="Float64" Name="deviatoric_stress" NumberOfComponents="6" format="ascii">"#
-            )?;
-            for s in &p.deviatoric_stress {
+        for (name, c) in &data.tensors {
+            writeln!(w, r#"<DataArray type="Float64" Name="{name}" NumberOfComponents="6" format="ascii">"#)?;
+            for s in c.iter() {
                 // ParaView's symmetric-tensor order: xx yy zz xy yz xz.
                 write!(w, "{:e} {:e} {:e} {:e} {:e} {:e} ", s.xx, s.yy, s.zz, s.xy, s.yz, s.xz)?;
             }
@@ -235,7 +260,7 @@ pub fn write_vtu_extra<S: RheologyState>(
         }
         writeln!(w, "</PointData>")?;
         writeln!(w, r#"<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">"#)?;
-        for x in &p.position {
+        for x in points {
             write!(w, "{:e} {:e} {:e} ", x.x, x.y, x.z)?;
         }
         writeln!(w, "\n</DataArray></Points>")?;
@@ -258,6 +283,59 @@ pub fn write_vtu_extra<S: RheologyState>(
         writeln!(w, "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>")?;
         Ok(())
     })
+}
+
+/// Write points and their data as CSV, atomically: columns `x,y,z`, then
+/// each scalar, `NAME_x,NAME_y,NAME_z` per vector and
+/// `NAME_xx,NAME_yy,NAME_zz,NAME_xy,NAME_xz,NAME_yz` per tensor (the CSV
+/// companion of [`write_vtu_points`]).
+pub fn write_csv_points(path: &Path, time: f64, points: &[DVec3], data: &PointData<'_>) -> std::io::Result<()> {
+    check_lengths(points.len(), data)?;
+    write_atomic(path, |w| {
+        writeln!(w, "# time = {time:e}")?;
+        write!(w, "x,y,z")?;
+        for (name, _) in &data.scalars {
+            write!(w, ",{name}")?;
+        }
+        for (name, _) in &data.vectors {
+            write!(w, ",{name}_x,{name}_y,{name}_z")?;
+        }
+        for (name, _) in &data.tensors {
+            write!(w, ",{name}_xx,{name}_yy,{name}_zz,{name}_xy,{name}_xz,{name}_yz")?;
+        }
+        writeln!(w)?;
+        for (i, x) in points.iter().enumerate() {
+            write!(w, "{:e},{:e},{:e}", x.x, x.y, x.z)?;
+            for (_, c) in &data.scalars {
+                write!(w, ",{:e}", c[i])?;
+            }
+            for (_, c) in &data.vectors {
+                write!(w, ",{:e},{:e},{:e}", c[i].x, c[i].y, c[i].z)?;
+            }
+            for (_, c) in &data.tensors {
+                for v in c[i].to_array() {
+                    write!(w, ",{v:e}")?;
+                }
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })
+}
+
+/// Every field of `data` must have one value per point.
+fn check_lengths(n: usize, data: &PointData<'_>) -> std::io::Result<()> {
+    let lengths = data.scalars.iter().map(|(k, c)| (*k, c.len()));
+    let lengths = lengths.chain(data.vectors.iter().map(|(k, c)| (*k, c.len())));
+    for (name, len) in lengths.chain(data.tensors.iter().map(|(k, c)| (*k, c.len()))) {
+        if len != n {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("field {name} has {len} values for {n} points"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Output formats of [`Snapshots`].

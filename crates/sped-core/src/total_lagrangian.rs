@@ -37,10 +37,11 @@ use crate::config::Periodicity;
 use crate::error::SpedError;
 use crate::neighbours::{CellList, NeighbourSearch};
 use crate::quadratic::{MAX_BASIS, basis, basis_len, solve_normal};
+use crate::snapshot::{PointData, write_csv_points, write_vtu_points};
 use rayon::prelude::*;
 use sped_kernels::Kernel;
 use sped_math::error::{require_non_negative, require_positive};
-use sped_math::{DVec3, Dimension, ParameterError, Tensor3};
+use sped_math::{DVec3, Dimension, ParameterError, SymTensor, Tensor3};
 use std::marker::PhantomData;
 
 /// The Saint Venant–Kirchhoff hyperelastic solid: second Piola–Kirchhoff
@@ -590,6 +591,48 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         deformation_gradient(&self.coefficients[i], 1.0 / self.config.smoothing_length, D::DIM)
     }
 
+    /// Cauchy stress `σ = J⁻¹ P Fᵀ` of particle `i` in the current state
+    /// (symmetric for the hyperelastic solid).
+    pub fn cauchy_stress(&self, i: usize) -> SymTensor {
+        let f = self.deformation_gradient(i);
+        let (p, _) = self.material.first_piola(&f);
+        let m = &f.m;
+        let det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+        p.matmul(&f.transposed()).symmetric() * (1.0 / det)
+    }
+
+    /// The fields a snapshot shows: displacement, velocity, Cauchy stress,
+    /// strain-energy density, hourglass-energy density, fixed flag.
+    fn point_fields(&self) -> (Vec<DVec3>, Vec<SymTensor>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let displacement = self.position.iter().zip(&self.reference).map(|(x, x0)| *x - *x0).collect();
+        let stress = (0..self.len()).map(|i| self.cauchy_stress(i)).collect();
+        let strain = self.particle_energy.iter().zip(&self.volume).map(|(e, v)| e.0 / v).collect();
+        let hourglass = self.particle_energy.iter().zip(&self.volume).map(|(e, v)| e.1 / v).collect();
+        let fixed = self.fixed.iter().map(|&f| f64::from(u8::from(f))).collect();
+        (displacement, stress, strain, hourglass, fixed)
+    }
+
+    /// Writes the current state as VTU (ParaView) or, for a path ending in
+    /// `.csv`, as CSV, atomically (temporary file, then rename).
+    pub fn write_snapshot(&self, path: &std::path::Path) -> std::io::Result<()> {
+        let (displacement, stress, strain, hourglass, fixed) = self.point_fields();
+        let data = PointData {
+            scalars: vec![
+                ("strain_energy_density", &strain),
+                ("hourglass_energy_density", &hourglass),
+                ("fixed", &fixed),
+            ],
+            vectors: vec![("displacement", &displacement), ("velocity", &self.velocity)],
+            tensors: vec![("cauchy_stress", &stress)],
+        };
+        if path.extension().is_some_and(|e| e == "csv") {
+            write_csv_points(path, self.time, &self.position, &data)
+        } else {
+            write_vtu_points(path, self.time, &self.position, &data)
+        }
+    }
+
     /// Total angular momentum about the origin.
     pub fn angular_momentum(&self) -> DVec3 {
         self.position.iter().zip(&self.velocity).zip(&self.mass).map(|((x, v), m)| x.cross(*v) * *m).sum()
@@ -919,6 +962,41 @@ mod tests {
             })
         };
         assert_eq!(run(1), run(2));
+    }
+
+    /// A uniform stretch `x → (1 + ε) x` (plane strain): `σ_xx = (λ + 2μ) ε`,
+    /// `σ_yy = σ_zz = λ ε` to O(E ε²) at every particle, and the snapshot
+    /// files carry it (CSV read back).
+    #[test]
+    fn stretch_gives_hooke_stress_and_snapshots_carry_it() {
+        let dx = 0.1;
+        let particles = block::<D2>([6, 5, 1], dx, 0.2);
+        let mut solid = TotalLagrangianSolid::<CubicSpline, D2>::new(material(), config(dx), &particles).unwrap();
+        let eps = 1e-5;
+        solid.deform(|_, x| DVec3::new((1.0 + eps) * x.x, x.y, 0.0)).unwrap();
+        let m = material();
+        for i in 0..solid.len() {
+            let s = solid.cauchy_stress(i);
+            // O(E ε²) = 2e-4 Pa against σ_xx ≈ 84 Pa: 1e-3 Pa bounds it.
+            assert!((s.xx - (m.lambda + 2.0 * m.shear) * eps).abs() < 1e-3, "{i}: {s:?}");
+            assert!((s.yy - m.lambda * eps).abs() < 1e-3 && (s.zz - m.lambda * eps).abs() < 1e-3, "{i}: {s:?}");
+            assert!(s.xy.abs() < 1e-3, "{i}: {s:?}");
+        }
+        let dir = std::env::temp_dir().join(format!("sped_tl_snapshot_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        solid.write_snapshot(&dir.join("s.vtu")).unwrap();
+        solid.write_snapshot(&dir.join("s.csv")).unwrap();
+        let vtu = std::fs::read_to_string(dir.join("s.vtu")).unwrap();
+        assert!(vtu.contains(r#"Name="cauchy_stress" NumberOfComponents="6""#));
+        let table = crate::snapshot::SnapshotTable::read_csv(&dir.join("s.csv")).unwrap();
+        assert_eq!(table.len(), solid.len());
+        let ux = table.column("displacement_x").unwrap();
+        let sxx = table.column("cauchy_stress_xx").unwrap();
+        for i in 0..solid.len() {
+            assert!((ux[i] - eps * solid.reference_positions()[i].x).abs() < 1e-12);
+            assert!((sxx[i] - solid.cauchy_stress(i).xx).abs() < 1e-9 * sxx[i].abs());
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
