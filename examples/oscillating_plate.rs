@@ -13,6 +13,7 @@
 //! (velocity gradient).
 
 use sped_validation::cases::oscillating_plate::{self, Formulation, PlateParams};
+use sped_validation::output::{self, Scale, Series};
 use sped_validation::summary::{Headline, print};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -39,6 +40,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         _ => sped::prelude::KernelCorrection::VelocityGradient,
     };
     let mut runs = Vec::new();
+    let mut csv = String::from("formulation,rows,t_s,tip_deflection_m\n");
+    let mut series = Vec::new();
     for (formulation, r) in formulations.iter().flat_map(|&f| rows.iter().map(move |&r| (f, r))) {
         let params = PlateParams {
             formulation,
@@ -56,6 +59,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "  period {:.4} s (thin plate {:.4} s), tip amplitude {:.2e} m, {} particles, {} steps, {:.1} s, energy error {:.2e}",
             res.period, res.reference, res.amplitude, res.particles, res.steps, res.wall_s, res.energy_error
         );
+        for &(t, y) in &res.tip_history {
+            csv.push_str(&format!("{},{r},{t:e},{y:e}\n", formulation.name()));
+        }
+        series.push(Series {
+            name: format!("{}, H/{r}: T = {:.4} s", formulation.name().replace('_', "-"), res.period),
+            points: res.tip_history.clone(),
+        });
         let mut h = Headline {
             case: "oscillating_plate".into(),
             resolution: serde_json::json!({"rows": r, "dx_m": oscillating_plate::THICKNESS / r as f64, "particles": res.particles}),
@@ -72,6 +82,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         h.extra.insert("energy_error".into(), res.energy_error.into());
         runs.push(h);
     }
+    let vf = PlateParams::example().vf;
+    let end = series.iter().flat_map(|s| s.points.last()).map(|p| p.0).fold(0.0, f64::max);
+    series.push(Series {
+        name: format!("thin plate: T = {:.4} s", oscillating_plate::thin_plate_period()),
+        points: (0..=200)
+            .map(|k| end * k as f64 / 200.0)
+            .map(|t| (t, oscillating_plate::thin_plate_tip(t, vf)))
+            .collect(),
+    });
+    let dir = output::dir("oscillating_plate");
+    std::fs::create_dir_all(&dir)?;
+    output::write_text(&dir.join("tip_deflection.csv"), &csv)?;
+    output::plot(
+        &dir.join("tip_deflection.svg"),
+        "Oscillating plate (V_f = 0.01): tip deflection",
+        "t (s)",
+        "tip deflection (m)",
+        (Scale::Linear, Scale::Linear),
+        &series,
+    )?;
+    eprintln!("oscillating_plate: wrote {}/tip_deflection.{{csv,svg,png}}", dir.display());
     print(&runs, Default::default());
     Ok(())
 }

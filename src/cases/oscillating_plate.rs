@@ -96,6 +96,22 @@ pub fn thin_plate_period() -> f64 {
     2.0 * std::f64::consts::PI / omega2.sqrt()
 }
 
+/// The first bending mode's shape, normalised as in Gray et al. (2001).
+fn mode(x: f64) -> f64 {
+    let k = KL / LENGTH;
+    let (s, c, sh, ch) = (KL.sin(), KL.cos(), KL.sinh(), KL.cosh());
+    let (m, n, q) = (s + sh, c + ch, 2.0 * (c * sh - s * ch));
+    (m * ((k * x).cos() - (k * x).cosh()) - n * ((k * x).sin() - (k * x).sinh())) / q
+}
+
+/// Thin-plate tip deflection at time `t` for tip-velocity amplitude `vf`
+/// (over the bulk sound speed): `(v_tip/ω) sin ωt`.
+pub fn thin_plate_tip(t: f64, vf: f64) -> f64 {
+    let c0 = (YOUNG / (3.0 * (1.0 - 2.0 * POISSON)) / DENSITY).sqrt();
+    let omega = 2.0 * std::f64::consts::PI / thin_plate_period();
+    vf * c0 * mode(LENGTH) / omega * (omega * t).sin()
+}
+
 /// Result.
 #[derive(Clone, Debug)]
 pub struct PlateResult {
@@ -113,6 +129,8 @@ pub struct PlateResult {
     pub wall_s: f64,
     /// |ΔE| over the initial kinetic energy.
     pub energy_error: f64,
+    /// Tip deflection `(t, y)`, about 400 samples over the run.
+    pub tip_history: Vec<(f64, f64)>,
 }
 
 /// Run one plate to 1.3 thin-plate periods and time the tip's zero
@@ -140,10 +158,6 @@ fn setup(p: &PlateParams) -> Setup {
     let bulk = YOUNG / (3.0 * (1.0 - 2.0 * POISSON));
     let shear = YOUNG / (2.0 * (1.0 + POISSON));
     let c0 = (bulk / DENSITY).sqrt();
-    let k = KL / LENGTH;
-    let (s, c, sh, ch) = (KL.sin(), KL.cos(), KL.sinh(), KL.cosh());
-    let (m, n, q) = (s + sh, c + ch, 2.0 * (c * sh - s * ch));
-    let mode = |x: f64| (m * ((k * x).cos() - (k * x).cosh()) - n * ((k * x).sin() - (k * x).sinh())) / q;
     // Whole columns inside the clamp, so that the clamp line x = 0 falls
     // between two columns at every resolution and the free part spans
     // exactly [0, L] (with L/4 / dx a half-integer, as at H/5 and H/7, a
@@ -158,16 +172,26 @@ fn setup(p: &PlateParams) -> Setup {
 
 /// Times the tip's zero crossings (down at ≈ T/2, up at ≈ T, interpolated
 /// linearly) and its largest excursion.
-#[derive(Default)]
 struct TipClock {
     prev: Option<(f64, f64)>,
     crossings: Vec<f64>,
     amplitude: f64,
+    history: Vec<(f64, f64)>,
+    sample_every: f64,
 }
 
 impl TipClock {
+    /// A clock for a run to time `end`.
+    fn new(end: f64) -> Self {
+        // The history starts at rest position; the crossing detector starts
+        // at the first step (y = 0 at t = 0 is not a crossing).
+        Self { prev: None, crossings: Vec::new(), amplitude: 0.0, history: vec![(0.0, 0.0)], sample_every: end / 400.0 }
+    }
     fn record(&mut self, time: f64, y: f64) {
         self.amplitude = self.amplitude.max(y.abs());
+        if self.history.last().is_none_or(|&(t, _)| time - t >= self.sample_every) {
+            self.history.push((time, y));
+        }
         if let Some((t0, y_prev)) = self.prev
             && (y_prev > 0.0) != (y > 0.0)
         {
@@ -213,7 +237,7 @@ pub fn run_total_lagrangian<K: sped::kernels::Kernel>(p: PlateParams) -> Result<
     let reference = thin_plate_period();
     let end = 1.3 * reference;
     let progress = Progress::new("oscillating_plate (total Lagrangian)", end);
-    let mut clock = TipClock::default();
+    let mut clock = TipClock::new(end);
     while solid.time() < end {
         solid.step()?;
         clock.record(solid.time(), tip_y(&solid) - y0);
@@ -231,6 +255,7 @@ pub fn run_total_lagrangian<K: sped::kernels::Kernel>(p: PlateParams) -> Result<
         steps: solid.steps(),
         wall_s: start.elapsed().as_secs_f64(),
         energy_error: (e1.total() - e0.total()).abs() / e0.kinetic,
+        tip_history: clock.history,
     })
 }
 
@@ -279,7 +304,7 @@ pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(p: PlateParam
     };
     let y0 = tip_y(sim.particles());
     sim.observe(Schedule::Steps(200), Progress::new("oscillating_plate", 1.3 * reference));
-    let mut clock = TipClock::default();
+    let mut clock = TipClock::new(1.3 * reference);
     let summary = sim.run(Some(1.3 * reference), None, |info, particles| {
         clock.record(info.time, tip_y(particles) - y0);
         false
@@ -293,5 +318,6 @@ pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(p: PlateParam
         steps: summary.steps,
         wall_s: summary.wall_seconds,
         energy_error: (e1.total_energy() - e0.total_energy()).abs() / e0.kinetic_energy,
+        tip_history: clock.history,
     })
 }
