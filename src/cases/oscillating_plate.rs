@@ -229,7 +229,8 @@ pub fn run_total_lagrangian<K: sped::kernels::Kernel>(p: PlateParams) -> Result<
     let material = StVenantKirchhoff::new(DENSITY, YOUNG, POISSON)?;
     let config = SolidConfig { smoothing_length: p.h_over_dx * st.dx, hourglass: p.hourglass, courant: 0.5 };
     let start = std::time::Instant::now();
-    let mut solid = TotalLagrangianSolid::<K, D2>::new(material, config, &particles)?;
+    // The energy holds to 1e-6 here: 1 % means the run went unstable.
+    let mut solid = TotalLagrangianSolid::<K, D2>::new(material, config, &particles)?.stop_on_energy_change(0.01)?;
     let tip_y =
         |s: &TotalLagrangianSolid<K, D2>| tip.iter().map(|&i| s.positions()[i].y).sum::<f64>() / tip.len() as f64;
     let y0 = tip_y(&solid);

@@ -212,6 +212,10 @@ pub struct TotalLagrangianSolid<K: Kernel, D: Dimension> {
     time: f64,
     steps: u64,
     dt: f64,
+    /// Stop when the total energy leaves `(1 ± limit)` of its value at the
+    /// first step after the state was last set.
+    energy_limit: Option<f64>,
+    energy_reference: Option<f64>,
     _model: PhantomData<(K, D)>,
 }
 
@@ -266,6 +270,12 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         let mut search = CellList::default();
         search.build::<D>(&reference, K::SUPPORT * h, &Periodicity::NONE)?;
         let lists = search.lists();
+        for i in 0..n {
+            if let Some(&j) = lists.of(i).iter().find(|&&j| reference[j as usize] == reference[i]) {
+                let x = reference[i];
+                return Err(SpedError::CoincidentParticles { first: i, second: j as usize, x: x.x, y: x.y, z: x.z });
+            }
+        }
         let mut pairs = Pairs { start: Vec::with_capacity(n + 1), ..Default::default() };
         pairs.start.push(0);
         for i in 0..n {
@@ -360,6 +370,8 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
             time: 0.0,
             steps: 0,
             dt: 0.0,
+            energy_limit: None,
+            energy_reference: None,
             _model: PhantomData,
         };
         let omega = solid.highest_frequency()?;
@@ -416,12 +428,9 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         self.position.copy_from_slice(&self.reference);
         let omega = lambda.sqrt();
         if !(omega.is_finite() && omega > 0.0) {
-            return Err(SpedError::InvalidParticle {
-                particle: 0,
-                field: "highest frequency",
-                value: omega,
-                expected: "finite and > 0 (a solid with free particles and neighbours)",
-            });
+            return Err(SpedError::Configuration(format!(
+                "total-Lagrangian solid: highest frequency {omega:e} rad/s; no free particle has neighbours"
+            )));
         }
         Ok(omega)
     }
@@ -436,6 +445,7 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         for (i, (x, &x0)) in self.position.iter_mut().zip(&self.reference).enumerate() {
             *x = place(i, x0);
         }
+        self.energy_reference = None;
         self.compute_forces()
     }
     /// Sets the velocity of particle `i` to `velocity(i, X_i)` (fixed
@@ -444,6 +454,7 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         for (i, (v, &x0)) in self.velocity.iter_mut().zip(&self.reference).enumerate() {
             *v = if self.fixed[i] { DVec3::ZERO } else { velocity(i, x0) };
         }
+        self.energy_reference = None;
     }
     /// Reference positions.
     pub fn reference_positions(&self) -> &[DVec3] {
@@ -557,8 +568,21 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         Ok(())
     }
 
+    /// Stops the run with [`SpedError::EnergyBlowUp`] when the total energy
+    /// departs from its value at the first step (after the last
+    /// [`Self::deform`] or [`Self::set_velocities`]) by more than `limit` of
+    /// it: an instability is reported as such rather than as the NaN it
+    /// would end in.
+    pub fn stop_on_energy_change(mut self, limit: f64) -> Result<Self, SpedError> {
+        self.energy_limit = Some(require_positive("TotalLagrangianSolid", "energy_limit", limit)?);
+        Ok(self)
+    }
+
     /// One leapfrog (kick–drift–kick) step of the constant time step.
     pub fn step(&mut self) -> Result<(), SpedError> {
+        if self.energy_limit.is_some() && self.energy_reference.is_none() {
+            self.energy_reference = Some(self.energy().total());
+        }
         let half = 0.5 * self.dt;
         let dt = self.dt;
         for i in 0..self.len() {
@@ -575,6 +599,12 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         }
         self.time += dt;
         self.steps += 1;
+        if let (Some(limit), Some(initial)) = (self.energy_limit, self.energy_reference) {
+            let energy = self.energy().total();
+            if !((energy - initial).abs() <= limit * initial.abs()) {
+                return Err(SpedError::EnergyBlowUp { energy, initial, limit, step: self.steps });
+            }
+        }
         Ok(())
     }
 
@@ -937,6 +967,19 @@ mod tests {
         let unstable = run(1.1);
         assert!((0.5..2.0).contains(&stable), "energy ratio {stable} at 0.9 of the limit");
         assert!(!(unstable < 1e3), "energy ratio {unstable} at 1.1 of the limit");
+        // With an energy bound the unstable run stops with a typed error
+        // naming the energy, well before any NaN.
+        let mut solid = TotalLagrangianSolid::<CubicSpline, D2>::new(
+            material(),
+            SolidConfig { courant: 1.1, ..config(dx) },
+            &particles,
+        )
+        .unwrap()
+        .stop_on_energy_change(0.5)
+        .unwrap();
+        solid.deform(|i, x| x + DVec3::new((i % 3) as f64, (i % 5) as f64, 0.0) * (1e-5 * dx)).unwrap();
+        let err = (0..2000).find_map(|_| solid.step().err()).expect("the unstable run must stop");
+        assert!(matches!(err, SpedError::EnergyBlowUp { .. }), "{err}");
     }
 
     #[test]
@@ -1014,5 +1057,13 @@ mod tests {
         particles[3].volume = dx * dx;
         particles[5].position.x = f64::NAN;
         assert!(bad(&particles, config(dx)));
+        particles[5].position = particles[6].position;
+        assert!(matches!(
+            TotalLagrangianSolid::<CubicSpline, D2>::new(material(), config(dx), &particles),
+            Err(SpedError::CoincidentParticles { .. })
+        ));
+        let all_fixed: Vec<SolidParticle> =
+            block::<D2>([4, 4, 1], dx, 0.0).into_iter().map(|p| SolidParticle { fixed: true, ..p }).collect();
+        assert!(bad(&all_fixed, config(dx)));
     }
 }
