@@ -324,6 +324,12 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
                     break;
                 }
             }
+            if size == 0 {
+                // Without a fit there is no residual to penalise either.
+                for k in range.clone() {
+                    pairs.stiffness[k] = 0.0;
+                }
+            }
             for (k, &w) in range.clone().zip(&weights) {
                 let b = &mut pairs.basis[k];
                 for v in b.iter_mut().skip(size) {
@@ -429,7 +435,7 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         let omega = lambda.sqrt();
         if !(omega.is_finite() && omega > 0.0) {
             return Err(SpedError::Configuration(format!(
-                "total-Lagrangian solid: highest frequency {omega:e} rad/s; no free particle has neighbours"
+                "total-Lagrangian solid: highest frequency {omega:e} rad/s; no free particle has neighbours that span the space"
             )));
         }
         Ok(omega)
@@ -1040,6 +1046,26 @@ mod tests {
             assert!((sxx[i] - solid.cauchy_stress(i).xx).abs() < 1e-9 * sxx[i].abs());
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A particle with a single neighbour has no fit (its neighbourhood
+    /// spans one direction of two): it must exert no force of its own, so
+    /// the reference state stays at rest (a residual taken against no fit
+    /// would be the whole separation and pull it in).
+    #[test]
+    fn particle_without_a_fit_exerts_no_force() {
+        let dx = 0.1;
+        let mut particles = block::<D2>([5, 5, 1], dx, 0.0);
+        particles.push(SolidParticle {
+            position: DVec3::new(-1.5 * dx, -1.5 * dx, 0.0),
+            velocity: DVec3::ZERO,
+            volume: dx * dx,
+            fixed: false,
+        });
+        let solid = TotalLagrangianSolid::<CubicSpline, D2>::new(material(), config(dx), &particles).unwrap();
+        let worst = solid.accelerations().iter().map(|a| a.length()).fold(0.0, f64::max);
+        // Round-off of F = I: E · 1e-15 / (ρ dx) ≈ 2e-8 m/s².
+        assert!(worst < 1e-6, "largest acceleration at rest {worst:e}");
     }
 
     #[test]
