@@ -532,8 +532,11 @@ where
         let art = self.config.artificial_stress;
         let xsph = self.config.xsph;
         let p = &self.particles;
-        let (pos, vel, kind) = (&p.position, &p.velocity, &p.kind);
-        let nbs = &self.neighbour;
+        let nbs = &self.neighbour[..];
+        // Slices of one length: once `nbs[j]` is checked, `pos[j]` and
+        // `vel[j]` need no bounds check of their own.
+        let n = nbs.len();
+        let (pos, vel, kind) = (&p.position[..n], &p.velocity[..n], &p.kind);
         let p1 = &self.pass1;
         let (alpha, beta, eps2) = visc.map_or((0.0, 0.0, 0.01), |v| (v.alpha, v.beta, v.epsilon));
         let use_visc = visc.is_some();
@@ -557,14 +560,16 @@ where
                 let mut dxs = DVec3::ZERO;
                 let start = i * stride;
                 let end = start + pairs.count[i] as usize;
-                for k in start..end {
-                    let j = pairs.index[k] as usize;
-                    let f = pairs.gradient[k];
+                // Zipped slices: one bounds check per particle, not three per pair.
+                let pair_data =
+                    pairs.index[start..end].iter().zip(&pairs.gradient[start..end]).zip(&pairs.kernel[start..end]);
+                for ((&j, &f), &w_ij) in pair_data {
+                    let j = j as usize;
+                    let nj = &nbs[j];
                     let mut d = xi - pos[j];
                     if any {
                         d = per.minimum_image(d, lengths);
                     }
-                    let nj = &nbs[j];
                     let hij = 0.5 * (hi + nj.smoothing_length);
                     let r2 = d.length_squared();
                     let mut gw = d * f;
@@ -574,7 +579,7 @@ where
                     let mut t = ti + nj.stress_rho2;
                     if use_art {
                         // f_ij = W(r, h̄)/W(Δp, h̄) = W(r, h̄) h̄^d / (σ_d f(Δp/h)).
-                        let fij = pairs.kernel[k] * D::pow(hij) * inv_w_dp;
+                        let fij = w_ij * D::pow(hij) * inv_w_dp;
                         t += (ri + nj.artificial_stress) * small_power(fij, art_n);
                     }
                     let vij = vi - vel[j];
@@ -597,7 +602,7 @@ where
                     a += force * mj;
                     du -= 0.5 * mj * vij.dot(force);
                     if let Some(e) = xsph {
-                        let w = pairs.kernel[k];
+                        let w = w_ij;
                         dxs -= vij * (2.0 * e * mj * w / (rho_i + nj.density));
                     }
                 }
