@@ -39,6 +39,7 @@ use crate::neighbours::{CellList, NeighbourSearch};
 use crate::quadratic::{MAX_BASIS, basis, basis_len, solve_normal};
 use crate::snapshot::{PointData, write_csv_points, write_vtu_points};
 use rayon::prelude::*;
+use sped_integrators::{Integrator, Leapfrog, StepLimit, StepLimits, System};
 use sped_kernels::Kernel;
 use sped_math::error::{require_non_negative, require_positive};
 use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
@@ -75,7 +76,10 @@ pub struct SolidConfig {
     /// reference state (measured at construction). The leapfrog's energy
     /// error in a mode of frequency ω is of order `(ω dt)²/8`; 0.3 keeps the
     /// smooth modes of a structure at 1e-6 (the plate) while a sudden release
-    /// that rings the highest modes errs by a few per cent.
+    /// that rings the highest modes errs by a few per cent. (The explicit
+    /// midpoint rule, `MidpointRk2`, has no stability interval for undamped
+    /// modes: each grows by `(ω dt)⁴/8` per step, so use it only at small
+    /// fractions, ≲ 0.1.)
     pub courant: f64,
 }
 
@@ -126,8 +130,11 @@ struct Pairs {
 /// // energy error is ≈ (ω dt)²/8 ≈ 1 % at this Courant fraction.
 /// assert!(e0.strain > 0.0 && (solid.energy().total() - e0.total()).abs() < 5e-2 * e0.total());
 /// ```
+///
+/// The integrator `I` is any of `sped-integrators` (default [`Leapfrog`]),
+/// driven through the same [`System`] interface as the SPH system.
 #[derive(Clone, Debug)]
-pub struct TotalLagrangianSolid<K: Kernel, D: Dimension> {
+pub struct TotalLagrangianSolid<K: Kernel, D: Dimension, I: Integrator = Leapfrog> {
     material: StVenantKirchhoff,
     config: SolidConfig,
     reference: Vec<DVec3>,
@@ -155,6 +162,9 @@ pub struct TotalLagrangianSolid<K: Kernel, D: Dimension> {
     /// first step after the state was last set.
     energy_limit: Option<f64>,
     energy_reference: Option<f64>,
+    integrator: I,
+    /// The integrators' saved copy of positions and velocities.
+    saved: (Vec<DVec3>, Vec<DVec3>),
     _model: PhantomData<(K, D)>,
 }
 
@@ -176,7 +186,7 @@ impl SolidEnergy {
     }
 }
 
-impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
+impl<K: Kernel, D: Dimension, I: Integrator + Default> TotalLagrangianSolid<K, D, I> {
     /// Builds the reference neighbourhoods (radius `κh`) and their fits,
     /// and evaluates the initial forces.
     pub fn new(
@@ -317,6 +327,8 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
             dt: 0.0,
             energy_limit: None,
             energy_reference: None,
+            integrator: I::default(),
+            saved: (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]),
             _model: PhantomData,
         };
         let omega = solid.highest_frequency()?;
@@ -523,25 +535,15 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
         Ok(self)
     }
 
-    /// One leapfrog (kick–drift–kick) step of the constant time step.
+    /// One step of the integrator `I` with the constant time step.
     pub fn step(&mut self) -> Result<(), SpedError> {
         if self.energy_limit.is_some() && self.energy_reference.is_none() {
             self.energy_reference = Some(self.energy().total());
         }
-        let half = 0.5 * self.dt;
         let dt = self.dt;
-        for i in 0..self.len() {
-            if !self.fixed[i] {
-                self.velocity[i] += self.acceleration[i] * half;
-                self.position[i] += self.velocity[i] * dt;
-            }
-        }
-        self.compute_forces()?;
-        for i in 0..self.len() {
-            if !self.fixed[i] {
-                self.velocity[i] += self.acceleration[i] * half;
-            }
-        }
+        let mut integrator = self.integrator.clone();
+        integrator.step(self, self.time, dt)?;
+        self.integrator = integrator;
         self.time += dt;
         self.steps += 1;
         if let (Some(limit), Some(initial)) = (self.energy_limit, self.energy_reference) {
@@ -616,6 +618,50 @@ impl<K: Kernel, D: Dimension> TotalLagrangianSolid<K, D> {
     /// Total linear momentum.
     pub fn momentum(&self) -> DVec3 {
         self.velocity.iter().zip(&self.mass).map(|(v, m)| *v * *m).sum()
+    }
+}
+
+impl<K: Kernel, D: Dimension, I: Integrator + Default> System for TotalLagrangianSolid<K, D, I> {
+    type Error = SpedError;
+    fn derivatives(&mut self, _time: f64) -> Result<(), SpedError> {
+        self.compute_forces()
+    }
+    fn drift(&mut self, dt: f64) {
+        for ((x, v), &fixed) in self.position.iter_mut().zip(&self.velocity).zip(&self.fixed) {
+            if !fixed {
+                *x += *v * dt;
+            }
+        }
+    }
+    fn kick(&mut self, dt: f64) {
+        for ((v, a), &fixed) in self.velocity.iter_mut().zip(&self.acceleration).zip(&self.fixed) {
+            if !fixed {
+                *v += *a * dt;
+            }
+        }
+    }
+    fn save(&mut self) {
+        self.saved.0.copy_from_slice(&self.position);
+        self.saved.1.copy_from_slice(&self.velocity);
+    }
+    fn drift_from_saved(&mut self, dt: f64) {
+        for (i, x) in self.position.iter_mut().enumerate() {
+            if !self.fixed[i] {
+                *x = self.saved.0[i] + self.velocity[i] * dt;
+            }
+        }
+    }
+    fn kick_from_saved(&mut self, dt: f64) {
+        for (i, v) in self.velocity.iter_mut().enumerate() {
+            if !self.fixed[i] {
+                *v = self.saved.1[i] + self.acceleration[i] * dt;
+            }
+        }
+    }
+    /// The constant step, reported as a Courant limit (the solver does not
+    /// adapt it: the stability limit was measured at construction).
+    fn step_limits(&self) -> StepLimits {
+        StepLimits { courant: StepLimit { value: self.dt, particle: 0 }, ..Default::default() }
     }
 }
 

@@ -279,6 +279,49 @@ fn time_step_sits_at_the_stability_limit() {
     assert!(matches!(err, SpedError::EnergyBlowUp { .. }), "{err}");
 }
 
+/// The same body advanced by the explicit midpoint rule through the
+/// integrators' `System` interface: momentum to round-off, energy to its
+/// O(dt²) error at a small Courant fraction (its undamped modes grow by
+/// (ω dt)⁴/8 per step, negligible here), and the leapfrog and midpoint
+/// trajectories agree to the integrators' common O(dt²).
+#[test]
+fn midpoint_integrator_drives_the_solid() {
+    let dx = 0.1;
+    let particles = block::<D2>([8, 6, 1], dx, 0.1);
+    let cfg = SolidConfig { courant: 0.1, ..config(dx) };
+    let mut rk2 =
+        TotalLagrangianSolid::<CubicSpline, D2, sped_integrators::MidpointRk2>::new(material(), cfg, &particles)
+            .unwrap();
+    let mut leap = TotalLagrangianSolid::<CubicSpline, D2>::new(material(), cfg, &particles).unwrap();
+    let c_l = material().longitudinal_speed();
+    for s in [&mut rk2 as &mut dyn SetVelocity, &mut leap] {
+        s.spin(0.01 * c_l / (8.0 * dx));
+    }
+    let (p0, e0) = (rk2.momentum(), rk2.energy().total());
+    for _ in 0..500 {
+        rk2.step().unwrap();
+        leap.step().unwrap();
+    }
+    let scale: f64 = rk2.velocities().iter().zip(rk2.masses()).map(|(v, m)| m * v.length()).sum();
+    assert!((rk2.momentum() - p0).length() < 1e-12 * scale);
+    let drift = (rk2.energy().total() - e0).abs() / e0;
+    assert!(drift < 1e-3, "midpoint energy drift {drift:e}");
+    let apart = rk2.positions().iter().zip(leap.positions()).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
+    let moved =
+        rk2.positions().iter().zip(rk2.reference_positions()).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
+    assert!(apart < 1e-2 * moved, "leapfrog and midpoint {apart:e} apart after moving {moved:e}");
+}
+
+/// Sets a rigid spin about the origin on solids of either integrator.
+trait SetVelocity {
+    fn spin(&mut self, omega: f64);
+}
+impl<I: sped_integrators::Integrator + Default> SetVelocity for TotalLagrangianSolid<CubicSpline, D2, I> {
+    fn spin(&mut self, omega: f64) {
+        self.set_velocities(|_, x| DVec3::new(-x.y, x.x, 0.0) * omega);
+    }
+}
+
 #[test]
 fn parallel_equals_serial() {
     let dx = 0.1;
