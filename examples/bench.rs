@@ -122,6 +122,7 @@ fn measure<E: EquationOfState, R: Rheology, N: NeighbourSearch>(
     });
     let rhs_s = rhs_s - search_s;
     // Whole steps as they run (lists reused within the Verlet skin).
+    let before = sim.stage_times();
     let step_s = time(step_reps, || {
         if let Err(e) = sim.step() {
             err = Some(e);
@@ -130,6 +131,15 @@ fn measure<E: EquationOfState, R: Rheology, N: NeighbourSearch>(
     if let Some(e) = err {
         return Err(e);
     }
+    // Stage times of those steps (the first, untimed one included), on stderr.
+    let (after, per) = (sim.stage_times(), 1e6 / ((step_reps + 1) as f64 * np as f64));
+    eprintln!(
+        "bench: stages, µs per particle-step: neighbours {:.3}, pass 1 {:.3}, pass 2 {:.3}, checks {:.3}",
+        (after.neighbours - before.neighbours) * per,
+        (after.pass1 - before.pass1) * per,
+        (after.pass2 - before.pass2) * per,
+        (after.checks - before.checks) * per
+    );
     Ok((search_s, rhs_s, step_s, np, pairs, sim.bytes_per_particle()))
 }
 

@@ -24,6 +24,7 @@ use sped_eos::EquationOfState;
 use sped_gravity::{Gravity, Sources};
 use sped_integrators::{StepLimit, StepLimits, System};
 use sped_kernels::Kernel;
+use sped_math::lanes::{self, CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
 use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
 use sped_rheology::{Rheology, RheologyState, StressInput};
 use std::marker::PhantomData;
@@ -387,6 +388,7 @@ where
             self.correction.resize(p.len(), IDENTITY3);
         }
         let corrections = &mut self.correction;
+        let uniform_h = h.iter().all(|&x| x == h[0]);
         for (m, range) in self.ranges.iter().enumerate() {
             let mat = &self.materials[m];
             let a = range.start;
@@ -421,12 +423,53 @@ where
                         let xi = pos[i];
                         let vi = vel[i];
                         let hi = h[i];
-                        // ∂v^α/∂x^β = Σ_j V_j (v_j − v_i)^α ∂_β W_ij
-                        let mut grad = Tensor3::ZERO;
-                        // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
-                        let mut moment = SymTensor::ZERO;
+                        let (xi2, vi2, hi2) = (Vec3x2::splat(xi), Vec3x2::splat(vi), f64x2::splat(hi));
+                        let hinv_i = f64x2::splat(1.0 / hi);
+                        macro_rules! separation {
+                            ($j0:expr, $j1:expr) => {{
+                                let (j0, j1): (usize, usize) = ($j0, $j1);
+                                if any {
+                                    Vec3x2::new(
+                                        per.minimum_image(xi - pos[j0], lengths),
+                                        per.minimum_image(xi - pos[j1], lengths),
+                                    )
+                                } else {
+                                    xi2 - Vec3x2::new(pos[j0], pos[j1])
+                                }
+                            }};
+                        }
+                        // Two neighbours per iteration, one per f64x2 lane
+                        // (each lane is the scalar pair term bit for bit).
+                        // First the interacting pairs and their kernel
+                        // values: every listed pair is evaluated, and the
+                        // pair slot advances only for those inside the
+                        // support (no branch on data in no predictable order).
+                        let listed = lists.of(i);
                         let mut c = 0usize;
-                        for &j in lists.of(i) {
+                        let mut chunks = listed.chunks_exact(2);
+                        for j in chunks.by_ref() {
+                            let (j0, j1) = (j[0] as usize, j[1] as usize);
+                            let d = separation!(j0, j1);
+                            let hsum = hi2 + pack(h[j0], h[j1]);
+                            let r2 = d.length_squared();
+                            let s = f64x2::splat(0.5 * K::SUPPORT) * hsum;
+                            let inside = r2.cmp_lt(s * s).move_mask() as usize;
+                            // With one smoothing length 2/(h_i + h_j) is 1/h_i
+                            // exactly (doubling is exact): no division per pair.
+                            let hinv = if uniform_h { hinv_i } else { f64x2::splat(2.0) / hsum };
+                            let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv);
+                            let (w, f) = (w.to_array(), f.to_array());
+                            pj[c] = j0 as u32;
+                            pg[c] = f[0];
+                            pw[c] = w[0];
+                            c += inside & 1;
+                            pj[c] = j1 as u32;
+                            pg[c] = f[1];
+                            pw[c] = w[1];
+                            c += inside >> 1;
+                        }
+                        if let [j] = *chunks.remainder() {
+                            // The odd last one, alone (the scalar form of the same terms).
                             let j = j as usize;
                             let mut d = xi - pos[j];
                             if any {
@@ -435,28 +478,39 @@ where
                             let hsum = hi + h[j];
                             let r2 = d.length_squared();
                             let s = 0.5 * K::SUPPORT * hsum;
-                            if r2 >= s * s {
-                                continue;
-                            }
-                            let hinv = 2.0 / hsum;
-                            let r = r2.sqrt();
-                            let (w, f) = K::w_and_gradient_factor_hinv::<D>(r, hinv);
+                            let (w, f) = K::w_and_gradient_factor_hinv::<D>(r2.sqrt(), 2.0 / hsum);
                             pj[c] = j as u32;
                             pg[c] = f;
                             pw[c] = w;
-                            c += 1;
-                            let gw = d * f;
-                            grad.add_outer((vel[j] - vi) * volume[j], gw);
-                            if correct {
-                                let e = d * (-volume[j] * f);
-                                moment.xx += e.x * d.x;
-                                moment.yy += e.y * d.y;
-                                moment.zz += e.z * d.z;
-                                moment.xy += e.x * d.y;
-                                moment.xz += e.x * d.z;
-                                moment.yz += e.y * d.z;
-                            }
+                            c += usize::from(r2 < s * s);
                         }
+                        // Then the sums over the interacting pairs (an odd
+                        // last one beside the particle itself with f = 0:
+                        // that lane adds exactly zero).
+                        // ∂v^α/∂x^β = Σ_j V_j (v_j − v_i)^α ∂_β W_ij
+                        let mut grad = Tensor3x2::ZERO;
+                        // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
+                        let mut moment = SymTensorx2::ZERO;
+                        macro_rules! sums {
+                            ($j0:expr, $j1:expr, $f:expr) => {{
+                                let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
+                                let d = separation!(j0, j1);
+                                let volume_j = pack(volume[j0], volume[j1]);
+                                grad.add_outer((Vec3x2::new(vel[j0], vel[j1]) - vi2) * volume_j, d * f);
+                                if correct {
+                                    moment.add_outer_upper(d * (-volume_j * f), d);
+                                }
+                            }};
+                        }
+                        let mut chunks = pj[..c].chunks_exact(2).zip(pg[..c].chunks_exact(2));
+                        for (j, f) in chunks.by_ref() {
+                            sums!(j[0] as usize, j[1] as usize, pack(f[0], f[1]));
+                        }
+                        if c % 2 == 1 {
+                            sums!(pj[c - 1] as usize, i, pack(pg[c - 1], 0.0));
+                        }
+                        let mut grad = grad.sum();
+                        let moment = moment.sum();
                         *count = c as u32;
                         if quadratic {
                             // The fit over the interacting pairs just found
@@ -554,58 +608,87 @@ where
                 let me = nbs[i];
                 let (hi, rho_i, ci, ti, ri) =
                     (me.smoothing_length, me.density, me.sound_speed, me.stress_rho2, me.artificial_stress);
-                let mut a = DVec3::ZERO;
-                let mut du = 0.0;
-                let mut mu_max: f64 = 0.0;
-                let mut dxs = DVec3::ZERO;
+                // Two neighbours per iteration, one per f64x2 lane (each
+                // lane is the scalar pair term bit for bit; see `lanes`).
+                let mut a = Vec3x2::ZERO;
+                let mut du = f64x2::ZERO;
+                let mut mu_max = f64x2::ZERO;
+                let mut dxs = Vec3x2::ZERO;
+                let (hi2, rho_i2, ci2) = (f64x2::splat(hi), f64x2::splat(rho_i), f64x2::splat(ci));
+                let (ti2, ri2, xi2, vi2) =
+                    (SymTensorx2::splat(&ti), SymTensorx2::splat(&ri), Vec3x2::splat(xi), Vec3x2::splat(vi));
+                macro_rules! pair {
+                    ($j0:expr, $j1:expr, $f:expr, $w_ij:expr) => {{
+                        let (j0, j1, f, w_ij): (usize, usize, f64x2, f64x2) = ($j0, $j1, $f, $w_ij);
+                        let (n0, n1) = (&nbs[j0], &nbs[j1]);
+                        let d = if any {
+                            Vec3x2::new(
+                                per.minimum_image(xi - pos[j0], lengths),
+                                per.minimum_image(xi - pos[j1], lengths),
+                            )
+                        } else {
+                            xi2 - Vec3x2::new(pos[j0], pos[j1])
+                        };
+                        let hij = (hi2 + pack(n0.smoothing_length, n1.smoothing_length)) * f64x2::splat(0.5);
+                        let r2 = d.length_squared();
+                        let mut gw = d * f;
+                        if full {
+                            let [g0, g1] = gw.lanes();
+                            gw =
+                                Vec3x2::new(corr[i].add(&corr[j0]).dot(g0) * 0.5, corr[i].add(&corr[j1]).dot(g1) * 0.5);
+                        }
+                        let mut t = ti2 + SymTensorx2::new(&n0.stress_rho2, &n1.stress_rho2);
+                        if use_art {
+                            // f_ij = W(r, h̄)/W(Δp, h̄) = W(r, h̄) h̄^d / (σ_d f(Δp/h)).
+                            let fij = w_ij * lanes::pow_dim(hij, D::DIM) * f64x2::splat(inv_w_dp);
+                            t += (ri2 + SymTensorx2::new(&n0.artificial_stress, &n1.artificial_stress))
+                                * lanes::small_power(fij, art_n);
+                        }
+                        let vij = vi2 - Vec3x2::new(vel[j0], vel[j1]);
+                        let mut force = t.dot(gw);
+                        let rho_j = pack(n0.density, n1.density);
+                        if use_visc {
+                            // Branch-free: approaching and receding pairs come
+                            // in no predictable order, and a mispredicted branch
+                            // costs more than the arithmetic. One division for
+                            // both quotients: μ = h̄ min(v·x, 0)/den, Π = …/ρ̄.
+                            let vr = vij.dot(d).fast_min(f64x2::ZERO);
+                            let den = r2 + f64x2::splat(eps2) * hij * hij;
+                            let rho_sum = rho_i2 + rho_j;
+                            let q = f64x2::ONE / (den * rho_sum);
+                            let mu = hij * vr * rho_sum * q;
+                            let c_sum = ci2 + pack(n0.sound_speed, n1.sound_speed);
+                            let pi =
+                                (f64x2::splat(-alpha) * c_sum * mu + f64x2::splat(2.0 * beta) * mu * mu) * (den * q);
+                            force -= gw * pi;
+                            mu_max = mu_max.fast_max(-mu);
+                        }
+                        let mj = pack(n0.mass, n1.mass);
+                        a += force * mj;
+                        du -= f64x2::splat(0.5) * mj * vij.dot(force);
+                        if let Some(e) = xsph {
+                            dxs -= vij * (f64x2::splat(2.0 * e) * mj * w_ij / (rho_i2 + rho_j));
+                        }
+                    }};
+                }
                 let start = i * stride;
                 let end = start + pairs.count[i] as usize;
-                // Zipped slices: one bounds check per particle, not three per pair.
-                let pair_data =
-                    pairs.index[start..end].iter().zip(&pairs.gradient[start..end]).zip(&pairs.kernel[start..end]);
-                for ((&j, &f), &w_ij) in pair_data {
-                    let j = j as usize;
-                    let nj = &nbs[j];
-                    let mut d = xi - pos[j];
-                    if any {
-                        d = per.minimum_image(d, lengths);
-                    }
-                    let hij = 0.5 * (hi + nj.smoothing_length);
-                    let r2 = d.length_squared();
-                    let mut gw = d * f;
-                    if full {
-                        gw = corr[i].add(&corr[j]).dot(gw) * 0.5;
-                    }
-                    let mut t = ti + nj.stress_rho2;
-                    if use_art {
-                        // f_ij = W(r, h̄)/W(Δp, h̄) = W(r, h̄) h̄^d / (σ_d f(Δp/h)).
-                        let fij = w_ij * D::pow(hij) * inv_w_dp;
-                        t += (ri + nj.artificial_stress) * small_power(fij, art_n);
-                    }
-                    let vij = vi - vel[j];
-                    let mut force = t.dot(gw);
-                    if use_visc {
-                        // Branch-free: approaching and receding pairs come
-                        // in no predictable order, and a mispredicted branch
-                        // costs more than the arithmetic. One division for
-                        // both quotients: μ = h̄ min(v·x, 0)/den, Π = …/ρ̄.
-                        let vr = vij.dot(d).min(0.0);
-                        let den = r2 + eps2 * hij * hij;
-                        let rho_sum = rho_i + nj.density;
-                        let q = 1.0 / (den * rho_sum);
-                        let mu = hij * vr * rho_sum * q;
-                        let pi = (-alpha * (ci + nj.sound_speed) * mu + 2.0 * beta * mu * mu) * (den * q);
-                        force -= gw * pi;
-                        mu_max = mu_max.max(-mu);
-                    }
-                    let mj = nj.mass;
-                    a += force * mj;
-                    du -= 0.5 * mj * vij.dot(force);
-                    if let Some(e) = xsph {
-                        let w = w_ij;
-                        dxs -= vij * (2.0 * e * mj * w / (rho_i + nj.density));
+                let (index, gradient, kernel) =
+                    (&pairs.index[start..end], &pairs.gradient[start..end], &pairs.kernel[start..end]);
+                // Exact chunks: one bounds check per particle, not per pair.
+                let mut chunks = index.chunks_exact(2).zip(gradient.chunks_exact(2)).zip(kernel.chunks_exact(2));
+                for ((j, f), w) in chunks.by_ref() {
+                    pair!(j[0] as usize, j[1] as usize, pack(f[0], f[1]), pack(w[0], w[1]));
+                }
+                if let (Some(&j), Some(&f), Some(&w)) = (index.last(), gradient.last(), kernel.last()) {
+                    if index.len() % 2 == 1 {
+                        // The odd last pair, beside the particle itself with
+                        // zero kernel values: that lane adds exactly zero.
+                        pair!(j as usize, i, pack(f, 0.0), pack(w, 0.0));
                     }
                 }
+                let (a, du, mu_max, dxs) = (a.sum(), du.reduce_add(), mu_max.to_array(), dxs.sum());
+                let mu_max = mu_max[0].max(mu_max[1]);
                 *acc = if kind[i] == ParticleKind::Free { a } else { DVec3::ZERO };
                 out.energy_rate = du;
                 out.signal_speed = p1[i].longitudinal_speed + 1.2 * (alpha * ci + beta * mu_max);
@@ -773,22 +856,6 @@ where
             momentum_scale,
             angular_momentum_scale,
         }
-    }
-}
-
-/// `x^n` for a small positive integer `n`, by repeated squaring inline
-/// (`powi` is an out-of-line call here).
-#[inline(always)]
-fn small_power(x: f64, n: i32) -> f64 {
-    match n {
-        1 => x,
-        2 => x * x,
-        3 => x * x * x,
-        4 => {
-            let x2 = x * x;
-            x2 * x2
-        }
-        _ => x.powi(n),
     }
 }
 

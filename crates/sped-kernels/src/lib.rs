@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 
 use sped_math::Dimension;
+use sped_math::lanes::{self, CmpLt, f64x2, pack};
 use std::f64::consts::PI;
 use std::fmt::Debug;
 
@@ -65,6 +66,18 @@ pub trait Kernel: Copy + Clone + Debug + Default + Send + Sync + 'static {
         let n = Self::normalisation(D::DIM) * D::pow(hinv);
         let q = r * hinv;
         (n * Self::shape(q, D::DIM), n * hinv * hinv * Self::shape_derivative_over_q(q, D::DIM))
+    }
+
+    /// [`Kernel::w_and_gradient_factor_hinv`] for two pairs at once, one
+    /// per lane; each lane equals the scalar result bit for bit. The
+    /// default evaluates the lanes one after the other; kernels whose
+    /// shape has no data-dependent branch evaluate both together.
+    #[inline(always)]
+    fn w_and_gradient_factor_hinv_x2<D: Dimension>(r: f64x2, hinv: f64x2) -> (f64x2, f64x2) {
+        let (r, hinv) = (r.to_array(), hinv.to_array());
+        let (w0, f0) = Self::w_and_gradient_factor_hinv::<D>(r[0], hinv[0]);
+        let (w1, f1) = Self::w_and_gradient_factor_hinv::<D>(r[1], hinv[1]);
+        (pack(w0, w1), pack(f0, f1))
     }
 
     /// `W` from `1/h`.
@@ -145,6 +158,23 @@ impl Kernel for CubicSpline {
         let inner = -3.0 + 2.25 * q;
         let outer = -0.75 * t * t / q;
         if q < 1.0 { inner } else { outer }
+    }
+    // The same operations as `shape` and `shape_derivative_over_q`, lane by
+    // lane (a lane at q = 0 divides by zero in the outer piece, which the
+    // selection discards, as in the scalar code).
+    #[inline(always)]
+    fn w_and_gradient_factor_hinv_x2<D: Dimension>(r: f64x2, hinv: f64x2) -> (f64x2, f64x2) {
+        let n = f64x2::splat(Self::normalisation(D::DIM)) * lanes::pow_dim(hinv, D::DIM);
+        let q = r * hinv;
+        let t = (f64x2::splat(2.0) - q).fast_max(f64x2::ZERO);
+        let inner_mask = q.cmp_lt(f64x2::ONE);
+        let inner = f64x2::ONE - f64x2::splat(1.5) * q * q + f64x2::splat(0.75) * q * q * q;
+        let outer = f64x2::splat(0.25) * t * t * t;
+        let shape = inner_mask.blend(inner, outer);
+        let inner = f64x2::splat(-3.0) + f64x2::splat(2.25) * q;
+        let outer = f64x2::splat(-0.75) * t * t / q;
+        let derivative = inner_mask.blend(inner, outer);
+        (n * shape, n * hinv * hinv * derivative)
     }
 }
 
@@ -428,6 +458,29 @@ mod tests {
             prop_assert!(WendlandC2::gradient_factor::<D3>(r, h) <= 0.0);
             prop_assert!(WendlandC4::gradient_factor::<D2>(r, h) <= 0.0);
             prop_assert!(Gaussian::gradient_factor::<D1>(r, h) <= 0.0);
+        }
+
+        #[test]
+        fn two_lane_evaluation_equals_scalar_bit_for_bit(
+            q0 in 0.0f64..2.5, q1 in 0.0f64..2.5, h0 in 0.01f64..10.0, h1 in 0.01f64..10.0
+        ) {
+            // The pair loops use the lane form; it must not change any pair.
+            fn check<K: Kernel, D: Dimension>(r: [f64; 2], hinv: [f64; 2]) -> Result<(), TestCaseError> {
+                let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(pack(r[0], r[1]), pack(hinv[0], hinv[1]));
+                for k in 0..2 {
+                    let (ws, fs) = K::w_and_gradient_factor_hinv::<D>(r[k], hinv[k]);
+                    prop_assert_eq!(w.to_array()[k].to_bits(), ws.to_bits(), "{} W lane {}", K::NAME, k);
+                    prop_assert_eq!(f.to_array()[k].to_bits(), fs.to_bits(), "{} f lane {}", K::NAME, k);
+                }
+                Ok(())
+            }
+            let (r, hinv) = ([q0 * h0, q1 * h1], [1.0 / h0, 1.0 / h1]);
+            check::<CubicSpline, D1>(r, hinv)?;
+            check::<CubicSpline, D2>(r, hinv)?;
+            check::<CubicSpline, D3>(r, hinv)?;
+            check::<WendlandC2, D3>(r, hinv)?;
+            check::<WendlandC4, D2>(r, hinv)?;
+            check::<Gaussian, D3>(r, hinv)?;
         }
 
         #[test]

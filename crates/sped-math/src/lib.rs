@@ -13,6 +13,7 @@
 pub mod bytes;
 mod dim;
 pub mod error;
+pub mod lanes;
 mod tensor;
 
 pub use dim::{D1, D2, D3, Dimension};
