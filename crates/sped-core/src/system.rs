@@ -11,6 +11,13 @@
 //! 4. pass 2: acceleration, `du/dt`, viscosity, artificial stress, XSPH;
 //! 5. gravity;
 //! 6. checks (finite state) and time-step limits.
+//!
+//! The pair loops of passes 1 and 2 take a particle's neighbours two at a
+//! time, one per `f64x2` lane ([`sped_math::lanes`]); each lane computes
+//! the scalar pair term bit for bit, so only the order of the sum over
+//! neighbours differs from a one-at-a-time loop. Their bodies are local
+//! macros rather than closures: closures holding the lane accumulators were
+//! not inlined, which sent every accumulation through memory.
 
 use crate::config::{DensityMode, KernelCorrection, SmoothingMode, SphConfig};
 use crate::diagnostics::{Conserved, ordered_sum_index, ordered_sum_vec};
