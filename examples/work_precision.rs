@@ -112,6 +112,30 @@ fn plate_points<K: Kernel, I: Integrator + Default>(
     Ok(())
 }
 
+/// The same plate in the total-Lagrangian solver (leapfrog at half its
+/// stability limit, hourglass α = 1, no viscosity or artificial stress).
+fn plate_tl_points<K: Kernel>(name: &str, rows: &[usize], out: &mut Vec<Point>) -> Result<(), SpedError> {
+    let neighbours = sped::kernels::neighbours_for_smoothing_length::<CubicSpline, D2>(1.3);
+    let h_over_dx = smoothing_length_for_neighbours::<K, D2>(neighbours, 1.0);
+    for &r in rows {
+        let res = oscillating_plate::run_total_lagrangian::<K>(PlateParams {
+            rows: r,
+            h_over_dx,
+            ..PlateParams::total_lagrangian()
+        })?;
+        let err = (res.period - res.reference).abs() / res.reference;
+        eprintln!("plate {name} rows {r}: period {:.4} s, error {err:.3e} ({:.1} s)", res.period, res.wall_s);
+        out.push(Point {
+            case: "plate_period",
+            method: name.into(),
+            particles: res.particles,
+            error: err,
+            wall_s: res.wall_s,
+        });
+    }
+    Ok(())
+}
+
 /// Observed order: slope of log error against log spacing (N^{-1/d}).
 fn order(points: &[&Point], dim: f64) -> f64 {
     let x: Vec<f64> = points.iter().map(|p| -(p.particles as f64).ln() / dim).collect();
@@ -177,6 +201,9 @@ fn measure(quick: bool, res: &[usize]) -> Result<Vec<Point>, Box<dyn std::error:
         plate_points::<WendlandC4, Leapfrog>("wendland_c4/leapfrog", &rows, &mut pts)?;
         plate_points::<Gaussian, Leapfrog>("gaussian/leapfrog", &rows, &mut pts)?;
         plate_points::<CubicSpline, MidpointRk2>("cubic_spline/rk2", &rows, &mut pts)?;
+        let rows = [5, 7, 10, 14, 20];
+        plate_tl_points::<CubicSpline>("total_lagrangian/cubic_spline", &rows, &mut pts)?;
+        plate_tl_points::<WendlandC4>("total_lagrangian/wendland_c4", &rows, &mut pts)?;
     }
     // Time-step factor scan at one resolution.
     for c in [0.1, 0.2, 0.3, 0.5] {
