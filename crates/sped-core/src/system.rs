@@ -450,8 +450,16 @@ where
                         // First the interacting pairs and their kernel
                         // values: every listed pair is evaluated, and the
                         // pair slot advances only for those inside the
-                        // support (no branch on data in no predictable order).
+                        // support (no branch on data in no predictable order:
+                        // about a quarter of a lattice's listed pairs are
+                        // outside, in no order).
                         let listed = lists.of(i);
+                        // Where most listed pairs fall outside the support
+                        // (by the previous evaluation's count: lists that
+                        // cover a larger neighbour's reach, as in a shock
+                        // tube), a branch that skips two outside pairs at
+                        // once is predicted well and saves their kernel.
+                        let sparse = 2 * (*count as usize) < listed.len();
                         let mut c = 0usize;
                         let mut chunks = listed.chunks_exact(2);
                         for j in chunks.by_ref() {
@@ -461,6 +469,9 @@ where
                             let r2 = d.length_squared();
                             let s = f64x2::splat(0.5 * K::SUPPORT) * hsum;
                             let inside = r2.cmp_lt(s * s).move_mask() as usize;
+                            if sparse && inside == 0 {
+                                continue;
+                            }
                             // With one smoothing length 2/(h_i + h_j) is 1/h_i
                             // exactly (doubling is exact): no division per pair.
                             let hinv = if uniform_h { hinv_i } else { f64x2::splat(2.0) / hsum };
