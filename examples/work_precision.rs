@@ -99,17 +99,16 @@ fn plate_points<K: Kernel, I: Integrator + Default>(
     let h_over_dx = smoothing_length_for_neighbours::<K, D2>(neighbours, 1.0);
     for &r in rows {
         let res = oscillating_plate::run_with::<K, I>(PlateParams { rows: r, h_over_dx, ..PlateParams::example() })?;
-        let err = (res.period - res.reference).abs() / res.reference;
-        eprintln!("plate {name} rows {r}: period {:.4} s, error {err:.3e} ({:.1} s)", res.period, res.wall_s);
-        out.push(Point {
-            case: "plate_period",
-            method: name.into(),
-            particles: res.particles,
-            error: err,
-            wall_s: res.wall_s,
-        });
+        out.push(plate_point(name, r, &res));
     }
     Ok(())
+}
+
+/// One plate run as a point: its period error against thin-plate theory.
+fn plate_point(name: &str, rows: usize, res: &oscillating_plate::PlateResult) -> Point {
+    let err = (res.period - res.reference).abs() / res.reference;
+    eprintln!("plate {name} rows {rows}: period {:.4} s, error {err:.3e} ({:.1} s)", res.period, res.wall_s);
+    Point { case: "plate_period", method: name.into(), particles: res.particles, error: err, wall_s: res.wall_s }
 }
 
 /// The same plate in the total-Lagrangian solver (leapfrog at half its
@@ -123,15 +122,7 @@ fn plate_tl_points<K: Kernel>(name: &str, rows: &[usize], out: &mut Vec<Point>) 
             h_over_dx,
             ..PlateParams::total_lagrangian()
         })?;
-        let err = (res.period - res.reference).abs() / res.reference;
-        eprintln!("plate {name} rows {r}: period {:.4} s, error {err:.3e} ({:.1} s)", res.period, res.wall_s);
-        out.push(Point {
-            case: "plate_period",
-            method: name.into(),
-            particles: res.particles,
-            error: err,
-            wall_s: res.wall_s,
-        });
+        out.push(plate_point(name, r, &res));
     }
     Ok(())
 }

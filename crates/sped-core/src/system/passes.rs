@@ -1,0 +1,394 @@
+//! The two gather passes over each particle's neighbours: pass 1
+//! (interacting pairs and kernel values, velocity gradient, `dρ/dt`, then
+//! EOS and rheology per particle) and pass 2 (acceleration, `du/dt`,
+//! viscosity, artificial stress, XSPH).
+//!
+//! The pair loops take a particle's neighbours two at a time, one per
+//! `f64x2` lane ([`sped_math::lanes`]); each lane computes the scalar pair
+//! term bit for bit, so only the order of the sum over neighbours differs
+//! from a one-at-a-time loop. Their bodies are local macros rather than
+//! closures: closures holding the lane accumulators were not inlined, which
+//! sent every accumulation through memory.
+
+use super::{IDENTITY3, MIN_LEN, Neighbour, SphSystem};
+use crate::config::{DensityMode, KernelCorrection};
+use crate::neighbours::NeighbourSearch;
+use crate::particles::ParticleKind;
+use crate::quadratic::Fit;
+use rayon::prelude::*;
+use sped_eos::EquationOfState;
+use sped_gravity::Gravity;
+use sped_kernels::Kernel;
+use sped_math::lanes::{self, CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
+use sped_math::{DVec3, Dimension, SymTensor};
+use sped_rheology::{Rheology, StressInput};
+
+impl<D, K, E, R, G, N> SphSystem<D, K, E, R, G, N>
+where
+    D: Dimension,
+    K: Kernel,
+    E: EquationOfState,
+    R: Rheology,
+    G: Gravity,
+    N: NeighbourSearch,
+{
+    /// Pass 1 over all material ranges.
+    pub(super) fn pass1(&mut self) {
+        let per = self.config.periodic;
+        let lengths = per.lengths();
+        let any = per.any();
+        let continuity = self.config.density == DensityMode::Continuity;
+        let art = self.config.artificial_stress;
+        let correct =
+            matches!(self.config.kernel_correction, KernelCorrection::VelocityGradient | KernelCorrection::Full);
+        let full = self.config.kernel_correction == KernelCorrection::Full;
+        let quadratic = self.config.kernel_correction == KernelCorrection::Quadratic;
+        let p = &mut self.particles;
+        let (pos, vel, h, rho, u, mass) =
+            (&p.position, &p.velocity, &p.smoothing_length, &p.density, &p.energy, &p.mass);
+        let volume = &self.volume;
+        let lists = self.search.lists();
+        let stride = self.pairs.stride;
+        let pairs = &mut self.pairs;
+        if full && self.correction.len() != p.len() {
+            self.correction.resize(p.len(), IDENTITY3);
+        }
+        let corrections = &mut self.correction;
+        let uniform_h = h.iter().all(|&x| x == h[0]);
+        for (m, range) in self.ranges.iter().enumerate() {
+            let mat = &self.materials[m];
+            let a = range.start;
+            let b = range.end;
+            // Each particle's correction slot when it is kept, `None` otherwise.
+            let slots = if full {
+                rayon::iter::Either::Left(corrections[a..b].par_iter_mut().map(Some))
+            } else {
+                rayon::iter::Either::Right((a..b).into_par_iter().map(|_| None))
+            };
+            self.pass1[a..b]
+                .par_iter_mut()
+                .zip(pairs.count[a..b].par_iter_mut())
+                .zip(pairs.index[a * stride..b * stride].par_chunks_mut(stride))
+                .zip(pairs.gradient[a * stride..b * stride].par_chunks_mut(stride))
+                .zip(pairs.kernel[a * stride..b * stride].par_chunks_mut(stride))
+                .zip(self.neighbour[a..b].par_iter_mut())
+                .zip(p.deviatoric_stress[a..b].par_iter_mut())
+                .zip(p.rheology_state[a..b].par_iter_mut())
+                .zip(self.state_rate[a..b].par_iter_mut())
+                .zip(p.pressure[a..b].par_iter_mut())
+                .zip(p.sound_speed[a..b].par_iter_mut())
+                .zip(slots)
+                .enumerate()
+                .with_min_len(MIN_LEN)
+                .for_each(
+                    |(
+                        k,
+                        (((((((((((out, count), pj), pg), pw), nb), stress), state), rate), pressure), sound), slot),
+                    )| {
+                        let i = a + k;
+                        let xi = pos[i];
+                        let vi = vel[i];
+                        let hi = h[i];
+                        let (xi2, vi2, hi2) = (Vec3x2::splat(xi), Vec3x2::splat(vi), f64x2::splat(hi));
+                        let hinv_i = f64x2::splat(1.0 / hi);
+                        macro_rules! separation {
+                            ($j0:expr, $j1:expr) => {{
+                                let (j0, j1): (usize, usize) = ($j0, $j1);
+                                if any {
+                                    Vec3x2::new(
+                                        per.minimum_image(xi - pos[j0], lengths),
+                                        per.minimum_image(xi - pos[j1], lengths),
+                                    )
+                                } else {
+                                    xi2 - Vec3x2::new(pos[j0], pos[j1])
+                                }
+                            }};
+                        }
+                        // Two neighbours per iteration, one per f64x2 lane
+                        // (each lane is the scalar pair term bit for bit).
+                        // First the interacting pairs and their kernel
+                        // values: every listed pair is evaluated, and the
+                        // pair slot advances only for those inside the
+                        // support (no branch on data in no predictable order:
+                        // about a quarter of a lattice's listed pairs are
+                        // outside, in no order).
+                        let listed = lists.of(i);
+                        // Where most listed pairs fall outside the support
+                        // (by the previous evaluation's count: lists that
+                        // cover a larger neighbour's reach, as in a shock
+                        // tube), a branch that skips two outside pairs at
+                        // once is predicted well and saves their kernel.
+                        let sparse = 2 * (*count as usize) < listed.len();
+                        let mut c = 0usize;
+                        let mut chunks = listed.chunks_exact(2);
+                        for j in chunks.by_ref() {
+                            let (j0, j1) = (j[0] as usize, j[1] as usize);
+                            let d = separation!(j0, j1);
+                            let hsum = hi2 + pack(h[j0], h[j1]);
+                            let r2 = d.length_squared();
+                            let s = f64x2::splat(0.5 * K::SUPPORT) * hsum;
+                            let inside = r2.cmp_lt(s * s).move_mask() as usize;
+                            if sparse && inside == 0 {
+                                continue;
+                            }
+                            // With one smoothing length 2/(h_i + h_j) is 1/h_i
+                            // exactly (doubling is exact): no division per pair.
+                            let hinv = if uniform_h { hinv_i } else { f64x2::splat(2.0) / hsum };
+                            let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv);
+                            let (w, f) = (w.to_array(), f.to_array());
+                            pj[c] = j0 as u32;
+                            pg[c] = f[0];
+                            pw[c] = w[0];
+                            c += inside & 1;
+                            pj[c] = j1 as u32;
+                            pg[c] = f[1];
+                            pw[c] = w[1];
+                            c += inside >> 1;
+                        }
+                        if let [j] = *chunks.remainder() {
+                            // The odd last one, alone (the scalar form of the same terms).
+                            let j = j as usize;
+                            let mut d = xi - pos[j];
+                            if any {
+                                d = per.minimum_image(d, lengths);
+                            }
+                            let hsum = hi + h[j];
+                            let r2 = d.length_squared();
+                            let s = 0.5 * K::SUPPORT * hsum;
+                            let (w, f) = K::w_and_gradient_factor_hinv::<D>(r2.sqrt(), 2.0 / hsum);
+                            pj[c] = j as u32;
+                            pg[c] = f;
+                            pw[c] = w;
+                            c += usize::from(r2 < s * s);
+                        }
+                        // Then the sums over the interacting pairs (an odd
+                        // last one beside the particle itself with f = 0:
+                        // that lane adds exactly zero).
+                        // ∂v^α/∂x^β = Σ_j V_j (v_j − v_i)^α ∂_β W_ij
+                        let mut grad = Tensor3x2::ZERO;
+                        // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
+                        let mut moment = SymTensorx2::ZERO;
+                        macro_rules! sums {
+                            ($j0:expr, $j1:expr, $f:expr) => {{
+                                let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
+                                let d = separation!(j0, j1);
+                                let volume_j = pack(volume[j0], volume[j1]);
+                                grad.add_outer((Vec3x2::new(vel[j0], vel[j1]) - vi2) * volume_j, d * f);
+                                if correct {
+                                    moment.add_outer_upper(d * (-volume_j * f), d);
+                                }
+                            }};
+                        }
+                        let mut chunks = pj[..c].chunks_exact(2).zip(pg[..c].chunks_exact(2));
+                        for (j, f) in chunks.by_ref() {
+                            sums!(j[0] as usize, j[1] as usize, pack(f[0], f[1]));
+                        }
+                        if c % 2 == 1 {
+                            sums!(pj[c - 1] as usize, i, pack(pg[c - 1], 0.0));
+                        }
+                        let mut grad = grad.sum();
+                        let moment = moment.sum();
+                        *count = c as u32;
+                        if quadratic {
+                            // The fit over the interacting pairs just found
+                            // (a second loop, so other scenes pay nothing).
+                            let mut fit = Fit::new(D::DIM, 1.0 / hi);
+                            for (&j, &w) in pj[..c].iter().zip(&pw[..c]) {
+                                let j = j as usize;
+                                let mut d = xi - pos[j];
+                                if any {
+                                    d = per.minimum_image(d, lengths);
+                                }
+                                fit.add(-d, mass[j] * w, vel[j] - vi);
+                            }
+                            grad = fit.solve();
+                        }
+                        let mut correction = IDENTITY3;
+                        if correct {
+                            if let Some(inv) = moment.to_tensor3().inverse_block(D::DIM) {
+                                grad = grad.matmul(&inv);
+                                if full {
+                                    correction = inv.transposed();
+                                }
+                            }
+                        }
+                        if let Some(slot) = slot {
+                            *slot = correction;
+                        }
+                        let rho_i = rho[i];
+                        out.density_rate = if continuity { -rho_i * grad.trace() } else { 0.0 };
+                        let eos = mat.eos.evaluate(rho_i, u[i]);
+                        *pressure = eos.pressure;
+                        *sound = eos.sound_speed;
+                        let input = StressInput {
+                            density: rho_i,
+                            energy: u[i],
+                            pressure: eos.pressure,
+                            sound_speed: eos.sound_speed,
+                            strain_rate: grad.symmetric(),
+                            rotation_rate: grad.antisymmetric(),
+                            smoothing_length: hi,
+                        };
+                        let resp = mat.rheology.evaluate(&input, stress, state, rate);
+                        let sigma = if R::HAS_DEVIATORIC_STRESS {
+                            resp.deviatoric_stress - SymTensor::diagonal(resp.pressure)
+                        } else {
+                            SymTensor::diagonal(-resp.pressure)
+                        };
+                        let inv_rho2 = 1.0 / (rho_i * rho_i);
+                        out.stress_rate = if R::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
+                        out.longitudinal_speed = mat.longitudinal_speed(eos.sound_speed, rho_i);
+                        *nb = Neighbour {
+                            stress_rho2: sigma * inv_rho2,
+                            artificial_stress: match art {
+                                Some(a) => artificial_stress(&sigma, a.epsilon * inv_rho2),
+                                None => SymTensor::ZERO,
+                            },
+                            sound_speed: eos.sound_speed,
+                            density: rho_i,
+                            mass: mass[i],
+                            smoothing_length: hi,
+                        };
+                    },
+                );
+        }
+    }
+
+    /// Pass 2: accelerations, energy rates, signal speeds, XSPH.
+    pub(super) fn pass2(&mut self) {
+        let per = self.config.periodic;
+        let lengths = per.lengths();
+        let any = per.any();
+        let visc = self.config.viscosity;
+        let art = self.config.artificial_stress;
+        let xsph = self.config.xsph;
+        let p = &self.particles;
+        let nbs = &self.neighbour[..];
+        // Slices of one length: once `nbs[j]` is checked, `pos[j]` and
+        // `vel[j]` need no bounds check of their own.
+        let n = nbs.len();
+        let (pos, vel, kind) = (&p.position[..n], &p.velocity[..n], &p.kind);
+        let p1 = &self.pass1;
+        let (alpha, beta, eps2) = visc.map_or((0.0, 0.0, 0.01), |v| (v.alpha, v.beta, v.epsilon));
+        let use_visc = visc.is_some();
+        let (art_n, art_shape_dp) = art.map_or((0, 1.0), |a| (a.exponent, K::shape(a.spacing_over_h, D::DIM)));
+        let use_art = art.is_some() && art_shape_dp > 0.0;
+        let inv_w_dp = 1.0 / (art_shape_dp * K::normalisation(D::DIM));
+        let pairs = &self.pairs;
+        let stride = pairs.stride;
+        let full = self.config.kernel_correction == KernelCorrection::Full;
+        let corr = &self.correction;
+        self.acceleration.par_iter_mut().zip(self.pass2.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
+            |(i, (acc, out))| {
+                let xi = pos[i];
+                let vi = vel[i];
+                let me = nbs[i];
+                let (hi, rho_i, ci, ti, ri) =
+                    (me.smoothing_length, me.density, me.sound_speed, me.stress_rho2, me.artificial_stress);
+                // Two neighbours per iteration, one per f64x2 lane (each
+                // lane is the scalar pair term bit for bit; see `lanes`).
+                let mut a = Vec3x2::ZERO;
+                let mut du = f64x2::ZERO;
+                let mut mu_max = f64x2::ZERO;
+                let mut dxs = Vec3x2::ZERO;
+                let (hi2, rho_i2, ci2) = (f64x2::splat(hi), f64x2::splat(rho_i), f64x2::splat(ci));
+                let (ti2, ri2, xi2, vi2) =
+                    (SymTensorx2::splat(&ti), SymTensorx2::splat(&ri), Vec3x2::splat(xi), Vec3x2::splat(vi));
+                macro_rules! pair {
+                    ($j0:expr, $j1:expr, $f:expr, $w_ij:expr) => {{
+                        let (j0, j1, f, w_ij): (usize, usize, f64x2, f64x2) = ($j0, $j1, $f, $w_ij);
+                        let (n0, n1) = (&nbs[j0], &nbs[j1]);
+                        let d = if any {
+                            Vec3x2::new(
+                                per.minimum_image(xi - pos[j0], lengths),
+                                per.minimum_image(xi - pos[j1], lengths),
+                            )
+                        } else {
+                            xi2 - Vec3x2::new(pos[j0], pos[j1])
+                        };
+                        let hij = (hi2 + pack(n0.smoothing_length, n1.smoothing_length)) * f64x2::splat(0.5);
+                        let r2 = d.length_squared();
+                        let mut gw = d * f;
+                        if full {
+                            let [g0, g1] = gw.lanes();
+                            gw =
+                                Vec3x2::new(corr[i].add(&corr[j0]).dot(g0) * 0.5, corr[i].add(&corr[j1]).dot(g1) * 0.5);
+                        }
+                        let mut t = ti2 + SymTensorx2::new(&n0.stress_rho2, &n1.stress_rho2);
+                        if use_art {
+                            // f_ij = W(r, h̄)/W(Δp, h̄) = W(r, h̄) h̄^d / (σ_d f(Δp/h)).
+                            let fij = w_ij * lanes::pow_dim(hij, D::DIM) * f64x2::splat(inv_w_dp);
+                            t += (ri2 + SymTensorx2::new(&n0.artificial_stress, &n1.artificial_stress))
+                                * lanes::small_power(fij, art_n);
+                        }
+                        let vij = vi2 - Vec3x2::new(vel[j0], vel[j1]);
+                        let mut force = t.dot(gw);
+                        let rho_j = pack(n0.density, n1.density);
+                        if use_visc {
+                            // Branch-free: approaching and receding pairs come
+                            // in no predictable order, and a mispredicted branch
+                            // costs more than the arithmetic. One division for
+                            // both quotients: μ = h̄ min(v·x, 0)/den, Π = …/ρ̄.
+                            let vr = vij.dot(d).fast_min(f64x2::ZERO);
+                            let den = r2 + f64x2::splat(eps2) * hij * hij;
+                            let rho_sum = rho_i2 + rho_j;
+                            let q = f64x2::ONE / (den * rho_sum);
+                            let mu = hij * vr * rho_sum * q;
+                            let c_sum = ci2 + pack(n0.sound_speed, n1.sound_speed);
+                            let pi =
+                                (f64x2::splat(-alpha) * c_sum * mu + f64x2::splat(2.0 * beta) * mu * mu) * (den * q);
+                            force -= gw * pi;
+                            mu_max = mu_max.fast_max(-mu);
+                        }
+                        let mj = pack(n0.mass, n1.mass);
+                        a += force * mj;
+                        du -= f64x2::splat(0.5) * mj * vij.dot(force);
+                        if let Some(e) = xsph {
+                            dxs -= vij * (f64x2::splat(2.0 * e) * mj * w_ij / (rho_i2 + rho_j));
+                        }
+                    }};
+                }
+                let start = i * stride;
+                let end = start + pairs.count[i] as usize;
+                let (index, gradient, kernel) =
+                    (&pairs.index[start..end], &pairs.gradient[start..end], &pairs.kernel[start..end]);
+                // Exact chunks: one bounds check per particle, not per pair.
+                let mut chunks = index.chunks_exact(2).zip(gradient.chunks_exact(2)).zip(kernel.chunks_exact(2));
+                for ((j, f), w) in chunks.by_ref() {
+                    pair!(j[0] as usize, j[1] as usize, pack(f[0], f[1]), pack(w[0], w[1]));
+                }
+                if let (Some(&j), Some(&f), Some(&w)) = (index.last(), gradient.last(), kernel.last()) {
+                    if index.len() % 2 == 1 {
+                        // The odd last pair, beside the particle itself with
+                        // zero kernel values: that lane adds exactly zero.
+                        pair!(j as usize, i, pack(f, 0.0), pack(w, 0.0));
+                    }
+                }
+                let (a, du, mu_max, dxs) = (a.sum(), du.reduce_add(), mu_max.to_array(), dxs.sum());
+                let mu_max = mu_max[0].max(mu_max[1]);
+                *acc = if kind[i] == ParticleKind::Free { a } else { DVec3::ZERO };
+                out.energy_rate = du;
+                out.signal_speed = p1[i].longitudinal_speed + 1.2 * (alpha * ci + beta * mu_max);
+                out.xsph = if kind[i] == ParticleKind::Free { dxs } else { DVec3::ZERO };
+            },
+        );
+    }
+}
+
+/// Artificial stress of one particle (Gray, Monaghan & Swift 2001, eq. 16):
+/// in the principal frame of `σ`, `R^{a'a'} = −ε σ^{a'a'}/ρ²` where
+/// `σ^{a'a'} > 0` (tension) and 0 otherwise, rotated back. `scale = ε/ρ²`.
+#[inline]
+fn artificial_stress(sigma: &SymTensor, scale: f64) -> SymTensor {
+    // Fast exit: a state with no tensile principal stress (trace-free test is
+    // not enough, so check the largest eigenvalue bound by Gershgorin).
+    let g = [
+        sigma.xx + sigma.xy.abs() + sigma.xz.abs(),
+        sigma.yy + sigma.xy.abs() + sigma.yz.abs(),
+        sigma.zz + sigma.xz.abs() + sigma.yz.abs(),
+    ];
+    if g[0] <= 0.0 && g[1] <= 0.0 && g[2] <= 0.0 {
+        return SymTensor::ZERO;
+    }
+    sigma.positive_part() * (-scale)
+}
