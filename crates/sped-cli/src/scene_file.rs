@@ -194,7 +194,7 @@ impl Default for SphSection {
             viscosity: ViscositySection::default(),
             artificial_stress: None,
             xsph: None,
-            kernel_correction: CorrectionName::None,
+            kernel_correction: CorrectionName::VelocityGradient,
             neighbour_skin: None,
         }
     }
@@ -215,10 +215,11 @@ pub enum DensityName {
 #[derive(Deserialize, Copy, Clone, Debug, Default, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum CorrectionName {
-    /// None.
-    #[default]
+    /// None (rigid rotation then makes strain near free surfaces).
     None,
-    /// Velocity gradient only.
+    /// Velocity gradient only, with the fallback in sparse neighbourhoods
+    /// (the default, as in the library).
+    #[default]
     VelocityGradient,
     /// Full.
     Full,
@@ -379,10 +380,14 @@ pub enum StrengthSection {
     /// Elastic at any stress.
     #[default]
     None,
-    /// Constant yield stress.
+    /// Constant yield stress: give exactly one of `uniaxial_yield_stress`
+    /// (a data sheet's tensile yield stress Y0) and `yield_stress` (the limit
+    /// Y = Y0/sqrt(3) of sqrt(J2)).
     VonMises {
-        /// Y (Pa).
-        yield_stress: f64,
+        /// Y, the limit of sqrt(J2) (Pa).
+        yield_stress: Option<f64>,
+        /// Y0, the uniaxial yield stress (Pa).
+        uniaxial_yield_stress: Option<f64>,
         /// Melt energy (J/kg), optional.
         melt_energy: Option<f64>,
     },
@@ -702,8 +707,18 @@ fn material(k: usize, m: &MaterialSection) -> Result<Material<AnyEos, SceneRheol
     let skey = format!("{key}.strength");
     let strength = match &m.strength {
         StrengthSection::None => AnyYield::Unlimited,
-        StrengthSection::VonMises { yield_stress, melt_energy } => {
-            let mut y = VonMises::new(*yield_stress).map_err(|e| param(&skey, e))?;
+        StrengthSection::VonMises { yield_stress, uniaxial_yield_stress, melt_energy } => {
+            let mut y = match (yield_stress, uniaxial_yield_stress) {
+                (Some(y), None) => VonMises::new(*y).map_err(|e| param(&skey, e))?,
+                (None, Some(y0)) => VonMises::from_uniaxial(*y0).map_err(|e| param(&skey, e))?,
+                _ => {
+                    return Err(bad(
+                        &skey,
+                        "both or neither of yield_stress and uniaxial_yield_stress",
+                        "exactly one: uniaxial_yield_stress (tensile Y0) or yield_stress (Y0/sqrt(3), the limit of sqrt(J2))",
+                    ));
+                }
+            };
             if let Some(u) = melt_energy {
                 y = y.with_melt_energy(*u).map_err(|e| param(&skey, e))?;
             }

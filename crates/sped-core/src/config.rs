@@ -34,14 +34,22 @@ pub enum SmoothingMode {
 /// deficient within `κh` of a free surface or on coarse lattices.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
 pub enum KernelCorrection {
-    /// Plain kernel gradients everywhere.
-    #[default]
+    /// Plain kernel gradients everywhere. The velocity gradient of a rigid
+    /// rotation is then not zero near a free surface: the strain rate it
+    /// shows builds a stress that brakes a spinning solid (a sphere loses
+    /// its spin within a turn), so this is for fluids and comparisons only.
     None,
     /// `∇v_i = G_i · M_i⁻¹`: the velocity gradient (strain and rotation rates,
-    /// `dρ/dt`) is exact for linear velocity fields, also at free surfaces.
-    /// Momentum and energy keep the plain symmetric gradient, so momentum,
-    /// angular momentum (for central forces) and energy stay conserved to
-    /// round-off.
+    /// `dρ/dt`) is exact for linear velocity fields, also at free surfaces,
+    /// so a rigid rotation has zero strain rate to round-off. Momentum and
+    /// energy keep the plain symmetric gradient, so momentum, angular
+    /// momentum (for central forces) and energy stay conserved to round-off.
+    /// Where a particle's neighbourhood cannot support the inverse (an
+    /// isolated particle, a pair, a line or a plane of particles, a sparse
+    /// fragment: support quality `q = det M/(tr M/d)^{d−1}` below 0.15) the
+    /// correction is blended towards the plain gradient, which it reaches at
+    /// `q = 0.05`. The default.
+    #[default]
     VelocityGradient,
     /// As `VelocityGradient`, and the momentum and energy equations use the
     /// pair gradient `½(L_i + L_j)·∇_i W_ij`, `L = M⁻ᵀ`. Still antisymmetric in
@@ -221,7 +229,7 @@ impl Default for SphConfig {
             viscosity: Some(ArtificialViscosity::default()),
             artificial_stress: None,
             xsph: None,
-            kernel_correction: KernelCorrection::None,
+            kernel_correction: KernelCorrection::VelocityGradient,
             periodic: Periodicity::NONE,
             neighbour_skin: 0.2,
             stress_change_floor: 0.05,

@@ -483,6 +483,33 @@ where
         if bad == usize::MAX { Ok(()) } else { Err(self.non_finite(bad)) }
     }
 
+    /// The plastic return of the stored stress after a kick
+    /// ([`Rheology::return_stress`] at the EOS pressure of the kicked density
+    /// and energy, with the kicked rheology state): whatever the integrator,
+    /// the stress it leaves is admissible, so a step never carries a trial
+    /// stress outside the yield surface into the next. Compiled away for
+    /// rheologies without a yield limit.
+    fn return_stress(&mut self) {
+        if !(R::HAS_DEVIATORIC_STRESS && R::RETURNS_STRESS) {
+            return;
+        }
+        let p = &mut self.particles;
+        for (m, range) in self.ranges.iter().enumerate() {
+            let mat = &self.materials[m];
+            let r = range.clone();
+            p.deviatoric_stress[r.clone()]
+                .par_iter_mut()
+                .zip(p.density[r.clone()].par_iter())
+                .zip(p.energy[r.clone()].par_iter())
+                .zip(p.rheology_state[r].par_iter())
+                .with_min_len(4096)
+                .for_each(|(((stress, rho), u), state)| {
+                    let pressure = mat.eos.evaluate(*rho, *u).pressure;
+                    mat.rheology.return_stress(pressure, *u, state, stress);
+                });
+        }
+    }
+
     /// Totals of mass, momentum, angular momentum and energy (reproducible).
     pub fn conserved(&self) -> Conserved {
         self.conserved_with(false)
@@ -605,6 +632,7 @@ where
         if std::mem::size_of::<R::State>() > 0 {
             p.rheology_state.par_iter_mut().zip(sr.par_iter()).with_min_len(4096).for_each(|(s, r)| s.advance(r, dt));
         }
+        self.return_stress();
     }
 
     fn save(&mut self) {
@@ -656,6 +684,7 @@ where
                 .with_min_len(4096)
                 .for_each(|(i, st)| st.advance_from(&s.state[i], &sr[i], dt));
         }
+        self.return_stress();
     }
 
     fn step_limits(&self) -> StepLimits {

@@ -123,6 +123,21 @@ pub trait Rheology: Clone + Debug + Send + Sync + 'static {
         rate: &mut Self::State,
     ) -> StressResponse;
 
+    /// True when [`Rheology::return_stress`] may change a stress (a yield
+    /// limit): the core then returns the stored stress after every kick.
+    /// False (the default) compiles the return away.
+    const RETURNS_STRESS: bool = false;
+
+    /// Return the stored deviatoric stress onto the admissible set, given
+    /// the EOS `pressure` and specific `energy` of the particle and its
+    /// `state`: the radial return of a yield criterion. The core calls it
+    /// after every change of the stored stress by the integrator (each
+    /// kick), so the stress a step leaves, a snapshot writes and a
+    /// checkpoint keeps is admissible; [`Rheology::evaluate`] applies the
+    /// same return to the state it evaluates. The default does nothing.
+    #[inline(always)]
+    fn return_stress(&self, _pressure: f64, _energy: f64, _state: &Self::State, _stress: &mut SymTensor) {}
+
     /// Short name for reports.
     fn name(&self) -> &'static str;
 }

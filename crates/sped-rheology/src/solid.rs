@@ -50,6 +50,22 @@ impl<Y: YieldCriterion, F: FractureModel> Solid<Y, F> {
     }
 }
 
+impl<Y: YieldCriterion, F: FractureModel> Solid<Y, F> {
+    /// The radial return (Wilkins 1964): `S → min(Y/sqrt(J2), 1) S`, with
+    /// `Y = Y(P, u, D)` clamped at zero. The result satisfies
+    /// `sqrt(J2) ≤ Y` to a few rounding errors.
+    #[inline(always)]
+    fn return_stress_with_damage(&self, pressure: f64, energy: f64, damage: f64, stress: &mut SymTensor) {
+        if Y::LIMITS && self.yield_criterion.limits() {
+            let y = self.yield_criterion.yield_stress(pressure, energy, damage).max(0.0);
+            let j2 = stress.j2();
+            if j2 > y * y {
+                *stress = *stress * (y / j2.sqrt());
+            }
+        }
+    }
+}
+
 impl<Y: YieldCriterion, F: FractureModel> Rheology for Solid<Y, F> {
     type State = F::State;
 
@@ -67,13 +83,7 @@ impl<Y: YieldCriterion, F: FractureModel> Rheology for Solid<Y, F> {
     ) -> StressResponse {
         let fracture = F::ACTIVE && self.fracture.active();
         let damage = if fracture { self.fracture.damage(state) } else { 0.0 };
-        if Y::LIMITS && self.yield_criterion.limits() {
-            let y = self.yield_criterion.yield_stress(input.pressure, input.energy, damage).max(0.0);
-            let j2 = stress.j2();
-            if j2 > y * y {
-                *stress = *stress * (y / j2.sqrt());
-            }
-        }
+        self.return_stress_with_damage(input.pressure, input.energy, damage, stress);
         let mut pressure = input.pressure;
         let mut deviatoric = *stress;
         if fracture {
@@ -86,6 +96,14 @@ impl<Y: YieldCriterion, F: FractureModel> Rheology for Solid<Y, F> {
             self.fracture.grow(input, pressure, &deviatoric, damage, state, rate);
         }
         StressResponse { pressure, deviatoric_stress: deviatoric, stress_rate: self.hooke.stress_rate(input, stress) }
+    }
+
+    const RETURNS_STRESS: bool = Y::LIMITS;
+
+    #[inline(always)]
+    fn return_stress(&self, pressure: f64, energy: f64, state: &F::State, stress: &mut SymTensor) {
+        let damage = if F::ACTIVE && self.fracture.active() { self.fracture.damage(state) } else { 0.0 };
+        self.return_stress_with_damage(pressure, energy, damage, stress);
     }
 
     fn name(&self) -> &'static str {

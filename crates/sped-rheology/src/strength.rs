@@ -1,5 +1,14 @@
 //! Yield criteria: the largest `sqrt(J2)` the deviatoric stress may have.
 //!
+//! # Which invariant `Y` limits
+//! Every criterion here bounds `sqrt(J2)`, the shear-stress invariant (the
+//! convention of Benz & Asphaug 1994, Collins et al. 2004 and the seed),
+//! not the von Mises equivalent stress `sqrt(3 J2)`. A handbook's uniaxial
+//! (tensile-test) yield stress `Y0` therefore corresponds to
+//! `Y = Y0/sqrt(3)`: enter it through [`VonMises::from_uniaxial`], never
+//! through [`VonMises::new`]. In uniaxial strain the Hugoniot elastic limit
+//! is then `σ_HEL = Y0 (K + 4μ/3)/(2μ)`.
+//!
 //! The limiter (Wilkins 1964, as in Benz & Asphaug 1994 and the seed) scales
 //! the stress back onto the yield surface: `S → f S`,
 //! `f = min(Y / sqrt(J2), 1)`, `J2 = ½ S:S` (with `S_zz` in plane strain).
@@ -79,12 +88,39 @@ pub struct VonMises {
 }
 
 impl VonMises {
-    /// Yield stress `Y > 0`, no melt softening.
+    /// The limit `Y > 0` of `sqrt(J2)` (a shear-stress invariant), no melt
+    /// softening. For a material data sheet's uniaxial yield stress use
+    /// [`VonMises::from_uniaxial`].
     pub fn new(yield_stress: f64) -> Result<Self, ParameterError> {
         Ok(Self {
             yield_stress: require_positive("VonMises", "yield_stress", yield_stress)?,
             melt_energy: f64::INFINITY,
         })
+    }
+
+    /// From the uniaxial (tensile-test) yield stress `Y0 > 0`: the von Mises
+    /// equivalent stress `sqrt(3 J2)` yields at `Y0`, so `Y = Y0/sqrt(3)`.
+    ///
+    /// ```
+    /// use sped_rheology::{VonMises, YieldCriterion};
+    /// let al = VonMises::from_uniaxial(0.29e9)?; // aluminium 6061-T6
+    /// assert!((al.yield_stress(0.0, 0.0, 0.0) * 3f64.sqrt() - 0.29e9).abs() < 1e-3);
+    /// assert!((al.uniaxial_yield_stress() / 0.29e9 - 1.0).abs() < 1e-15);
+    /// # Ok::<(), sped_rheology::ParameterError>(())
+    /// ```
+    pub fn from_uniaxial(uniaxial_yield_stress: f64) -> Result<Self, ParameterError> {
+        let y0 = require_positive("VonMises", "uniaxial_yield_stress", uniaxial_yield_stress)?;
+        Ok(Self { yield_stress: y0 / 3f64.sqrt(), melt_energy: f64::INFINITY })
+    }
+
+    /// The limit `Y` of `sqrt(J2)` before melt softening.
+    pub fn shear_yield_stress(&self) -> f64 {
+        self.yield_stress
+    }
+
+    /// The uniaxial yield stress `Y0 = sqrt(3) Y`.
+    pub fn uniaxial_yield_stress(&self) -> f64 {
+        self.yield_stress * 3f64.sqrt()
     }
     /// Soften as `1 − u/u_melt` (zero strength at and above `u_melt`).
     pub fn with_melt_energy(mut self, melt_energy: f64) -> Result<Self, ParameterError> {

@@ -205,10 +205,20 @@ where
                         }
                         let mut correction = IDENTITY3;
                         if correct {
-                            if let Some(inv) = moment.to_tensor3().inverse_block(D::DIM) {
-                                grad = grad.matmul(&inv);
-                                if full {
-                                    correction = inv.transposed();
+                            let weight = correction_weight::<D>(&moment);
+                            if weight > 0.0 {
+                                if let Some(inv) = moment.to_tensor3().inverse_block(D::DIM) {
+                                    // A blend towards the plain gradient where the
+                                    // neighbourhood barely supports the inverse.
+                                    let blended = if weight < 1.0 {
+                                        inv.scaled(weight).add(&IDENTITY3.scaled(1.0 - weight))
+                                    } else {
+                                        inv
+                                    };
+                                    grad = grad.matmul(&blended);
+                                    if full {
+                                        correction = blended.transposed();
+                                    }
                                 }
                             }
                         }
@@ -373,6 +383,46 @@ where
             },
         );
     }
+}
+
+/// Below this support quality the moment matrix is not inverted (plain
+/// kernel gradient); above [`FULL_SUPPORT`] it is inverted in full.
+pub(crate) const NO_SUPPORT: f64 = 0.05;
+/// The support quality from which the correction applies in full.
+pub(crate) const FULL_SUPPORT: f64 = 0.15;
+
+/// How far the kernel-gradient correction applies to one particle, from its
+/// moment matrix `M = −Σ V_j f_ij x_ij ⊗ x_ij` (the identity in a full,
+/// regular neighbourhood; ½ I at a flat free surface). Its support quality
+/// `q = det M / (tr M / d)^{d−1}` is `λ` for an isotropic `M = λ I` and
+/// lies within a factor 9/4 of the smallest eigenvalue in 3D, so it falls to
+/// zero both for a sparse neighbourhood (an isolated particle, a few far
+/// neighbours) and for a degenerate one (a pair, a line, a plane of
+/// particles), where `M⁻¹` would amplify round-off and noise without bound.
+/// The weight is 1 for `q ≥ 0.15`, 0 for `q ≤ 0.05`, linear between, so
+/// the gradient varies continuously as a fragment thins out. Every particle
+/// of an intact body is above the band with `h = 1.3 dx` (lattice and
+/// close-packed spheres: `q ≥ 0.37`; the corners of a cube: 0.24), so a
+/// rigid rotation of a body has zero strain rate to round-off.
+#[inline(always)]
+pub(crate) fn correction_weight<D: Dimension>(m: &SymTensor) -> f64 {
+    let q = match D::DIM {
+        1 => m.xx,
+        2 => {
+            let det = m.xx * m.yy - m.xy * m.xy;
+            det / (0.5 * (m.xx + m.yy))
+        }
+        _ => {
+            let det = m.xx * (m.yy * m.zz - m.yz * m.yz) - m.xy * (m.xy * m.zz - m.yz * m.xz)
+                + m.xz * (m.xy * m.yz - m.yy * m.xz);
+            let mean = (m.xx + m.yy + m.zz) / 3.0;
+            det / (mean * mean)
+        }
+    };
+    if q.is_nan() {
+        return 0.0;
+    }
+    ((q - NO_SUPPORT) / (FULL_SUPPORT - NO_SUPPORT)).clamp(0.0, 1.0)
 }
 
 /// Artificial stress of one particle (Gray, Monaghan & Swift 2001, eq. 16):

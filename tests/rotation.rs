@@ -1,0 +1,72 @@
+//! Rigid rotation stays rigid: a spinning elastic sphere keeps its own
+//! angular momentum with the default (corrected) velocity gradient, loses it
+//! with the plain one, and the correction's fallback keeps sparse and
+//! degenerate neighbourhoods (isolated particles, pairs, lines, planes)
+//! finite and free of amplified strain rates.
+
+use sped::prelude::*;
+use sped_validation::cases::spin::{self, SpinParams};
+
+#[test]
+fn spinning_elastic_sphere_keeps_its_spin() {
+    for shear in [0.5, 0.01] {
+        let r = spin::run(SpinParams::new(shear, 2000)).unwrap();
+        eprintln!("μ = {shear} ρc², corrected: {r:?}");
+        let plain = spin::run(SpinParams { kernel_correction: KernelCorrection::None, ..SpinParams::new(shear, 2000) })
+            .unwrap();
+        eprintln!("μ = {shear} ρc², plain: {plain:?}");
+        // The plain gradient brakes the body by percents within these 2000
+        // steps; the corrected one keeps L to the discretisation error of
+        // the centrifugal stress.
+        assert!(plain.angular_momentum_error > 100.0 * r.angular_momentum_error, "{plain:?} vs {r:?}");
+        assert!(r.angular_momentum_error < 1e-4, "{r:?}");
+        assert!(r.energy_error < 1e-3, "{r:?}");
+    }
+}
+
+/// A rigidly rotating set of points of the given shape, a few steps: every
+/// field stays finite and the stress stays at the scale of `2 μ ω t`, far
+/// below what an inverted near-singular moment matrix would give.
+fn rotate_points(points: &[DVec3], dx: f64) -> f64 {
+    let omega = 0.1;
+    let shear = 1.0;
+    let mut particles = Particles::new();
+    scene::add_body::<D3, _>(&mut particles, points, dx, 1.0, 1.3 * dx, 0, ParticleKind::Free, |q| {
+        q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
+    });
+    let materials = vec![Material::new(
+        "elastic",
+        LinearElastic::from_sound_speed(1.0, 1.0).unwrap(),
+        HookeElastic::new(shear).unwrap(),
+    )];
+    let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).build().unwrap();
+    sim.run_steps(20).unwrap();
+    let smax = sim.particles().deviatoric_stress.iter().map(|s| s.norm()).fold(0.0, f64::max);
+    smax / (2.0 * shear * omega * sim.time())
+}
+
+#[test]
+fn correction_falls_back_where_neighbourhoods_cannot_support_it() {
+    let dx = 0.1;
+    let isolated = vec![DVec3::new(0.3, 0.0, 0.0), DVec3::new(-0.3, 0.2, 0.0), DVec3::new(0.0, -0.5, 0.1)];
+    let pairs = vec![
+        DVec3::new(0.3, 0.0, 0.0),
+        DVec3::new(0.4, 0.0, 0.0),
+        DVec3::new(-0.5, 0.5, 0.0),
+        DVec3::new(-0.5, 0.6, 0.0),
+    ];
+    let line: Vec<DVec3> = (0..12).map(|k| DVec3::new(-0.55 + k as f64 * dx, 0.02, 0.0)).collect();
+    let plane = scene::lattice::<D2>(DVec3::splat(-0.5), DVec3::splat(0.5), dx, |_| true);
+    let plane: Vec<DVec3> = plane.iter().map(|p| DVec3::new(p.x, p.y, 0.0)).collect();
+    let tilted: Vec<DVec3> = plane.iter().map(|p| DVec3::new(p.x, 0.3 * p.x + 0.01, p.y)).collect();
+    for (name, pts) in
+        [("isolated", isolated), ("pairs", pairs), ("line", line), ("plane", plane), ("tilted plane", tilted)]
+    {
+        let ratio = rotate_points(&pts, dx);
+        eprintln!("{name}: max |S| / (2 μ ω t) = {ratio:.3}");
+        // The plain gradient of a rotation in a degenerate neighbourhood is
+        // at most of the order of ω (|M| ≤ ~1): a ratio of order one. A
+        // near-singular inverse would multiply it by 1/q, 10⁶ and more.
+        assert!(ratio.is_finite() && ratio < 5.0, "{name}: stress {ratio} × 2μωt");
+    }
+}
