@@ -3,7 +3,7 @@
 //! zero stress; the body's own angular momentum `|L| = (2/5) M R² ω` is the
 //! scale of the error. With the plain kernel gradient the near-surface
 //! velocity gradient of the rotation has a shear part, whose stress brakes
-//! the body; with the (default) corrected gradient only the centrifugal
+//! the body; with the corrected gradient only the centrifugal
 //! strain (`ω² R²/c² = 4e-3`) remains.
 
 use sped::prelude::*;
@@ -25,9 +25,9 @@ pub struct SpinParams {
 }
 
 impl SpinParams {
-    /// `dx = R/5`, the default correction, leapfrog.
+    /// `dx = R/5`, the velocity-gradient correction, leapfrog.
     pub fn new(shear: f64, steps: u64) -> Self {
-        Self { dx: 0.2, shear, steps, kernel_correction: KernelCorrection::default(), rk2: false }
+        Self { dx: 0.2, shear, steps, kernel_correction: KernelCorrection::VelocityGradient, rk2: false }
     }
 }
 

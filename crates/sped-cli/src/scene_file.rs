@@ -194,7 +194,7 @@ impl Default for SphSection {
             viscosity: ViscositySection::default(),
             artificial_stress: None,
             xsph: None,
-            kernel_correction: CorrectionName::VelocityGradient,
+            kernel_correction: CorrectionName::None,
             neighbour_skin: None,
         }
     }
@@ -216,10 +216,9 @@ pub enum DensityName {
 #[serde(rename_all = "snake_case")]
 pub enum CorrectionName {
     /// None (rigid rotation then makes strain near free surfaces).
-    None,
-    /// Velocity gradient only, with the fallback in sparse neighbourhoods
-    /// (the default, as in the library).
     #[default]
+    None,
+    /// Velocity gradient only, with the fallback in sparse neighbourhoods.
     VelocityGradient,
     /// Full.
     Full,

@@ -37,7 +37,12 @@ pub enum KernelCorrection {
     /// Plain kernel gradients everywhere. The velocity gradient of a rigid
     /// rotation is then not zero near a free surface: the strain rate it
     /// shows builds a stress that brakes a spinning solid (a sphere loses
-    /// its spin within a turn), so this is for fluids and comparisons only.
+    /// its spin within a turn). The default for now: with
+    /// `VelocityGradient` the density rate uses the corrected divergence
+    /// while the energy equation keeps the plain pair form, so total energy
+    /// drifts more (a random-velocity block: 1.4e-3 against 6e-4 of KE₀
+    /// over 1000 steps).
+    #[default]
     None,
     /// `∇v_i = G_i · M_i⁻¹`: the velocity gradient (strain and rotation rates,
     /// `dρ/dt`) is exact for linear velocity fields, also at free surfaces,
@@ -48,8 +53,7 @@ pub enum KernelCorrection {
     /// isolated particle, a pair, a line or a plane of particles, a sparse
     /// fragment: support quality `q = det M/(tr M/d)^{d−1}` below 0.15) the
     /// correction is blended towards the plain gradient, which it reaches at
-    /// `q = 0.05`. The default.
-    #[default]
+    /// `q = 0.05`.
     VelocityGradient,
     /// As `VelocityGradient`, and the momentum and energy equations use the
     /// pair gradient `½(L_i + L_j)·∇_i W_ij`, `L = M⁻ᵀ`. Still antisymmetric in
@@ -229,7 +233,7 @@ impl Default for SphConfig {
             viscosity: Some(ArtificialViscosity::default()),
             artificial_stress: None,
             xsph: None,
-            kernel_correction: KernelCorrection::VelocityGradient,
+            kernel_correction: KernelCorrection::None,
             periodic: Periodicity::NONE,
             neighbour_skin: 0.2,
             stress_change_floor: 0.05,
