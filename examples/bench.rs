@@ -4,6 +4,7 @@
 //!
 //! `cargo run --release --example bench [-- --particles N] [--first STEPS]`
 
+use clap::Parser;
 use sped::gravity::Sources;
 use sped::prelude::*;
 use sped_validation::bench::{block, block_with_gravity, rock_block, side_for};
@@ -25,19 +26,23 @@ fn time<F: FnMut()>(reps: usize, mut f: F) -> f64 {
     t.elapsed().as_secs_f64() / reps as f64
 }
 
+/// Throughput of the elastic step on 1 and 2 threads.
+#[derive(Parser, Debug)]
+struct Args {
+    /// Particles in the block (rounded to a cube).
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(8..))]
+    particles: u64,
+    /// Time this many steps of the first row only (1 thread, cell list)
+    /// and stop, for profilers.
+    #[arg(long)]
+    first: Option<usize>,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let n: usize = args
-        .iter()
-        .position(|a| a == "--particles")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(100_000);
+    let args = Args::parse();
+    let n = args.particles as usize;
     let side = side_for(n);
-    // `--first N`: time N steps of the first row only (1 thread, cell
-    // list) and stop, for profilers.
-    let first: Option<usize> =
-        args.iter().position(|a| a == "--first").and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok());
+    let first = args.first;
     let step_reps = first.unwrap_or(5);
     let mut rows = Vec::new();
     println!(

@@ -5,18 +5,28 @@
 //!
 //! `cargo run --release --example cliff_collapse [-- --aspects 1,4]`
 
+use clap::Parser;
 use sped_validation::cases::granular::{self, GranularParams, lube_runout};
 use sped_validation::output::{self, Scale, Series};
 use sped_validation::summary::{Headline, print};
 
+/// Granular column collapse against Lube et al. (2005).
+#[derive(Parser, Debug)]
+struct Args {
+    /// Aspect ratios H0/L0 of the columns, comma-separated (each > 0).
+    #[arg(long, value_delimiter = ',', default_values_t = [0.5, 1.0, 2.0, 4.0, 8.0], value_parser = positive)]
+    aspects: Vec<f64>,
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let aspects: Vec<f64> = args
-        .iter()
-        .position(|a| a == "--aspects")
-        .and_then(|i| args.get(i + 1))
-        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
-        .unwrap_or_else(|| vec![0.5, 1.0, 2.0, 4.0, 8.0]);
+    let aspects = Args::parse().aspects;
     let dir = output::dir("cliff_collapse");
     let mut runs = Vec::new();
     let mut series = Vec::new();

@@ -11,27 +11,59 @@
 //! with the seed's lines v = 100 m/s, v sin θ = 30 m/s and θ = 30° (black)
 //! and this library's estimates of the first two (blue).
 
+use clap::{Parser, ValueEnum};
 use sped_validation::cases::collision::{self, CollisionParams};
 use sped_validation::cases::sweep::{self, Grid};
 use sped_validation::output;
 use std::path::PathBuf;
 
-fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {
-    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok())
+/// Which (v, θ) grid to sweep.
+#[derive(Copy, Clone, Debug, ValueEnum)]
+enum GridName {
+    /// The small grid.
+    Small,
+    /// The full grid of the seed's figure.
+    Full,
+}
+
+/// The v–θ sweep of planetesimal collisions, resumable, and its maps.
+#[derive(Parser, Debug)]
+struct Args {
+    /// The grid of cases.
+    #[arg(long, value_enum, default_value_t = GridName::Small)]
+    grid: GridName,
+    /// Particles per body (at least 50).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u64).range(50..))]
+    particles: u64,
+    /// Run only case I (row-major over v, θ), for job arrays.
+    #[arg(long)]
+    index: Option<usize>,
+    /// The results CSV (appended; cases already in it are skipped).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Draw the maps from the CSV instead of running cases.
+    #[arg(long)]
+    report: bool,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let csv: PathBuf = arg(&args, "--csv").unwrap_or_else(|| output::dir("collision_sweep").join("sweep.csv"));
-    if args.iter().any(|a| a == "--report") {
+    let args = Args::parse();
+    let csv: PathBuf = args.csv.unwrap_or_else(|| output::dir("collision_sweep").join("sweep.csv"));
+    if args.report {
         return sweep::report(&csv);
     }
-    let grid = match arg::<String>(&args, "--grid").as_deref() {
-        Some("full") => Grid::full(),
-        _ => Grid::small(),
+    let grid = match args.grid {
+        GridName::Full => Grid::full(),
+        GridName::Small => Grid::small(),
     };
-    let particles: usize = arg(&args, "--particles").unwrap_or(1000);
-    let only: Option<usize> = arg(&args, "--index");
+    let particles = args.particles as usize;
+    let only = args.index;
+    if let Some(i) = only {
+        if i >= grid.len() {
+            eprintln!("error: --index {i} is beyond the grid's {} cases (0..{})", grid.len(), grid.len());
+            std::process::exit(2);
+        }
+    }
     let start = std::time::Instant::now();
     let n = sweep::run(&csv, &grid, only, |v, th| -> Result<String, Box<dyn std::error::Error>> {
         let mut p = CollisionParams::new(particles, v, th);

@@ -7,15 +7,24 @@
 //!
 //! `cargo run --release --example gravity_accuracy [-- --quick]`
 
+use clap::Parser;
 use sped::prelude::*;
 use sped_validation::cases::gravity::{self, AccuracyRow};
 use sped_validation::output::{self, Scale, Series};
 use sped_validation::summary::{Headline, print};
 use std::time::Instant;
 
+/// Barnes–Hut accuracy against direct summation.
+#[derive(Parser, Debug)]
+struct Args {
+    /// Only the 1e4-particle sphere.
+    #[arg(long)]
+    quick: bool,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let start = Instant::now();
-    let quick = std::env::args().any(|a| a == "--quick");
+    let quick = Args::parse().quick;
     let sizes: &[usize] = if quick { &[10_000] } else { &[10_000, 100_000] };
     let thetas = [0.3, 0.5, 0.7, 1.0];
     let dir = output::dir("gravity_accuracy");

@@ -6,13 +6,22 @@
 //!
 //! `cargo run --release --example hydrostatic_sphere [-- --always]`
 
+use clap::Parser;
 use sped::prelude::*;
 use sped_validation::cases::gravity::{self, HydrostaticParams};
 use sped_validation::summary::{Headline, print};
 
+/// A basalt sphere in hydrostatic equilibrium, left alone.
+#[derive(Parser, Debug)]
+struct Args {
+    /// Recompute gravity on every evaluation instead of reusing it.
+    #[arg(long)]
+    always: bool,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut params = HydrostaticParams::example();
-    if std::env::args().any(|a| a == "--always") {
+    if Args::parse().always {
         params.update = UpdatePolicy::Always;
     }
     let r = gravity::hydrostatic(params)?;
