@@ -11,7 +11,7 @@
 //! with the seed's lines v = 100 m/s, v sin θ = 30 m/s and θ = 30° (black)
 //! and this library's estimates of the first two (blue).
 
-use clap::{Parser, ValueEnum};
+use clap::{CommandFactory, Parser, ValueEnum};
 use sped_validation::cases::collision::{self, CollisionParams};
 use sped_validation::cases::sweep::{self, Grid};
 use sped_validation::output;
@@ -60,8 +60,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let only = args.index;
     if let Some(i) = only {
         if i >= grid.len() {
-            eprintln!("error: --index {i} is beyond the grid's {} cases (0..{})", grid.len(), grid.len());
-            std::process::exit(2);
+            let message = format!("--index {i} is beyond the grid's {} cases (0..{})", grid.len(), grid.len());
+            Args::command().error(clap::error::ErrorKind::ValueValidation, message).exit();
         }
     }
     let start = std::time::Instant::now();

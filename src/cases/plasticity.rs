@@ -66,6 +66,11 @@ impl EppMaterial {
     pub fn stress(&self, e: f64, s_xx: f64) -> f64 {
         -self.bulk * ((-e).exp() - 1.0) + s_xx
     }
+    /// `σ_xx` (tension positive) of a stored state: `−P(ρ) + S_xx` with the
+    /// linear EOS `P = K (ρ/ρ0 − 1)`.
+    pub fn stress_of_state(&self, density: f64, s_xx: f64) -> f64 {
+        -self.bulk * (density / self.density - 1.0) + s_xx
+    }
     /// The Hugoniot elastic limit (compression positive), exact in the model.
     pub fn hugoniot_elastic_limit(&self) -> f64 {
         -self.stress(-self.yield_strain(), -self.deviator_cap())
@@ -178,10 +183,7 @@ pub fn cycle<I: Integrator>(integrator: I, params: CycleParams) -> Result<CycleR
     let gap0 = dx;
     let find = |p: &Particles<()>, id: u64| p.id.iter().position(|&k| k == id).expect("particle ids persist");
     let strain_of = |p: &Particles<()>| ((p.position[find(p, right)].x - p.position[find(p, left)].x) / gap0).ln();
-    let stress_of = |p: &Particles<()>, i: usize| {
-        let pressure = m.bulk * (p.density[i] / m.density - 1.0);
-        -pressure + p.deviatoric_stress[i].xx
-    };
+    let stress_of = |p: &Particles<()>, i: usize| m.stress_of_state(p.density[i], p.deviatoric_stress[i].xx);
     let legs = [-params.amplitude * ey, 0.0, -params.amplitude * ey];
     let mut points = Vec::new();
     let mut exact_s = 0.0;
@@ -380,10 +382,7 @@ pub fn flyer_plate<I: Integrator>(integrator: I, params: PlateParams) -> Result<
     let profile = |p: &Particles<()>| {
         let mut out: Vec<(f64, f64)> = (0..p.len())
             .filter(|&i| initial_x[p.id[i] as usize] > 0.0)
-            .map(|i| {
-                let pressure = m.bulk * (p.density[i] / m.density - 1.0);
-                (initial_x[p.id[i] as usize], pressure - p.deviatoric_stress[i].xx)
-            })
+            .map(|i| (initial_x[p.id[i] as usize], -m.stress_of_state(p.density[i], p.deviatoric_stress[i].xx)))
             .collect();
         out.sort_by(|a, b| a.0.total_cmp(&b.0));
         out

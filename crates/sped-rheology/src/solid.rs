@@ -48,9 +48,7 @@ impl<Y: YieldCriterion, F: FractureModel> Solid<Y, F> {
     pub fn new(hooke: HookeElastic, yield_criterion: Y, fracture: F) -> Self {
         Self { hooke, yield_criterion, fracture }
     }
-}
 
-impl<Y: YieldCriterion, F: FractureModel> Solid<Y, F> {
     /// The radial return (Wilkins 1964): `S → min(Y/sqrt(J2), 1) S`, with
     /// `Y = Y(P, u, D)` clamped at zero. The result satisfies
     /// `sqrt(J2) ≤ Y` to a few rounding errors.

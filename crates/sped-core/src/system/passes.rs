@@ -387,15 +387,16 @@ where
 
 /// Below this support quality the moment matrix is not inverted (plain
 /// kernel gradient); above [`FULL_SUPPORT`] it is inverted in full.
-pub(crate) const NO_SUPPORT: f64 = 0.05;
+const NO_SUPPORT: f64 = 0.05;
 /// The support quality from which the correction applies in full.
-pub(crate) const FULL_SUPPORT: f64 = 0.15;
+const FULL_SUPPORT: f64 = 0.15;
 
 /// How far the kernel-gradient correction applies to one particle, from its
 /// moment matrix `M = −Σ V_j f_ij x_ij ⊗ x_ij` (the identity in a full,
 /// regular neighbourhood; ½ I at a flat free surface). Its support quality
 /// `q = det M / (tr M / d)^{d−1}` is `λ` for an isotropic `M = λ I` and
-/// lies within a factor 9/4 of the smallest eigenvalue in 3D, so it falls to
+/// at most `(9/4) λ_min` in 3D (`2 λ_min` in 2D), so `q ≥ 0.15` guarantees
+/// `λ_min ≥ 0.067` (an inverse of norm ≤ 15), and `q` falls to
 /// zero both for a sparse neighbourhood (an isolated particle, a few far
 /// neighbours) and for a degenerate one (a pair, a line, a plane of
 /// particles), where `M⁻¹` would amplify round-off and noise without bound.
@@ -441,4 +442,34 @@ fn artificial_stress(sigma: &SymTensor, scale: f64) -> SymTensor {
         return SymTensor::ZERO;
     }
     sigma.positive_part() * (-scale)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sped_math::{D1, D2, D3};
+
+    fn diag(a: f64, b: f64, c: f64) -> SymTensor {
+        SymTensor { xx: a, yy: b, zz: c, ..SymTensor::ZERO }
+    }
+
+    #[test]
+    fn correction_weight_follows_the_support_quality() {
+        // Isotropic M = λ I: q = λ in every dimension.
+        for lambda in [1.0, 0.5, 0.24, 0.15] {
+            assert_eq!(correction_weight::<D3>(&diag(lambda, lambda, lambda)), 1.0);
+            assert_eq!(correction_weight::<D2>(&diag(lambda, lambda, 0.0)), 1.0);
+            assert_eq!(correction_weight::<D1>(&diag(lambda, 0.0, 0.0)), 1.0);
+        }
+        let mid = correction_weight::<D3>(&diag(0.1, 0.1, 0.1));
+        assert!((mid - 0.5).abs() < 1e-12, "{mid}");
+        // Degenerate: a pair (rank 1), a plane (rank 2), nothing, NaN.
+        assert_eq!(correction_weight::<D3>(&SymTensor::outer(DVec3::new(1.0, 2.0, 0.5))), 0.0);
+        assert_eq!(correction_weight::<D3>(&diag(1.0, 1.0, 0.0)), 0.0);
+        assert_eq!(correction_weight::<D2>(&diag(1.0, 0.0, 0.0)), 0.0);
+        assert_eq!(correction_weight::<D3>(&SymTensor::ZERO), 0.0);
+        assert_eq!(correction_weight::<D3>(&diag(f64::NAN, 1.0, 1.0)), 0.0);
+        // Strongly anisotropic but full rank: λ_min = 0.01 ⇒ q ≤ 0.0225.
+        assert_eq!(correction_weight::<D3>(&diag(1.0, 1.0, 0.01)), 0.0);
+    }
 }
