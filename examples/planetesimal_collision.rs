@@ -4,31 +4,91 @@
 //! the largest remnant settles (or 8 free-fall times after contact), then
 //! measures its mass, axes (calipers and inertia ellipsoid) and shape class.
 //! Writes a picture of the remnant coloured by damage (three projections in
-//! its caliper frame) to `output/planetesimal_collision/`.
+//! its caliper frame) and the energy budget (CSV and plot) to
+//! `output/planetesimal_collision/`.
 //!
 //! `cargo run --release --example planetesimal_collision -- --v 200 --theta 15 [--particles N] [--settle S]`
 
-use sped_validation::cases::collision::{self, CollisionParams};
+use clap::{Parser, ValueEnum};
+use sped::prelude::{KernelCorrection, UpdatePolicy};
+use sped_validation::cases::collision::{self, CollisionIntegrator, CollisionParams};
 use sped_validation::output;
 use sped_validation::summary::print;
 
-fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {
-    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).and_then(|s| s.parse().ok())
+#[derive(Copy, Clone, Debug, ValueEnum)]
+enum IntegratorArg {
+    Leapfrog,
+    Rk2,
+}
+
+#[derive(Copy, Clone, Debug, ValueEnum)]
+enum CorrectionArg {
+    None,
+    VelocityGradient,
+    Consistent,
+}
+
+/// One planetesimal collision.
+#[derive(Parser, Debug)]
+#[command(about = "Two equal 50 km basalt planetesimals collide (Sugiura et al. 2018)")]
+struct Args {
+    /// Impact speed (m/s).
+    #[arg(long, default_value_t = 200.0)]
+    v: f64,
+    /// Impact angle (degrees, 0 = head-on).
+    #[arg(long, default_value_t = 15.0)]
+    theta: f64,
+    /// Particles per body.
+    #[arg(long, default_value_t = 2000)]
+    particles: usize,
+    /// Longest run after contact (s).
+    #[arg(long)]
+    settle: Option<f64>,
+    /// Time integrator.
+    #[arg(long, value_enum, default_value = "leapfrog")]
+    integrator: IntegratorArg,
+    /// Kernel-gradient correction.
+    #[arg(long, value_enum, default_value = "consistent")]
+    kernel_correction: CorrectionArg,
+    /// Reuse the gravity field while particles move less than this
+    /// fraction of h (0: recompute every evaluation).
+    #[arg(long, default_value_t = 0.05)]
+    gravity_reuse: f64,
+    /// Barnes–Hut opening angle.
+    #[arg(long, default_value_t = 0.4)]
+    theta_open: f64,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let v: f64 = arg(&args, "--v").unwrap_or(200.0);
-    let theta: f64 = arg(&args, "--theta").unwrap_or(15.0);
-    let particles: usize = arg(&args, "--particles").unwrap_or(2000);
-    let mut params = CollisionParams::new(particles, v, theta);
-    if let Some(s) = arg::<f64>(&args, "--settle") {
+    let a = Args::parse();
+    let (v, theta) = (a.v, a.theta);
+    let mut params = CollisionParams::new(a.particles, v, theta);
+    if let Some(s) = a.settle {
         params.settle_time = s;
     }
-    let r = collision::run(&params)?;
+    params.integrator = match a.integrator {
+        IntegratorArg::Leapfrog => CollisionIntegrator::Leapfrog,
+        IntegratorArg::Rk2 => CollisionIntegrator::MidpointRk2,
+    };
+    params.kernel_correction = match a.kernel_correction {
+        CorrectionArg::None => KernelCorrection::None,
+        CorrectionArg::VelocityGradient => KernelCorrection::VelocityGradient,
+        CorrectionArg::Consistent => KernelCorrection::Consistent,
+    };
+    params.gravity_update = if a.gravity_reuse > 0.0 {
+        UpdatePolicy::Displacement { fraction: a.gravity_reuse, max_reuse: 20 }
+    } else {
+        UpdatePolicy::Always
+    };
+    params.opening_angle = a.theta_open;
     let dir = output::dir("planetesimal_collision");
+    let case_dir = dir.join(format!("v{v}_theta{theta}_{}", a.particles));
+    std::fs::create_dir_all(&case_dir)?;
+    params.final_snapshot = Some(case_dir.join("final.csv"));
+    let r = collision::run(&params)?;
     r.picture(&dir.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta)?;
+    r.write_energy(&case_dir)?;
     eprintln!("{}", r.describe(v, theta));
-    print(&[r.headline(v, theta, particles)], Default::default());
+    print(&[r.headline(v, theta, a.particles)], Default::default());
     Ok(())
 }

@@ -10,6 +10,10 @@ use sped_validation::cases::spin::{self, SpinParams};
 #[test]
 fn spinning_elastic_sphere_keeps_its_spin() {
     for shear in [0.5, 0.01] {
+        for corr in [KernelCorrection::VelocityGradient, KernelCorrection::Consistent] {
+            let r = spin::run(SpinParams { kernel_correction: corr, ..SpinParams::new(shear, 20000) }).unwrap();
+            eprintln!("μ = {shear} ρc², {corr:?} 20000: {r:?}");
+        }
         let r = spin::run(SpinParams::new(shear, 2000)).unwrap();
         eprintln!("μ = {shear} ρc², corrected: {r:?}");
         let plain = spin::run(SpinParams { kernel_correction: KernelCorrection::None, ..SpinParams::new(shear, 2000) })

@@ -23,32 +23,56 @@ fn elastic_wave_travels_at_longitudinal_speed() {
 #[test]
 fn momentum_and_fluid_angular_momentum_to_round_off() {
     use conservation::ConservationParams;
-    // Pair forces are antisymmetric to the last bit (same operands in the
-    // same order for i and j), so only the summation round-off remains:
-    // ~1e-16 per step, far below the 1e-10.
+    // A spinning cube with random velocities on top: the angular momentum
+    // is measured against the body's own |L|. Pair forces are antisymmetric
+    // to the last bit (same operands in the same order for i and j), so only
+    // the summation round-off remains: ~1e-16 per step, far below 1e-10.
+    // The consistent form's stress exerts no torque where the moment matrix
+    // is inverted (all of an intact cube), and the fluid's pressure forces
+    // are central, so both keep |L| to round-off too.
     let solid = conservation::run(ConservationParams::new(8, 22.7e9)).unwrap();
-    eprintln!("solid: {solid:?}");
+    eprintln!("solid, consistent: {solid:?}");
     assert!(solid.momentum_error < 1e-10, "{}", solid.momentum_error);
+    assert!(solid.angular_momentum_error < 1e-10, "{}", solid.angular_momentum_error);
     assert!(solid.mass_error == 0.0);
     let fluid = conservation::run(ConservationParams::new(8, 0.0)).unwrap();
-    eprintln!("fluid: {fluid:?}");
+    eprintln!("fluid, consistent: {fluid:?}");
     assert!(fluid.momentum_error < 1e-10);
     assert!(fluid.angular_momentum_error < 1e-10, "{}", fluid.angular_momentum_error);
+    let fluid_plain = conservation::run(ConservationParams {
+        kernel_correction: KernelCorrection::None,
+        ..ConservationParams::new(8, 0.0)
+    })
+    .unwrap();
+    eprintln!("fluid, plain: {fluid_plain:?}");
+    assert!(fluid_plain.angular_momentum_error < 1e-10, "{}", fluid_plain.angular_momentum_error);
     // Energy: leapfrog with viscous heating conserves Σ m(½v² + u) to the
     // time-discretisation error, O(dt²) and bounded; 1e-3 of the initial
     // kinetic energy is ~10× what 1000 steps show.
-    assert!(solid.energy_error < 1e-3 && fluid.energy_error < 1e-3);
+    assert!(solid.energy_error < 1e-3 && fluid.energy_error < 1e-3, "{solid:?} {fluid:?}");
 }
 
 #[test]
 fn solid_angular_momentum_drift_shrinks_with_resolution() {
     use conservation::ConservationParams;
-    // With shear stress the pair forces are not central; the drift is a
-    // discretisation error and must fall as the body gets more particles.
-    let coarse = conservation::run(ConservationParams { steps: 300, ..ConservationParams::new(6, 22.7e9) }).unwrap();
-    let fine = conservation::run(ConservationParams { steps: 300, ..ConservationParams::new(10, 22.7e9) }).unwrap();
-    eprintln!("dL/L: 6³ {:.2e}, 10³ {:.2e}", coarse.angular_momentum_error, fine.angular_momentum_error);
+    // With shear stress and the plain gradient the pair forces are not
+    // central; the drift of the body's own |L| is a discretisation error and
+    // must fall as the body gets more particles. The consistent form keeps it
+    // to round-off at both resolutions.
+    let plain = |cells| ConservationParams {
+        steps: 300,
+        kernel_correction: KernelCorrection::None,
+        ..ConservationParams::new(cells, 22.7e9)
+    };
+    let coarse = conservation::run(plain(6)).unwrap();
+    let fine = conservation::run(plain(10)).unwrap();
+    eprintln!("plain dL/L: 6³ {:.2e}, 10³ {:.2e}", coarse.angular_momentum_error, fine.angular_momentum_error);
     assert!(fine.angular_momentum_error < 0.5 * coarse.angular_momentum_error);
+    for cells in [6, 10] {
+        let c = conservation::run(ConservationParams { steps: 300, ..ConservationParams::new(cells, 22.7e9) }).unwrap();
+        eprintln!("consistent dL/L: {cells}³ {:.2e}", c.angular_momentum_error);
+        assert!(c.angular_momentum_error < 1e-10, "{c:?}");
+    }
 }
 
 #[test]
@@ -320,12 +344,27 @@ fn two_bodies_follow_their_kepler_orbit() {
 }
 
 #[test]
-fn self_gravity_rejects_summation_density() {
-    let (materials, particles) = random_block(4);
-    let config = SphConfig { density: DensityMode::Summation, ..block_config() };
-    let g = BarnesHut::new::<CubicSpline>(0.5).unwrap();
-    let r = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(g).build();
-    assert!(matches!(r, Err(SpedError::Configuration(_))));
+fn evrard_collapse_conserves_total_energy() {
+    use sped_validation::cases::evrard::{self, EvrardParams};
+    // Evrard (1988): γ = 5/3, G = M = R = 1, ρ ∝ 1/r, u = 0.05, to t = 3
+    // (collapse, bounce, virialisation). Without the softening term of the
+    // smoothing lengths that follow the density, this run lost 5.0 % of E0;
+    // with it, 1.4e-4 (continuity) and 7.7e-4 (summation) were measured:
+    // the bounds leave a margin of 7 and 4 for the time-step error.
+    let r = evrard::run(EvrardParams::new(1200)).unwrap();
+    let i = r.initial();
+    eprintln!(
+        "{} particles: W0 {:.5}, U0 {:.5}, max |ΔE|/|E0| {:.2e}, {} steps",
+        r.particles, i.potential, i.internal, r.energy_error, r.steps
+    );
+    assert!(r.energy_error < 1e-3, "{}", r.energy_error);
+    assert!((i.internal - 0.05).abs() < 1e-12);
+    // The stretched lattice and the softening make W0 less bound than the
+    // continuum's −2/3 by 1.8 % at 1207 particles (0.7 % at 5009).
+    assert!((i.potential + 2.0 / 3.0).abs() < 0.025, "{}", i.potential);
+    let s = evrard::run(EvrardParams { density: DensityMode::Summation, ..EvrardParams::new(1200) }).unwrap();
+    eprintln!("summation: max |ΔE|/|E0| {:.2e}", s.energy_error);
+    assert!(s.energy_error < 3e-3, "{}", s.energy_error);
 }
 
 /// A 6³ basalt block of 0.1 m particles stretched by `v = ε̇ (x − x_c)`:

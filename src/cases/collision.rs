@@ -23,6 +23,77 @@ pub struct CollisionParams {
     /// Write checkpoints to this path on this schedule, with this user
     /// data (what `sped resume` needs to rebuild the scene).
     pub checkpoint: Option<(std::path::PathBuf, CheckpointEvery, Vec<u8>)>,
+    /// Kernel-gradient correction (default: Bonet & Lok's consistent form,
+    /// under which a spinning remnant keeps its angular momentum).
+    pub kernel_correction: KernelCorrection,
+    /// Time integrator.
+    pub integrator: CollisionIntegrator,
+    /// Record the energies every this many steps (and at the start and end).
+    pub energy_every: u64,
+    /// When the gravity field is recomputed.
+    pub gravity_update: UpdatePolicy,
+    /// Barnes–Hut opening angle.
+    pub opening_angle: f64,
+    /// Write the final state of all particles to this CSV snapshot (written
+    /// before the analysis, so a failing analysis does not lose the run).
+    pub final_snapshot: Option<std::path::PathBuf>,
+}
+
+/// The time integrator of a collision run.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+pub enum CollisionIntegrator {
+    /// Kick–drift–kick leapfrog (one evaluation per step).
+    #[default]
+    Leapfrog,
+    /// Midpoint Runge–Kutta (two evaluations per step).
+    MidpointRk2,
+}
+
+/// Energies of the whole system at one time (J).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct EnergySample {
+    /// Time (s).
+    pub time: f64,
+    /// Σ ½ m v².
+    pub kinetic: f64,
+    /// Σ m u.
+    pub internal: f64,
+    /// Gravitational potential energy.
+    pub potential: f64,
+}
+
+impl EnergySample {
+    /// Kinetic + internal + potential.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.internal + self.potential
+    }
+}
+
+/// Records the energies on schedule.
+struct EnergyRecorder(std::sync::Arc<std::sync::Mutex<Vec<EnergySample>>>);
+
+impl Observer<DamageState> for EnergyRecorder {
+    fn name(&self) -> &str {
+        "energy history"
+    }
+    fn observe(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
+        let c = obs.info.conserved;
+        let sample = EnergySample {
+            time: obs.info.time,
+            kinetic: c.kinetic_energy,
+            internal: c.internal_energy,
+            potential: c.potential_energy,
+        };
+        let mut v = self.0.lock().map_err(|e| e.to_string())?;
+        // The end of a run is observed once more at the same step.
+        if v.last().is_none_or(|l| l.time < sample.time) {
+            v.push(sample);
+        }
+        Ok(())
+    }
+    fn finish(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
+        self.observe(obs)
+    }
 }
 
 impl CollisionParams {
@@ -37,6 +108,12 @@ impl CollisionParams {
             linking: 1.5,
             progress: true,
             checkpoint: None,
+            kernel_correction: KernelCorrection::Consistent,
+            integrator: CollisionIntegrator::Leapfrog,
+            energy_every: 100,
+            gravity_update: UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 },
+            opening_angle: 0.4,
+            final_snapshot: None,
         }
     }
 }
@@ -70,6 +147,22 @@ pub struct CollisionResult {
     pub momentum_error: f64,
     /// Relative change of total angular momentum (over its scale).
     pub angular_momentum_error: f64,
+    /// `|L(end) − L(0)| / |L(0)|`, against the initial (orbital) angular
+    /// momentum itself.
+    pub orbital_angular_momentum_error: f64,
+    /// The gravity tree's share of it: `|∫ Σ m x × g dt| / |L(0)|`.
+    pub tree_angular_momentum_error: f64,
+    /// The rest (SPH forces and time integration): `|ΔL − ∫ Σ m x × g dt| / |L(0)|`.
+    pub sph_angular_momentum_error: f64,
+    /// Energies over the run.
+    pub energy: Vec<EnergySample>,
+    /// `max |E(t) − E(0)| / |E(0)|` over the recorded samples.
+    pub energy_error: f64,
+    /// The smallest step after contact over the smallest step before it
+    /// (the intact bodies'): how far fragmentation drove the step down.
+    pub step_ratio: f64,
+    /// Steps after contact limited by each criterion.
+    pub criteria_after_contact: std::collections::BTreeMap<String, u64>,
     /// Mass change.
     pub mass_error: f64,
     /// Seconds per stage of the right-hand side.
@@ -132,7 +225,8 @@ pub type CollisionSimulation = Simulation<D3, CubicSpline, Tillotson, Rock, Barn
 /// The collision scene's builder for `particles` (the scene's own, or
 /// `Particles::new()` to resume from a checkpoint): the seed's rock in
 /// both bodies, artificial viscosity α = 1, β = 2, Barnes–Hut gravity
-/// (θ = 0.5, quadrupoles, reused while particles move < 0.05 h).
+/// (θ = 0.4, quadrupoles, reused while particles move < 0.05 h, the reused
+/// field extrapolated in time).
 pub fn setup(
     p: &CollisionParams,
     particles: Particles<DamageState>,
@@ -143,11 +237,12 @@ pub fn setup(
     let config = SphConfig {
         viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
         artificial_stress: None,
+        kernel_correction: p.kernel_correction,
         ..Default::default()
     };
-    let gravity = BarnesHut::new::<CubicSpline>(0.5)?
+    let gravity = BarnesHut::new::<CubicSpline>(p.opening_angle)?
         .with_constant(p.scene.gravitational_constant)?
-        .with_update(UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 })?;
+        .with_update(p.gravity_update)?;
     Ok(SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity))
 }
 
@@ -162,24 +257,59 @@ pub fn run_from(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result<
     let (particles, placement) = p.scene.particles()?;
     let n = particles.len();
     let target_mass: f64 = (0..n).filter(|&i| particles.material[i] == 0).map(|i| particles.mass[i]).sum();
-    let g = p.scene.gravitational_constant;
-    let mut sim = match checkpoint {
-        None => setup(p, particles)?.build()?,
-        Some(ck) => setup(p, Particles::new())?.resume(ck)?,
-    };
-    let c0 = sim.initial_conserved();
     let contact = placement.time_to_contact;
+    let resume_parts = if checkpoint.is_some() { Particles::new() } else { particles };
+    let builder = setup(p, resume_parts)?;
+    match p.integrator {
+        CollisionIntegrator::Leapfrog => {
+            let sim = match checkpoint {
+                None => builder.build()?,
+                Some(ck) => builder.resume(ck)?,
+            };
+            drive(p, sim, n, target_mass, contact)
+        }
+        CollisionIntegrator::MidpointRk2 => {
+            let builder = builder.integrator(MidpointRk2);
+            let sim = match checkpoint {
+                None => builder.build()?,
+                Some(ck) => builder.resume(ck)?,
+            };
+            drive(p, sim, n, target_mass, contact)
+        }
+    }
+}
+
+fn drive<I: Integrator>(
+    p: &CollisionParams,
+    mut sim: Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut, I>,
+    n: usize,
+    target_mass: f64,
+    contact: f64,
+) -> Result<CollisionResult, SpedError> {
+    let g = p.scene.gravitational_constant;
+    let c0 = sim.initial_conserved();
     let end = contact + p.settle_time;
     if p.progress {
         sim.observe(Schedule::Steps(100), Progress::new("collision", end));
     }
+    let energy = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    sim.observe(Schedule::Steps(p.energy_every.max(1)), EnergyRecorder(energy.clone()));
     if let Some((path, every, user)) = &p.checkpoint {
         sim.checkpoint_every(path.clone(), *every, user.clone());
     }
     let mut settled = false;
     let mut analysis_s = 0.0;
     let (linking, fraction) = (p.linking, p.settle_fraction);
+    let (mut dt_before, mut dt_after) = (f64::INFINITY, f64::INFINITY);
+    let mut criteria = std::collections::BTreeMap::new();
     sim.run(Some(end), None, |info, ps| {
+        if info.time < contact {
+            dt_before = dt_before.min(info.dt);
+        } else if info.time < end {
+            // (The last step is cut to land on the end time.)
+            dt_after = dt_after.min(info.dt);
+            *criteria.entry(info.criterion.to_string()).or_insert(0u64) += 1;
+        }
         if info.time > contact + 2.0 * 2357.0 && info.step % 500 == 0 {
             let t = std::time::Instant::now();
             let (members, _) = largest_remnant(ps, linking, g);
@@ -193,7 +323,19 @@ pub fn run_from(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result<
         false
     })?;
     let c1 = sim.conserved();
+    let l0 = c0.angular_momentum.length();
+    let energy = std::mem::take(
+        &mut *energy
+            .lock()
+            .map_err(|e| SpedError::Observer { name: "energy history".into(), message: e.to_string() })?,
+    );
+    let e0 = c0.total_energy();
+    let energy_error = energy.iter().map(|s| (s.total() - e0).abs() / e0.abs()).fold(0.0, f64::max);
     let ps = sim.particles();
+    if let Some(path) = &p.final_snapshot {
+        sped::core::snapshot::write_csv(path, ps, sim.time())
+            .map_err(|e| SpedError::Io { path: path.display().to_string(), source: e })?;
+    }
     let t_analysis = std::time::Instant::now();
     let (members, m_lr) = largest_remnant(ps, p.linking, g);
     let pos: Vec<DVec3> = members.iter().map(|&i| ps.position[i]).collect();
@@ -221,6 +363,15 @@ pub fn run_from(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result<
         wall_s: sim.wall_seconds(),
         momentum_error: (c1.momentum - c0.momentum).length() / c0.momentum_scale,
         angular_momentum_error: (c1.angular_momentum - c0.angular_momentum).length() / c0.angular_momentum_scale,
+        orbital_angular_momentum_error: (c1.angular_momentum - c0.angular_momentum).length() / l0,
+        tree_angular_momentum_error: sim.gravity_angular_impulse().length() / l0,
+        sph_angular_momentum_error: (c1.angular_momentum - c0.angular_momentum - sim.gravity_angular_impulse())
+            .length()
+            / l0,
+        energy,
+        energy_error,
+        step_ratio: dt_after / dt_before,
+        criteria_after_contact: criteria,
         mass_error: (c1.mass - c0.mass).abs() / c0.mass,
         stage_times: sim.stage_times(),
         analysis_s,
@@ -240,7 +391,9 @@ impl CollisionResult {
             "v = {v} m/s, θ = {theta}°: M_lr/M_target {:.3} (connected body {:.3}), calipers a {:.1} b {:.1} c {:.1} km \
              (b/a {:.2}, c/a {:.2}), inertia b/a {:.2} c/a {:.2}, class {}, {} at t = {:.0} s, {} steps, {:.0} s\n\
              {per:.2} µs per particle-step of wall time on {threads} threads ({:.2} per thread); shares of the run: \
-             neighbours {:.0} %, pass 1 {:.0} %, pass 2 {:.0} %, gravity {:.0} %, checks {:.0} %, analysis {:.1} %",
+             neighbours {:.0} %, pass 1 {:.0} %, pass 2 {:.0} %, gravity {:.0} %, checks {:.0} %, analysis {:.1} %\n\
+             energy max |E − E0|/|E0| {:.2e}; |ΔL|/|L0| {:.2e} (tree's share {:.2e}, the rest {:.2e}); smallest step after contact {:.2} \
+             of the intact bodies'",
             r.mass_fraction,
             r.body_fraction,
             r.calipers.a / 1e3,
@@ -261,7 +414,12 @@ impl CollisionResult {
             100.0 * st.pass2 / r.wall_s,
             100.0 * st.gravity / r.wall_s,
             100.0 * st.checks / r.wall_s,
-            100.0 * r.analysis_s / r.wall_s
+            100.0 * r.analysis_s / r.wall_s,
+            r.energy_error,
+            r.orbital_angular_momentum_error,
+            r.tree_angular_momentum_error,
+            r.sph_angular_momentum_error,
+            r.step_ratio
         )
     }
 
@@ -302,7 +460,55 @@ impl CollisionResult {
                 "gravity": st.gravity / r.wall_s, "checks": st.checks / r.wall_s, "analysis": r.analysis_s / r.wall_s}),
         );
         e.insert("angular_momentum_error".into(), r.angular_momentum_error.into());
+        e.insert("orbital_angular_momentum_error".into(), r.orbital_angular_momentum_error.into());
+        e.insert("tree_angular_momentum_error".into(), r.tree_angular_momentum_error.into());
+        e.insert("sph_angular_momentum_error".into(), r.sph_angular_momentum_error.into());
+        e.insert("energy_error".into(), r.energy_error.into());
+        e.insert("step_ratio".into(), r.step_ratio.into());
+        e.insert("criteria_after_contact".into(), serde_json::json!(r.criteria_after_contact));
         h
+    }
+
+    /// Write the energy history to `dir/energy.csv` and plot it to
+    /// `dir/energy.svg` (and PNG): kinetic, internal, gravitational and total
+    /// energy against time, and the total's relative change.
+    pub fn write_energy(&self, dir: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+        use crate::output::{Scale, Series, plot, write_text};
+        use std::fmt::Write;
+        std::fs::create_dir_all(dir)?;
+        let e0 = self.energy.first().map_or(f64::NAN, |s| s.total());
+        let mut csv = String::from("time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change\n");
+        for s in &self.energy {
+            writeln!(
+                csv,
+                "{},{},{},{},{},{}",
+                s.time,
+                s.kinetic,
+                s.internal,
+                s.potential,
+                s.total(),
+                (s.total() - e0) / e0.abs()
+            )?;
+        }
+        write_text(&dir.join("energy.csv"), &csv)?;
+        let series = |name: &str, f: &dyn Fn(&EnergySample) -> f64| Series {
+            name: name.into(),
+            points: self.energy.iter().map(|s| ((s.time - self.contact_time) / 1e3, f(s))).collect(),
+        };
+        plot(
+            &dir.join("energy.svg"),
+            &format!("energy budget: max |E − E0|/|E0| = {:.2e}", self.energy_error),
+            "time after contact (10³ s)",
+            "energy (J)",
+            (Scale::Linear, Scale::Linear),
+            &[
+                series("kinetic", &|s| s.kinetic),
+                series("internal", &|s| s.internal),
+                series("gravitational", &|s| s.potential),
+                series("total", &|s| s.total()),
+            ],
+        )?;
+        Ok(())
     }
 
     /// Draw the remnant coloured by damage (three projections in its

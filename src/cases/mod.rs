@@ -3,6 +3,7 @@
 pub mod collision;
 pub mod conservation;
 pub mod elastic_wave;
+pub mod evrard;
 pub mod granular;
 pub mod gravity;
 pub mod oscillating_plate;

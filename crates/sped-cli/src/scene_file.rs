@@ -194,7 +194,7 @@ impl Default for SphSection {
             viscosity: ViscositySection::default(),
             artificial_stress: None,
             xsph: None,
-            kernel_correction: CorrectionName::None,
+            kernel_correction: CorrectionName::Auto,
             neighbour_skin: None,
         }
     }
@@ -215,13 +215,18 @@ pub enum DensityName {
 #[derive(Deserialize, Copy, Clone, Debug, Default, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum CorrectionName {
-    /// None (rigid rotation then makes strain near free surfaces).
+    /// Consistent for solids, none for fluids.
     #[default]
+    Auto,
+    /// None (rigid rotation then makes strain near free surfaces).
     None,
     /// Velocity gradient only, with the fallback in sparse neighbourhoods.
     VelocityGradient,
     /// Full.
     Full,
+    /// Bonet & Lok's consistent form: corrected gradient in the velocity
+    /// gradient, momentum and energy (angular momentum to round-off).
+    Consistent,
     /// Velocity gradient from a quadratic least-squares fit.
     Quadratic,
 }
@@ -863,20 +868,17 @@ fn config(file: &SceneFile) -> Result<SphConfig, SceneError> {
         c.xsph = Some(x);
     }
     c.kernel_correction = match s.kernel_correction {
+        CorrectionName::Auto => KernelCorrection::Auto,
         CorrectionName::None => KernelCorrection::None,
         CorrectionName::VelocityGradient => KernelCorrection::VelocityGradient,
         CorrectionName::Full => KernelCorrection::Full,
+        CorrectionName::Consistent => KernelCorrection::Consistent,
         CorrectionName::Quadratic => KernelCorrection::Quadratic,
     };
     if let Some(k) = s.neighbour_skin {
         c.neighbour_skin = k;
     }
     c.validate().map_err(|e| param("sph", e))?;
-    if c.density == DensityMode::Summation
-        && matches!(file.gravity, GravitySection::Direct { .. } | GravitySection::Tree { .. })
-    {
-        return Err(bad("sph.density", "\"summation\"", "\"continuity\" with self-gravity"));
-    }
     Ok(c)
 }
 

@@ -1,7 +1,7 @@
 //! Checkpoints: the whole state of a run in a versioned binary file, from
 //! which [`crate::SimulationBuilder::resume`] continues bit for bit.
 //!
-//! # Format (version 1, little-endian)
+//! # Format (version 2, little-endian)
 //! ```text
 //! b"SPEDCKPT"  u32 version  u64 payload length  payload  u64 FNV-1a(payload)
 //! ```
@@ -75,7 +75,7 @@ impl Checkpointing {
 /// File signature.
 pub const MAGIC: &[u8; 8] = b"SPEDCKPT";
 /// Format version written by this build.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]

@@ -11,7 +11,12 @@ pub enum DensityMode {
     #[default]
     Continuity,
     /// `ρ_i = Σ_j m_j W_ij` each evaluation (exact mass conservation, but
-    /// under-estimates density within `κh` of a free surface).
+    /// under-estimates density within `κh` of a free surface). Allowed with
+    /// self-gravity (a gas); for a self-gravitating solid it is the wrong
+    /// choice: the surface deficit is far larger than the ~1e-4 compression
+    /// that holds a rocky body up. With smoothing lengths following the
+    /// density, continuity also balances the softening term of the gravity
+    /// exactly, summation only to its neglected `∂W/∂h` terms.
     Summation,
 }
 
@@ -34,15 +39,17 @@ pub enum SmoothingMode {
 /// deficient within `κh` of a free surface or on coarse lattices.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
 pub enum KernelCorrection {
+    /// The default: [`KernelCorrection::Consistent`] for materials with
+    /// deviatoric stress (solids, granular media), whose stress must exert
+    /// no torque and whose rigid rotation must make no strain;
+    /// [`KernelCorrection::None`] for fluids, whose pressure forces are
+    /// central and conserve angular momentum with the plain gradient.
+    #[default]
+    Auto,
     /// Plain kernel gradients everywhere. The velocity gradient of a rigid
     /// rotation is then not zero near a free surface: the strain rate it
     /// shows builds a stress that brakes a spinning solid (a sphere loses
-    /// its spin within a turn). The default for now: with
-    /// `VelocityGradient` the density rate uses the corrected divergence
-    /// while the energy equation keeps the plain pair form, so total energy
-    /// drifts more (a random-velocity block: 1.4e-3 against 6e-4 of KE₀
-    /// over 1000 steps).
-    #[default]
+    /// its spin within a turn).
     None,
     /// `∇v_i = G_i · M_i⁻¹`: the velocity gradient (strain and rotation rates,
     /// `dρ/dt`) is exact for linear velocity fields, also at free surfaces,
@@ -66,6 +73,23 @@ pub enum KernelCorrection {
     /// unstable over long times (the same bar, 400 spacings long, did); it
     /// does not cure the soft bending of the oscillating plate. Use with care.
     Full,
+    /// The variationally consistent corrected SPH of Bonet & Lok (1999):
+    /// the corrected gradient `L_i ∇_i W_ij` (`L_i = M_i⁻¹`, with the same
+    /// fallback as `VelocityGradient`) enters the velocity gradient and, with
+    /// each particle's own correction on its own stress, the momentum
+    /// equation `dv_i/dt = Σ_j m_j (σ_i L_i + σ_j L_j) ∇_i W_ij /(ρ_i ρ_j)`;
+    /// the energy equation is `du_i/dt = σ_i : ∇v_i / ρ_i` with that same
+    /// velocity gradient. Pair forces stay antisymmetric (momentum to
+    /// round-off), the work of the stress on the velocity is exactly the
+    /// internal energy it makes (energy to round-off, also with the density
+    /// rate of the corrected divergence), and since `Σ_j V_j x_ji ⊗ L_i ∇W_ij
+    /// = I` wherever the inverse applies in full, the stress's torque
+    /// vanishes: angular momentum is conserved to round-off for any symmetric
+    /// stress, not only for central (pressure) forces. A rigid rotation has
+    /// zero strain rate. Viscosity and artificial stress keep their plain
+    /// pair forms. Costs a 3 × 3 tensor per particle (72 B) and one
+    /// tensor–vector product per pair.
+    Consistent,
     /// The velocity gradient from a weighted least-squares fit with linear
     /// and quadratic terms (moving least squares), exact for quadratic
     /// velocity fields also at free surfaces, where the first-order
@@ -233,7 +257,7 @@ impl Default for SphConfig {
             viscosity: Some(ArtificialViscosity::default()),
             artificial_stress: None,
             xsph: None,
-            kernel_correction: KernelCorrection::None,
+            kernel_correction: KernelCorrection::Auto,
             periodic: Periodicity::NONE,
             neighbour_skin: 0.2,
             stress_change_floor: 0.05,
@@ -242,6 +266,16 @@ impl Default for SphConfig {
 }
 
 impl SphConfig {
+    /// The options with [`KernelCorrection::Auto`] resolved for a rheology
+    /// with (`true`) or without deviatoric stress.
+    pub fn resolved(mut self, has_deviatoric_stress: bool) -> Self {
+        if self.kernel_correction == KernelCorrection::Auto {
+            self.kernel_correction =
+                if has_deviatoric_stress { KernelCorrection::Consistent } else { KernelCorrection::None };
+        }
+        self
+    }
+
     /// Check every option.
     pub fn validate(&self) -> Result<(), ParameterError> {
         const M: &str = "SphConfig";

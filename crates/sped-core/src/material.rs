@@ -29,4 +29,15 @@ impl<E: EquationOfState, R: Rheology> Material<E, R> {
     pub fn longitudinal_speed(&self, sound_speed: f64, density: f64) -> f64 {
         (sound_speed * sound_speed + 4.0 * self.rheology.shear_modulus() / (3.0 * density)).sqrt()
     }
+
+    /// The longitudinal signal speed of one particle's time step: as
+    /// [`Material::longitudinal_speed`] with the shear modulus the rheology
+    /// counts at the particle's EOS `pressure`, `energy` and `state`
+    /// ([`Rheology::signal_shear_modulus`]: none where the yield stress is
+    /// zero).
+    #[inline(always)]
+    pub fn signal_speed(&self, sound_speed: f64, density: f64, pressure: f64, energy: f64, state: &R::State) -> f64 {
+        let mu = self.rheology.signal_shear_modulus(pressure, energy, state);
+        (sound_speed * sound_speed + 4.0 * mu / (3.0 * density)).sqrt()
+    }
 }

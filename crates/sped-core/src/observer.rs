@@ -67,11 +67,15 @@ impl Schedule {
     }
 }
 
-/// A progress bar over simulated time (indicatif), with an ETA.
+/// A progress bar over simulated time (indicatif), with an ETA; where
+/// stderr is not a terminal (a batch job's log), one line per
+/// [`Progress::BATCH_INTERVAL`] of wall time instead.
 pub struct Progress {
     bar: indicatif::ProgressBar,
     end: f64,
     steps: Option<u64>,
+    /// Batch lines: label, start and last line's wall time.
+    batch: Option<(String, std::time::Instant, std::cell::Cell<std::time::Instant>)>,
 }
 
 impl std::fmt::Debug for Progress {
@@ -82,21 +86,25 @@ impl std::fmt::Debug for Progress {
 
 impl Progress {
     /// A bar for a run to simulated time `end`, labelled `label`. Hidden when
-    /// stderr is not a terminal or `SPED_QUIET` is set.
+    /// `SPED_QUIET` is set; periodic lines when stderr is not a terminal.
     pub fn new(label: &str, end: f64) -> Self {
-        let bar = if std::env::var_os("SPED_QUIET").is_some() {
-            indicatif::ProgressBar::hidden()
-        } else {
-            indicatif::ProgressBar::new(1000)
-        };
+        use std::io::IsTerminal;
+        let quiet = std::env::var_os("SPED_QUIET").is_some();
+        let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(1000) };
+        let now = std::time::Instant::now();
+        let batch =
+            (!quiet && !std::io::stderr().is_terminal()).then(|| (label.to_string(), now, std::cell::Cell::new(now)));
         bar.set_style(
             indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {percent:>3}% {msg} eta {eta}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
                 .progress_chars("=> "),
         );
         bar.set_prefix(label.to_string());
-        Self { bar, end, steps: None }
+        Self { bar, end, steps: None, batch }
     }
+
+    /// Wall time between two lines of a batch log.
+    pub const BATCH_INTERVAL: std::time::Duration = std::time::Duration::from_secs(30);
 
     /// A bar for a run of `steps` steps (counted from the first observed).
     pub fn steps(label: &str, steps: u64) -> Self {
@@ -113,6 +121,18 @@ impl Progress {
         };
         self.bar.set_position((frac * 1000.0) as u64);
         self.bar.set_message(format!("t={time:.3e} step {step} dt={dt:.2e} ({criterion})"));
+        if let Some((label, start, last)) = &self.batch {
+            let now = std::time::Instant::now();
+            if now.duration_since(last.get()) >= Self::BATCH_INTERVAL {
+                last.set(now);
+                let elapsed = now.duration_since(*start).as_secs_f64();
+                let eta = if frac > 0.0 { format!("{:.0} s", elapsed * (1.0 - frac) / frac) } else { "?".into() };
+                eprintln!(
+                    "{label}: {:5.1} % t={time:.4e} step {step} dt={dt:.3e} ({criterion}) wall {elapsed:.0} s eta {eta}",
+                    100.0 * frac
+                );
+            }
+        }
     }
 
     /// Removes the bar.

@@ -155,19 +155,13 @@ where
 
     /// Validate, sort the particles by material and Z-order, and evaluate
     /// the initial derivatives.
-    pub fn build(self) -> Result<Simulation<D, K, E, R, G, I, N>, SpedError> {
+    pub fn build(mut self) -> Result<Simulation<D, K, E, R, G, I, N>, SpedError> {
+        self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
         self.config.validate()?;
         let mut particles = self.particles;
         particles.validate()?;
         if self.materials.is_empty() {
             return Err(SpedError::Configuration("a scene needs at least one material".into()));
-        }
-        if self.gravity.is_self_gravity() && self.config.density == crate::DensityMode::Summation {
-            return Err(SpedError::Configuration(
-                "self-gravity with summation density: a self-gravitating rocky body is compressed by \
-                 ~1e-4, far below the summation density's surface error; use DensityMode::Continuity"
-                    .into(),
-            ));
         }
         for (i, &m) in particles.material.iter().enumerate() {
             if m as usize >= self.materials.len() {
@@ -232,9 +226,10 @@ where
     /// No derivative is evaluated: the stored ones are those the next step
     /// starts from.
     pub fn resume(
-        self,
+        mut self,
         checkpoint: &crate::checkpoint::Checkpoint,
     ) -> Result<Simulation<D, K, E, R, G, I, N>, SpedError> {
+        self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
         use crate::checkpoint::decode_conserved;
         self.config.validate()?;
         let expected = header_of::<D, K, E, R, G, I, N>(
@@ -472,6 +467,21 @@ where
     /// Seconds spent in each stage of the right-hand side so far.
     pub fn stage_times(&self) -> crate::diagnostics::StageTimes {
         self.system.stage_times
+    }
+
+    /// The torque `Σ m x × g` of the self-gravity in the last evaluation.
+    /// Exact pairwise gravity exerts none; integrated over time this is the
+    /// gravity approximation's (Barnes–Hut's) share of the change in angular
+    /// momentum. Zero without gravity.
+    pub fn gravity_torque(&self) -> DVec3 {
+        self.system.gravity_torque
+    }
+
+    /// The time integral of [`Simulation::gravity_torque`] as the kicks
+    /// applied it since the start of the run (kept in checkpoints): the
+    /// gravity approximation's share of `L(t) − L(0)`.
+    pub fn gravity_angular_impulse(&self) -> DVec3 {
+        self.system.gravity_angular_impulse
     }
 
     /// The gravity model.

@@ -92,8 +92,15 @@ pub(crate) struct Pass1 {
     pub stress_rate: SymTensor,
     /// `dρ/dt`.
     pub density_rate: f64,
-    /// Longitudinal signal speed `c_L`.
+    /// Longitudinal elastic wave speed `c_L` (the scale of the stress-change
+    /// limit of the step).
     pub longitudinal_speed: f64,
+    /// The longitudinal signal speed of the Courant limit (`c_L`, or `c`
+    /// where the rheology carries no shear: [`Material::signal_speed`]).
+    pub signal_longitudinal_speed: f64,
+    /// `σ : ∇v / ρ`, the stress power per mass of the corrected velocity
+    /// gradient ([`KernelCorrection::Consistent`]; zero otherwise).
+    pub stress_power: f64,
 }
 
 /// Per-particle results of pass 2 besides the acceleration.
@@ -139,8 +146,9 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     pub(crate) search: N,
     pub(crate) acceleration: Vec<DVec3>,
     pub(crate) pass1: Vec<Pass1>,
-    /// Kernel-gradient correction `L_i = M_i⁻ᵀ` of each particle, kept only
-    /// with [`KernelCorrection::Full`] (empty otherwise: 72 B per particle
+    /// Kernel-gradient correction `L_i = M_i⁻ᵀ` of each particle with
+    /// [`KernelCorrection::Full`], the corrected stress `σ_i L_i` with
+    /// [`KernelCorrection::Consistent`], empty otherwise (72 B per particle
     /// that other scenes neither store nor stream through the kicks).
     correction: Vec<Tensor3>,
     neighbour: Vec<Neighbour>,
@@ -148,6 +156,21 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     pub(crate) pass2: Vec<Pass2>,
     pub(crate) state_rate: Vec<R::State>,
     pub(crate) stage_times: crate::diagnostics::StageTimes,
+    /// `Σ m x × g` of the last evaluation's gravity (zero without gravity):
+    /// exact pairwise gravity exerts none, so this is the approximation's
+    /// (the tree's) share of the angular momentum error.
+    pub(crate) gravity_torque: DVec3,
+    /// `∫ Σ m x × g dt` as the kicks applied it: the gravity approximation's
+    /// share of the change in angular momentum since the start.
+    pub(crate) gravity_angular_impulse: DVec3,
+    /// Self-gravity softened with smoothing lengths that follow the density:
+    /// the field is computed before the passes, with `∂φ_i/∂h_i`, whose
+    /// work enters the momentum equation as the isotropic stress
+    /// `gravity_stress` (empty otherwise).
+    softening_term: bool,
+    gravity_field: Vec<DVec3>,
+    dphi_dh: Vec<f64>,
+    pub(crate) gravity_stress: Vec<f64>,
     volume: Vec<f64>,
     saved: Saved<R::State>,
     lists: ListState,
@@ -176,6 +199,8 @@ where
         search: N,
     ) -> Self {
         let n = particles.len();
+        let softening_term =
+            gravity.is_self_gravity() && matches!(config.smoothing, SmoothingMode::FollowDensity { .. });
         Self {
             particles,
             materials,
@@ -185,7 +210,7 @@ where
             search,
             acceleration: vec![DVec3::ZERO; n],
             pass1: vec![Pass1::default(); n],
-            correction: if config.kernel_correction == KernelCorrection::Full {
+            correction: if matches!(config.kernel_correction, KernelCorrection::Full | KernelCorrection::Consistent) {
                 vec![IDENTITY3; n]
             } else {
                 Vec::new()
@@ -195,6 +220,12 @@ where
             pass2: vec![Pass2::default(); n],
             state_rate: vec![R::State::default(); n],
             stage_times: Default::default(),
+            gravity_torque: DVec3::ZERO,
+            gravity_angular_impulse: DVec3::ZERO,
+            softening_term,
+            gravity_field: Vec::new(),
+            dphi_dh: Vec::new(),
+            gravity_stress: Vec::new(),
             volume: vec![0.0; n],
             saved: Saved::default(),
             lists: ListState::default(),
@@ -367,11 +398,54 @@ where
         });
     }
 
+    /// Self-gravity with its softening term, before the passes (see
+    /// `softening_term`). With `h_i = η (m_i/ρ_i)^{1/3}` and the continuity
+    /// equation, `dh_i/dt = (h_i/3) ∇·v_i`, so the potential energy's change
+    /// at fixed positions is `Σ_i ½ m_i ∂φ_i/∂h_i (h_i/3) ∇·v_i`; an isotropic
+    /// stress `s_i = ρ_i h_i (∂φ_i/∂h_i)/6` in the momentum equation does
+    /// exactly the opposite work on the velocities (the same identity that
+    /// balances pressure work and `p/ρ² dρ/dt`), so `K + U + W` is conserved
+    /// (Price & Monaghan 2007 derive the summation-density analogue).
+    fn softened_gravity(&mut self) {
+        let n = self.particles.len();
+        self.gravity_field.clear();
+        self.gravity_field.resize(n, DVec3::ZERO);
+        self.dphi_dh.resize(n, 0.0);
+        self.gravity_stress.resize(n, 0.0);
+        let p = &self.particles;
+        let sources = Sources { positions: &p.position, masses: &p.mass, smoothing_lengths: &p.smoothing_length };
+        self.gravity.accelerate_softened(sources, &mut self.gravity_field, &mut self.dphi_dh);
+        for (g, k) in self.gravity_field.iter_mut().zip(&p.kind) {
+            if *k != ParticleKind::Free {
+                *g = DVec3::ZERO;
+            }
+        }
+        let d = &self.dphi_dh;
+        self.gravity_stress
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(i, s)| *s = p.density[i] * p.smoothing_length[i] * d[i] / 6.0);
+    }
+
     fn add_gravity(&mut self) {
         if !G::ACTIVE {
             return;
         }
+        if self.softening_term {
+            let p = &self.particles;
+            self.gravity_torque =
+                p.position.iter().zip(&self.gravity_field).zip(&p.mass).map(|((x, g), m)| x.cross(*g) * *m).sum();
+            self.acceleration.par_iter_mut().zip(&self.gravity_field).for_each(|(a, g)| *a += *g);
+            return;
+        }
         let p = &self.particles;
+        let torque = |acc: &[DVec3]| -> DVec3 {
+            // In index order (no dependence on the thread count): O(N) against
+            // the O(N log N) of the gravity it measures.
+            p.position.iter().zip(acc).zip(&p.mass).map(|((x, a), m)| x.cross(*a) * *m).sum()
+        };
+        let before = torque(&self.acceleration);
         let sources = Sources { positions: &p.position, masses: &p.mass, smoothing_lengths: &p.smoothing_length };
         self.gravity.accelerate(sources, &mut self.acceleration);
         for (a, k) in self.acceleration.iter_mut().zip(&p.kind) {
@@ -379,6 +453,7 @@ where
                 *a = DVec3::ZERO;
             }
         }
+        self.gravity_torque = torque(&self.acceleration) - before;
     }
 
     /// True when every evolved and derived field of particle `i` is finite.
@@ -592,6 +667,11 @@ where
                 .with_min_len(4096)
                 .for_each(|(v, (m, rho))| *v = m / rho);
         }
+        let tg = std::time::Instant::now();
+        if self.softening_term {
+            self.softened_gravity();
+        }
+        let t_soft = tg.elapsed();
         self.pass1();
         let t2 = std::time::Instant::now();
         self.pass2();
@@ -604,7 +684,7 @@ where
         st.neighbours += (t1 - t0).as_secs_f64();
         st.pass1 += (t2 - t1).as_secs_f64();
         st.pass2 += (t3 - t2).as_secs_f64();
-        st.gravity += (t4 - t3).as_secs_f64();
+        st.gravity += (t4 - t3 + t_soft).as_secs_f64();
         st.checks += (t5 - t4).as_secs_f64();
         Ok(())
     }
@@ -614,6 +694,7 @@ where
     }
 
     fn kick(&mut self, dt: f64) {
+        self.gravity_angular_impulse += self.gravity_torque * dt;
         let continuity = self.config.density == DensityMode::Continuity;
         let p = &mut self.particles;
         let (acc, p1, p2, sr) = (&self.acceleration, &self.pass1, &self.pass2, &self.state_rate);
@@ -653,6 +734,7 @@ where
     }
 
     fn kick_from_saved(&mut self, dt: f64) {
+        self.gravity_angular_impulse += self.gravity_torque * dt;
         let continuity = self.config.density == DensityMode::Continuity;
         let p = &mut self.particles;
         let s = &self.saved;

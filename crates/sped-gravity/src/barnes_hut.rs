@@ -22,10 +22,13 @@
 //! on the dynamical time. With [`UpdatePolicy::Displacement`] the field of
 //! the last full evaluation is reused as long as no particle has moved more
 //! than `fraction · h_min` since then (and at most `max_reuse` times in a
-//! row). The error this adds is of the order of the field change over that
-//! displacement: `|δa| ≲ |∇a| δx`, i.e. a relative error ≲ `fraction` for
-//! the nearest (kernel-softened) contributions and much less for the far
-//! field. Its effect on energy conservation is measured in the examples.
+//! row). A field held constant errs by the field's change over that
+//! displacement, `|δa| ≲ |∇a| δx`, and it errs systematically for a body
+//! that turns: `Σ m (x − x_ref) × a_ref` is a torque along the spin. So
+//! once two full fields exist the reused one is their linear extrapolation
+//! in time (with evaluations standing in for time), which turns with the
+//! body to first order and leaves an error of second order in the reuse
+//! time.
 
 use crate::direct::ordered_sum;
 use crate::octree::{Node, Octree};
@@ -52,7 +55,8 @@ pub enum UpdatePolicy {
     Always,
     /// Reuse the last field while every particle has moved less than
     /// `fraction` of the smallest smoothing length since it was computed,
-    /// and at most `max_reuse` evaluations in a row.
+    /// and at most `max_reuse` evaluations in a row; once two full fields
+    /// exist, the reused field is their linear extrapolation in time.
     Displacement {
         /// Allowed displacement over the smallest smoothing length.
         fraction: f64,
@@ -130,8 +134,16 @@ pub struct BarnesHut {
     groups: usize,
     group_of: Vec<u32>,
     field: Vec<(DVec3, f64)>,
+    /// `Σ_j ∂φ_ij/∂h_i` of the last full softened evaluation, tree order.
+    dphi: Vec<f64>,
+    /// The same in the particles' order, reused with the field.
+    cached_dphi: Vec<f64>,
     reference_positions: Vec<DVec3>,
     cached: Vec<DVec3>,
+    /// The field of the full evaluation before the last (empty when there
+    /// is none to extrapolate from) and the evaluations between the two.
+    previous: Vec<DVec3>,
+    span: u32,
     reuse_run: u32,
     last_potential_energy: Option<f64>,
     stats: GravityStats,
@@ -157,8 +169,12 @@ impl BarnesHut {
             groups: 0,
             group_of: Vec::new(),
             field: Vec::new(),
+            dphi: Vec::new(),
+            cached_dphi: Vec::new(),
             reference_positions: Vec::new(),
             cached: Vec::new(),
+            previous: Vec::new(),
+            span: 0,
             reuse_run: 0,
             last_potential_energy: None,
             stats: GravityStats::default(),
@@ -216,6 +232,12 @@ impl BarnesHut {
     /// Build the tree and evaluate acceleration and potential of every
     /// particle, in tree order into `self.field`.
     fn evaluate(&mut self, s: Sources<'_>) {
+        self.evaluate_with::<false>(s);
+    }
+
+    /// A full evaluation; with `DH` also `Σ_j ∂φ_ij/∂h_i` into `dphi`
+    /// (tree order).
+    fn evaluate_with<const DH: bool>(&mut self, s: Sources<'_>) {
         let n = s.positions.len();
         self.tree.build(s.positions, s.masses, s.smoothing_lengths);
         self.field.resize(n, (DVec3::ZERO, 0.0));
@@ -266,12 +288,31 @@ impl BarnesHut {
         let soft = &self.softening;
         let quad = self.multipole == Multipole::Quadrupole;
         let g = self.constant;
-        self.field.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, out)| {
-            let list = &lists[group_of[k] as usize];
-            let (a, p) =
-                if quad { interact::<true>(tree, list, soft, k) } else { interact::<false>(tree, list, soft, k) };
-            *out = (a * g, p * g);
-        });
+        if DH {
+            self.dphi.resize(n, 0.0);
+            self.field.par_iter_mut().zip(self.dphi.par_iter_mut()).enumerate().with_min_len(64).for_each(
+                |(k, (out, dh))| {
+                    let list = &lists[group_of[k] as usize];
+                    let (a, p, d) = if quad {
+                        interact::<true, true>(tree, list, soft, k)
+                    } else {
+                        interact::<false, true>(tree, list, soft, k)
+                    };
+                    *out = (a * g, p * g);
+                    *dh = d * g;
+                },
+            );
+        } else {
+            self.field.par_iter_mut().enumerate().with_min_len(64).for_each(|(k, out)| {
+                let list = &lists[group_of[k] as usize];
+                let (a, p, _) = if quad {
+                    interact::<true, false>(tree, list, soft, k)
+                } else {
+                    interact::<false, false>(tree, list, soft, k)
+                };
+                *out = (a * g, p * g);
+            });
+        }
         let field = &self.field;
         self.last_potential_energy = Some(0.5 * ordered_sum(n, |k| tree.masses()[k] * field[k].1));
     }
@@ -287,13 +328,74 @@ impl BarnesHut {
         });
     }
 
-    fn may_reuse(&self, s: &Sources<'_>) -> bool {
+    /// A full or reused evaluation; with `DH` also the softening
+    /// derivative (reused along with the field).
+    fn accelerate_with<const DH: bool>(&mut self, s: Sources<'_>, acc: &mut [DVec3], dphi_dh: &mut [f64]) {
+        let (reuse, continuous) = self.may_reuse(&s);
+        if reuse && (!DH || self.cached_dphi.len() == acc.len()) {
+            if DH {
+                dphi_dh.copy_from_slice(&self.cached_dphi);
+            }
+            self.reuse_run += 1;
+            self.stats.reused += 1;
+            if self.span > 0 && self.previous.len() == self.cached.len() {
+                // Extrapolated linearly in time from the last two full
+                // fields (evaluations stand in for time: the step changes
+                // little over a reuse run). A constant field at moving
+                // positions would exert a systematic torque on a spinning
+                // body, `Σ m (x − x_ref) × g`, whose share of its angular
+                // momentum grows as the reuse time times G ρ; the
+                // extrapolated field turns with the body to first order.
+                let w = self.reuse_run as f64 / self.span as f64;
+                acc.par_iter_mut()
+                    .zip(self.cached.par_iter().zip(&self.previous))
+                    .for_each(|(a, (g, g0))| *a += *g + (*g - *g0) * w);
+            } else {
+                acc.par_iter_mut().zip(&self.cached).for_each(|(a, g)| *a += *g);
+            }
+            return;
+        }
+        self.evaluate_with::<DH>(s);
+        self.stats.full += 1;
+        let rank = self.tree.rank();
+        let field = &self.field;
+        if matches!(self.policy, UpdatePolicy::Displacement { .. }) {
+            if continuous {
+                std::mem::swap(&mut self.previous, &mut self.cached);
+                self.span = self.reuse_run + 1;
+            } else {
+                self.previous.clear();
+                self.span = 0;
+            }
+            self.cached.resize(acc.len(), DVec3::ZERO);
+            self.cached.par_iter_mut().enumerate().for_each(|(i, c)| *c = field[rank[i] as usize].0);
+            self.reference_positions.clear();
+            self.reference_positions.extend_from_slice(s.positions);
+            self.cached_dphi.clear();
+            if DH {
+                let dphi = &self.dphi;
+                self.cached_dphi.extend(rank.iter().map(|&r| dphi[r as usize]));
+            }
+        }
+        if DH {
+            let dphi = &self.dphi;
+            dphi_dh.par_iter_mut().zip(rank.par_iter()).for_each(|(d, &r)| *d = dphi[r as usize]);
+        }
+        self.reuse_run = 0;
+        acc.par_iter_mut().enumerate().for_each(|(i, a)| *a += field[rank[i] as usize].0);
+    }
+
+    /// Whether the cached field may be used again, and whether the
+    /// particles moved continuously since it was computed (every one by at
+    /// most a few times the allowed displacement), so that a new field can
+    /// be differenced against it.
+    fn may_reuse(&self, s: &Sources<'_>) -> (bool, bool) {
         let UpdatePolicy::Displacement { fraction, max_reuse } = self.policy else {
-            return false;
+            return (false, false);
         };
         let n = s.positions.len();
-        if self.reuse_run >= max_reuse || self.reference_positions.len() != n || n == 0 {
-            return false;
+        if self.reference_positions.len() != n || n == 0 {
+            return (false, false);
         }
         let moved = s
             .positions
@@ -302,7 +404,8 @@ impl BarnesHut {
             .map(|(x, x0)| (*x - *x0).length_squared())
             .reduce(|| 0.0, f64::max);
         let hmin = s.smoothing_lengths.par_iter().copied().reduce(|| f64::INFINITY, f64::min);
-        moved <= (fraction * hmin).powi(2)
+        let allowed = (fraction * hmin).powi(2);
+        (self.reuse_run < max_reuse && moved <= allowed, moved <= 16.0 * allowed)
     }
 }
 
@@ -413,7 +516,12 @@ fn far_field<const QUAD: bool>(list: &InteractionList, x: DVec3) -> (DVec3, f64)
 
 /// Field (without G) at tree-order particle `k` from its group's list.
 #[inline(always)]
-fn interact<const QUAD: bool>(tree: &Octree, list: &InteractionList, soft: &KernelSoftening, k: usize) -> (DVec3, f64) {
+fn interact<const QUAD: bool, const DH: bool>(
+    tree: &Octree,
+    list: &InteractionList,
+    soft: &KernelSoftening,
+    k: usize,
+) -> (DVec3, f64, f64) {
     let pos = tree.positions();
     let mass = tree.masses();
     let hs = tree.smoothing_lengths();
@@ -421,6 +529,9 @@ fn interact<const QUAD: bool>(tree: &Octree, list: &InteractionList, soft: &Kern
     let hi = hs[k];
     let kappa2 = soft.support() * soft.support();
     let (mut a, mut phi) = far_field::<QUAD>(list, x - list.centre);
+    // Far nodes lie beyond every softening length: only direct pairs
+    // depend on h.
+    let mut dh = 0.0;
     for &(first, count) in &list.ranges {
         for j in first as usize..(first + count) as usize {
             let d = x - pos[j];
@@ -431,7 +542,11 @@ fn interact<const QUAD: bool>(tree: &Octree, list: &InteractionList, soft: &Kern
                 if j == k {
                     continue;
                 }
-                let (f, p) = soft.pair(r2.sqrt(), hi, hj);
+                let r = r2.sqrt();
+                if DH {
+                    dh -= mass[j] * soft.potential_h_derivative(r, hi);
+                }
+                let (f, p) = soft.pair(r, hi, hj);
                 a -= d * (mass[j] * f);
                 phi -= mass[j] * p;
             } else {
@@ -441,31 +556,18 @@ fn interact<const QUAD: bool>(tree: &Octree, list: &InteractionList, soft: &Kern
             }
         }
     }
-    (a, phi)
+    (a, phi, dh)
 }
 
 impl Gravity for BarnesHut {
     const SELF_GRAVITY: bool = true;
 
     fn accelerate(&mut self, s: Sources<'_>, acc: &mut [DVec3]) {
-        if self.may_reuse(&s) {
-            self.reuse_run += 1;
-            self.stats.reused += 1;
-            acc.par_iter_mut().zip(&self.cached).for_each(|(a, g)| *a += *g);
-            return;
-        }
-        self.evaluate(s);
-        self.stats.full += 1;
-        self.reuse_run = 0;
-        let rank = self.tree.rank();
-        let field = &self.field;
-        if matches!(self.policy, UpdatePolicy::Displacement { .. }) {
-            self.cached.resize(acc.len(), DVec3::ZERO);
-            self.cached.par_iter_mut().enumerate().for_each(|(i, c)| *c = field[rank[i] as usize].0);
-            self.reference_positions.clear();
-            self.reference_positions.extend_from_slice(s.positions);
-        }
-        acc.par_iter_mut().enumerate().for_each(|(i, a)| *a += field[rank[i] as usize].0);
+        self.accelerate_with::<false>(s, acc, &mut []);
+    }
+
+    fn accelerate_softened(&mut self, s: Sources<'_>, acc: &mut [DVec3], dphi_dh: &mut [f64]) {
+        self.accelerate_with::<true>(s, acc, dphi_dh);
     }
 
     fn potential_energy(&self, s: Sources<'_>) -> f64 {
@@ -495,6 +597,15 @@ impl Gravity for BarnesHut {
         for a in &self.cached {
             out.vec3(*a);
         }
+        out.u64(self.previous.len() as u64);
+        for a in &self.previous {
+            out.vec3(*a);
+        }
+        out.u32(self.span);
+        out.u64(self.cached_dphi.len() as u64);
+        for d in &self.cached_dphi {
+            out.f64(*d);
+        }
         out.u32(self.reuse_run);
         out.option_f64(self.last_potential_energy);
         out.u64(self.stats.full);
@@ -508,6 +619,11 @@ impl Gravity for BarnesHut {
         self.reference_positions = (0..n).map(|_| input.vec3()).collect::<Result<_, _>>()?;
         let n = input.len(input.remaining() / 24)?;
         self.cached = (0..n).map(|_| input.vec3()).collect::<Result<_, _>>()?;
+        let n = input.len(input.remaining() / 24)?;
+        self.previous = (0..n).map(|_| input.vec3()).collect::<Result<_, _>>()?;
+        self.span = input.u32()?;
+        let n = input.len(input.remaining() / 8)?;
+        self.cached_dphi = (0..n).map(|_| input.f64()).collect::<Result<_, _>>()?;
         self.reuse_run = input.u32()?;
         self.last_potential_energy = input.option_f64()?;
         self.stats.full = input.u64()?;
@@ -615,6 +731,76 @@ mod tests {
         }
         // At most three reuses in a row.
         assert_eq!((t.stats().full, t.stats().reused), (3, 4));
+    }
+
+    #[test]
+    fn reused_field_is_extrapolated_with_a_turning_body() {
+        // A ball turning rigidly by δ per evaluation, one reuse between full
+        // evaluations: at 3δ the reused field extrapolates those at 0 and 2δ.
+        let (p0, m, h) = ball(1000);
+        let turn = |k: f64| -> Vec<DVec3> {
+            let (s, c) = (0.01 * k).sin_cos();
+            p0.iter().map(|x| DVec3::new(c * x.x - s * x.y, s * x.x + c * x.y, x.z)).collect()
+        };
+        let mut t = BarnesHut::new::<CubicSpline>(0.5)
+            .unwrap()
+            .with_constant(1.0)
+            .unwrap()
+            .with_update(UpdatePolicy::Displacement { fraction: 10.0, max_reuse: 1 })
+            .unwrap();
+        let mut a = vec![DVec3::ZERO; p0.len()];
+        let mut dphi = vec![0.0; p0.len()];
+        let mut call = |k: f64, t: &mut BarnesHut, a: &mut Vec<DVec3>| {
+            let p = turn(k);
+            a.iter_mut().for_each(|a| *a = DVec3::ZERO);
+            t.accelerate_softened(Sources { positions: &p, masses: &m, smoothing_lengths: &h }, a, &mut dphi);
+        };
+        call(0.0, &mut t, &mut a);
+        call(1.0, &mut t, &mut a);
+        call(2.0, &mut t, &mut a);
+        let held = a.clone();
+        call(3.0, &mut t, &mut a);
+        assert_eq!((t.stats().full, t.stats().reused), (2, 2));
+        let p3 = turn(3.0);
+        let mut exact = vec![DVec3::ZERO; p0.len()];
+        let mut pot = vec![0.0; p0.len()];
+        DirectSum::new::<CubicSpline>().with_constant(1.0).unwrap().field(
+            Sources { positions: &p3, masses: &m, smoothing_lengths: &h },
+            &mut exact,
+            &mut pot,
+        );
+        let err = |f: &[DVec3]| f.iter().zip(&exact).map(|(a, b)| (*a - *b).length()).sum::<f64>();
+        let torque = |f: &[DVec3]| p3.iter().zip(f).zip(&m).map(|((x, a), m)| x.cross(*a) * *m).sum::<DVec3>().z;
+        let scale = p3.iter().zip(&exact).zip(&m).map(|((x, a), m)| x.length() * a.length() * m).sum::<f64>();
+        eprintln!(
+            "field error: held {:.3e}, extrapolated {:.3e}; torque/scale: held {:.2e}, extrapolated {:.2e}",
+            err(&held),
+            err(&a),
+            torque(&held) / scale,
+            torque(&a) / scale
+        );
+        // Held for one turn step the field is off by δ = 1e-2 of itself and
+        // exerts a torque of that order; extrapolated, both fall to the
+        // tree's own error (< 1e-3 here).
+        assert!(err(&a) < 0.2 * err(&held));
+        assert!(torque(&a).abs() < 0.1 * torque(&held).abs());
+        // The softening derivative is reused with the field.
+        assert!(dphi.iter().all(|d| d.is_finite() && *d >= 0.0) && dphi.iter().any(|d| *d > 0.0));
+    }
+
+    #[test]
+    fn softening_derivative_of_tree_equals_direct() {
+        let (p, m, h) = ball(800);
+        let s = Sources { positions: &p, masses: &m, smoothing_lengths: &h };
+        let mut a = vec![DVec3::ZERO; p.len()];
+        let (mut dt, mut dd) = (vec![0.0; p.len()], vec![0.0; p.len()]);
+        BarnesHut::new::<CubicSpline>(0.5).unwrap().accelerate_softened(s, &mut a, &mut dt);
+        DirectSum::new::<CubicSpline>().accelerate_softened(s, &mut a, &mut dd);
+        // The same softened pairs in another order: round-off only (far
+        // nodes hold no particle within a softening length).
+        for (x, y) in dt.iter().zip(&dd) {
+            assert!((x - y).abs() <= 1e-12 * y.abs(), "{x} vs {y}");
+        }
     }
 
     #[test]

@@ -54,12 +54,21 @@ impl DirectSum {
     /// Acceleration and potential (per unit mass) on particle `i`.
     #[inline]
     pub fn field_at(&self, s: &Sources<'_>, i: usize) -> (DVec3, f64) {
+        let (a, p, _) = self.field_and_derivative_at::<false>(s, i);
+        (a, p)
+    }
+
+    /// Acceleration, potential and, with `DH`, `Σ_j ∂φ_ij/∂h_i` (see
+    /// [`Gravity::accelerate_softened`]) on particle `i`.
+    #[inline]
+    fn field_and_derivative_at<const DH: bool>(&self, s: &Sources<'_>, i: usize) -> (DVec3, f64, f64) {
         let soft = &self.softening;
         let kappa2 = soft.support() * soft.support();
         let xi = s.positions[i];
         let hi = s.smoothing_lengths[i];
         let mut sum = DVec3::ZERO;
         let mut pot = 0.0;
+        let mut dh = 0.0;
         for j in 0..s.positions.len() {
             if j == i {
                 continue;
@@ -69,7 +78,11 @@ impl DirectSum {
             let hj = s.smoothing_lengths[j];
             let hmax = hi.max(hj);
             let (f, p) = if r2 < kappa2 * hmax * hmax {
-                soft.pair(r2.sqrt(), hi, hj)
+                let r = r2.sqrt();
+                if DH {
+                    dh -= s.masses[j] * soft.potential_h_derivative(r, hi);
+                }
+                soft.pair(r, hi, hj)
             } else {
                 let rinv = 1.0 / r2.sqrt();
                 (rinv * rinv * rinv, rinv)
@@ -77,7 +90,7 @@ impl DirectSum {
             sum -= d * (s.masses[j] * f);
             pot -= s.masses[j] * p;
         }
-        (sum * self.constant, pot * self.constant)
+        (sum * self.constant, pot * self.constant, dh * self.constant)
     }
 
     /// Acceleration and potential (per unit mass) of every particle,
@@ -100,6 +113,24 @@ impl Gravity for DirectSum {
             *a += g;
             *phi = p;
         });
+        self.last_potential_energy = Some(0.5 * ordered_sum(potential.len(), |i| s.masses[i] * potential[i]));
+        self.potential = potential;
+    }
+
+    fn accelerate_softened(&mut self, s: Sources<'_>, acc: &mut [DVec3], dphi_dh: &mut [f64]) {
+        let mut potential = std::mem::take(&mut self.potential);
+        potential.resize(s.positions.len(), 0.0);
+        acc.par_iter_mut()
+            .zip(potential.par_iter_mut())
+            .zip(dphi_dh.par_iter_mut())
+            .enumerate()
+            .with_min_len(16)
+            .for_each(|(i, ((a, phi), dh))| {
+                let (g, p, d) = self.field_and_derivative_at::<true>(&s, i);
+                *a += g;
+                *phi = p;
+                *dh = d;
+            });
         self.last_potential_energy = Some(0.5 * ordered_sum(potential.len(), |i| s.masses[i] * potential[i]));
         self.potential = potential;
     }

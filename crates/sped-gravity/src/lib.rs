@@ -42,12 +42,25 @@ pub struct Sources<'a> {
 pub trait Gravity: Debug + Send + Sync + 'static {
     /// False for [`NoGravity`]: the core skips the gravity stage entirely.
     const ACTIVE: bool = true;
-    /// True for self-gravity (the field of the particles themselves), which
-    /// the core only accepts with the continuity equation for the density.
+    /// True for self-gravity (the field of the particles themselves, softened
+    /// with their smoothing lengths): the core then adds the softening term
+    /// where smoothing lengths follow the density.
     const SELF_GRAVITY: bool = false;
 
     /// Add the gravitational acceleration of every particle to `acc`.
     fn accelerate(&mut self, sources: Sources<'_>, acc: &mut [DVec3]);
+
+    /// As [`Gravity::accelerate`], and write to `dphi_dh[i]` how particle
+    /// i's softened potential depends on its own smoothing length,
+    /// `Σ_j ∂φ_ij/∂h_i` with `φ_ij = −G m_j ψ(r_ij/h_i)/h_i` (per unit mass
+    /// of i). Where smoothing lengths follow the density, the potential
+    /// energy changes by `½ Σ_i m_i (∂φ_i/∂h_i) dh_i` at fixed positions; the
+    /// core returns that work to the particles (Price & Monaghan 2007).
+    /// The default (models without softening) writes zeros.
+    fn accelerate_softened(&mut self, sources: Sources<'_>, acc: &mut [DVec3], dphi_dh: &mut [f64]) {
+        self.accelerate(sources, acc);
+        dphi_dh.fill(0.0);
+    }
 
     /// Gravitational potential energy of the configuration (computed
     /// afresh; may cost a full evaluation).
@@ -177,6 +190,14 @@ impl Gravity for AnyGravity {
             AnyGravity::Uniform(g) => g.accelerate(s, acc),
             AnyGravity::Direct(g) => g.accelerate(s, acc),
             AnyGravity::Tree(g) => g.accelerate(s, acc),
+        }
+    }
+    fn accelerate_softened(&mut self, s: Sources<'_>, acc: &mut [DVec3], dphi_dh: &mut [f64]) {
+        match self {
+            AnyGravity::None => dphi_dh.fill(0.0),
+            AnyGravity::Uniform(g) => g.accelerate_softened(s, acc, dphi_dh),
+            AnyGravity::Direct(g) => g.accelerate_softened(s, acc, dphi_dh),
+            AnyGravity::Tree(g) => g.accelerate_softened(s, acc, dphi_dh),
         }
     }
     fn potential_energy(&self, s: Sources<'_>) -> f64 {

@@ -108,6 +108,20 @@ impl KernelSoftening {
         (f, p)
     }
 
+    /// `∂/∂h [ψ(r/h)/h] = −(ψ(q) − q² M(q)/q³)/h²` at `q = r/h` (zero
+    /// beyond the support, where the potential is `1/r`): how the softened
+    /// potential of a pair deepens as `h` shrinks (`ψ' = −M/q²`).
+    #[inline(always)]
+    pub fn potential_h_derivative(&self, r: f64, h: f64) -> f64 {
+        if r >= self.support * h {
+            return 0.0;
+        }
+        let hinv = 1.0 / h;
+        let q = r * hinv;
+        let (f, p) = self.lookup(q);
+        -(p - q * q * f) * hinv * hinv
+    }
+
     /// Force factor `g` and potential factor `ψ` of one pair at separation
     /// `r`, smoothing lengths `hi`, `hj`: acceleration of i is
     /// `−G m_j (x_i − x_j) g`, its potential `−G m_j ψ`. Newtonian
@@ -138,6 +152,27 @@ impl KernelSoftening {
 mod tests {
     use super::*;
     use sped_kernels::{CubicSpline, Gaussian, WendlandC2, WendlandC4};
+
+    #[test]
+    fn potential_h_derivative_is_the_derivative_of_the_potential() {
+        // Central differences of the pair potential in h, step 1e-4 h: the
+        // truncation error is ~1e-8, the tables' interpolation error ~1e-7
+        // relative; 1e-4 bounds both.
+        let soft = KernelSoftening::new::<CubicSpline>();
+        for &r in &[0.05, 0.3, 0.7, 1.0, 1.5, 1.9, 2.5] {
+            let h = 1.0;
+            let phi = |h: f64| soft.pair(r, h, h).1;
+            let dh = 1e-4;
+            let fd = (phi(h + dh) - phi(h - dh)) / (2.0 * dh);
+            let exact = soft.potential_h_derivative(r, h);
+            assert!((fd - exact).abs() < 1e-4 * (1.0 + exact.abs()), "r = {r}: {fd} vs {exact}");
+            if r >= 2.0 {
+                assert_eq!(exact, 0.0);
+            } else {
+                assert!(exact < 0.0, "a smaller h deepens the potential: {exact}");
+            }
+        }
+    }
 
     /// Closed-form softened force M(q)/q² and potential of the cubic spline
     /// (Price & Monaghan 2007, eqs. A1–A2).

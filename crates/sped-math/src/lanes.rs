@@ -241,6 +241,25 @@ impl Tensor3x2 {
         }
     }
 
+    /// `a` in lane 0, `b` in lane 1.
+    #[inline(always)]
+    pub fn new(a: &Tensor3, b: &Tensor3) -> Self {
+        let mut m = [[f64x2::ZERO; 3]; 3];
+        for (r, row) in m.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = pack(a.m[r][c], b.m[r][c]);
+            }
+        }
+        Self { m }
+    }
+
+    /// Tensor–vector product per lane (the products of [`Tensor3::dot`]).
+    #[inline(always)]
+    pub fn dot(&self, v: Vec3x2) -> Vec3x2 {
+        let row = |r: &[f64x2; 3]| r[0] * v.x + r[1] * v.y + r[2] * v.z;
+        Vec3x2 { x: row(&self.m[0]), y: row(&self.m[1]), z: row(&self.m[2]) }
+    }
+
     /// The sum of the two lanes.
     #[inline(always)]
     pub fn sum(&self) -> Tensor3 {

@@ -138,6 +138,18 @@ pub trait Rheology: Clone + Debug + Send + Sync + 'static {
     #[inline(always)]
     fn return_stress(&self, _pressure: f64, _energy: f64, _state: &Self::State, _stress: &mut SymTensor) {}
 
+    /// The shear modulus that the longitudinal signal speed of the time
+    /// step counts for a particle at EOS `pressure`, `energy` and `state`:
+    /// [`Rheology::shear_modulus`] by default. A model whose yield stress at
+    /// that state is zero (fully damaged rock without confining pressure)
+    /// carries no deviatoric stress at all, so shear waves do not limit its
+    /// step; counting them would let `4μ/(3ρ)` of a particle of a thinning
+    /// debris cloud (ρ → 0) set the step of the whole run.
+    #[inline(always)]
+    fn signal_shear_modulus(&self, _pressure: f64, _energy: f64, _state: &Self::State) -> f64 {
+        self.shear_modulus()
+    }
+
     /// Short name for reports.
     fn name(&self) -> &'static str;
 }

@@ -96,6 +96,17 @@ impl<Y: YieldCriterion, F: FractureModel> Rheology for Solid<Y, F> {
         StressResponse { pressure, deviatoric_stress: deviatoric, stress_rate: self.hooke.stress_rate(input, stress) }
     }
 
+    #[inline(always)]
+    fn signal_shear_modulus(&self, pressure: f64, energy: f64, state: &F::State) -> f64 {
+        if Y::LIMITS && self.yield_criterion.limits() {
+            let damage = if F::ACTIVE && self.fracture.active() { self.fracture.damage(state) } else { 0.0 };
+            if self.yield_criterion.yield_stress(pressure, energy, damage) <= 0.0 {
+                return 0.0;
+            }
+        }
+        self.hooke.shear_modulus()
+    }
+
     const RETURNS_STRESS: bool = Y::LIMITS;
 
     #[inline(always)]

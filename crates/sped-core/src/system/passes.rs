@@ -39,18 +39,24 @@ where
         let any = per.any();
         let continuity = self.config.density == DensityMode::Continuity;
         let art = self.config.artificial_stress;
-        let correct =
-            matches!(self.config.kernel_correction, KernelCorrection::VelocityGradient | KernelCorrection::Full);
+        let correct = matches!(
+            self.config.kernel_correction,
+            KernelCorrection::VelocityGradient | KernelCorrection::Full | KernelCorrection::Consistent
+        );
         let full = self.config.kernel_correction == KernelCorrection::Full;
+        let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
+        // A tensor per particle is kept for pass 2: `L_i` or `σ_i L_i`.
+        let keep = full || consistent;
         let quadratic = self.config.kernel_correction == KernelCorrection::Quadratic;
         let p = &mut self.particles;
         let (pos, vel, h, rho, u, mass) =
             (&p.position, &p.velocity, &p.smoothing_length, &p.density, &p.energy, &p.mass);
         let volume = &self.volume;
+        let gravity_stress = &self.gravity_stress[..];
         let lists = self.search.lists();
         let stride = self.pairs.stride;
         let pairs = &mut self.pairs;
-        if full && self.correction.len() != p.len() {
+        if keep && self.correction.len() != p.len() {
             self.correction.resize(p.len(), IDENTITY3);
         }
         let corrections = &mut self.correction;
@@ -60,7 +66,7 @@ where
             let a = range.start;
             let b = range.end;
             // Each particle's correction slot when it is kept, `None` otherwise.
-            let slots = if full {
+            let slots = if keep {
                 rayon::iter::Either::Left(corrections[a..b].par_iter_mut().map(Some))
             } else {
                 rayon::iter::Either::Right((a..b).into_par_iter().map(|_| None))
@@ -203,7 +209,8 @@ where
                             }
                             grad = fit.solve();
                         }
-                        let mut correction = IDENTITY3;
+                        // The corrected gradient is `L_i ∇W` (`L_i` symmetric).
+                        let mut l_i = IDENTITY3;
                         if correct {
                             let weight = correction_weight::<D>(&moment);
                             if weight > 0.0 {
@@ -216,14 +223,9 @@ where
                                         inv
                                     };
                                     grad = grad.matmul(&blended);
-                                    if full {
-                                        correction = blended.transposed();
-                                    }
+                                    l_i = blended;
                                 }
                             }
-                        }
-                        if let Some(slot) = slot {
-                            *slot = correction;
                         }
                         let rho_i = rho[i];
                         out.density_rate = if continuity { -rho_i * grad.trace() } else { 0.0 };
@@ -245,9 +247,30 @@ where
                         } else {
                             SymTensor::diagonal(-resp.pressure)
                         };
+                        if let Some(slot) = slot {
+                            *slot = if consistent {
+                                // With the softening term of self-gravity,
+                                // its isotropic stress acts here too (not in
+                                // the stress power: it is the potential's).
+                                let s = if gravity_stress.is_empty() {
+                                    sigma
+                                } else {
+                                    sigma + SymTensor::diagonal(gravity_stress[i])
+                                };
+                                s.to_tensor3().matmul(&l_i)
+                            } else {
+                                l_i.transposed()
+                            };
+                        }
+                        // The stress power of the same gradient, so that the
+                        // work of the consistent momentum equation on the
+                        // velocities is exactly this internal energy.
+                        out.stress_power = if consistent { sigma.double_dot_full(&grad) / rho_i } else { 0.0 };
                         let inv_rho2 = 1.0 / (rho_i * rho_i);
                         out.stress_rate = if R::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
                         out.longitudinal_speed = mat.longitudinal_speed(eos.sound_speed, rho_i);
+                        out.signal_longitudinal_speed =
+                            mat.signal_speed(eos.sound_speed, rho_i, eos.pressure, u[i], state);
                         *nb = Neighbour {
                             stress_rho2: sigma * inv_rho2,
                             artificial_stress: match art {
@@ -287,7 +310,18 @@ where
         let pairs = &self.pairs;
         let stride = pairs.stride;
         let full = self.config.kernel_correction == KernelCorrection::Full;
+        let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
         let corr = &self.correction;
+        let volume = &self.volume[..];
+        // The softening term of self-gravity in the pair form that pairs with
+        // the density equation, `Σ_j m_j (s_i + s_j)/(ρ_i ρ_j) ∇_i W_ij` for
+        // the continuity equation's `ρ_i Σ_j V_j v_ij·∇_i W_ij`
+        // (in the consistent form it is part of `σ L`).
+        let gravity_stress = &self.gravity_stress[..];
+        let softened = !gravity_stress.is_empty() && !consistent;
+        // With summation density `dρ_i/dt = Σ_j m_j v_ij·∇_i W_ij`, whose
+        // partner is the `s/ρ²` form.
+        let summation = self.config.density == DensityMode::Summation;
         self.acceleration.par_iter_mut().zip(self.pass2.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
             |(i, (acc, out))| {
                 let xi = pos[i];
@@ -301,6 +335,12 @@ where
                 let mut du = f64x2::ZERO;
                 let mut mu_max = f64x2::ZERO;
                 let mut dxs = Vec3x2::ZERO;
+                // Consistent form: Σ_j V_j σ_j L_j ∇W_ij and Σ_j V_j ∇W_ij.
+                let mut sg = Vec3x2::ZERO;
+                let mut vg = Vec3x2::ZERO;
+                let mut soft = Vec3x2::ZERO;
+                let gs_i = if softened { gravity_stress[i] } else { 0.0 };
+                let gs_i2 = f64x2::splat(gs_i);
                 let (hi2, rho_i2, ci2) = (f64x2::splat(hi), f64x2::splat(rho_i), f64x2::splat(ci));
                 let (ti2, ri2, xi2, vi2) =
                     (SymTensorx2::splat(&ti), SymTensorx2::splat(&ri), Vec3x2::splat(xi), Vec3x2::splat(vi));
@@ -324,7 +364,16 @@ where
                             gw =
                                 Vec3x2::new(corr[i].add(&corr[j0]).dot(g0) * 0.5, corr[i].add(&corr[j1]).dot(g1) * 0.5);
                         }
-                        let mut t = ti2 + SymTensorx2::new(&n0.stress_rho2, &n1.stress_rho2);
+                        let mut t = if consistent {
+                            // The stress acts through `σ L` below; `t` keeps
+                            // the artificial stress's plain pair form.
+                            let volume_j = pack(volume[j0], volume[j1]);
+                            sg += Tensor3x2::new(&corr[j0], &corr[j1]).dot(gw) * volume_j;
+                            vg += gw * volume_j;
+                            SymTensorx2::ZERO
+                        } else {
+                            ti2 + SymTensorx2::new(&n0.stress_rho2, &n1.stress_rho2)
+                        };
                         if use_art {
                             // f_ij = W(r, h̄)/W(Δp, h̄) = W(r, h̄) h̄^d / (σ_d f(Δp/h)).
                             let fij = w_ij * lanes::pow_dim(hij, D::DIM) * f64x2::splat(inv_w_dp);
@@ -353,6 +402,15 @@ where
                         let mj = pack(n0.mass, n1.mass);
                         a += force * mj;
                         du -= f64x2::splat(0.5) * mj * vij.dot(force);
+                        if softened {
+                            let gs_j = pack(gravity_stress[j0], gravity_stress[j1]);
+                            soft += gw
+                                * if summation {
+                                    (gs_i2 / (rho_i2 * rho_i2) + gs_j / (rho_j * rho_j)) * mj
+                                } else {
+                                    (gs_i2 + gs_j) * mj / (rho_i2 * rho_j)
+                                };
+                        }
                         if let Some(e) = xsph {
                             dxs -= vij * (f64x2::splat(2.0 * e) * mj * w_ij / (rho_i2 + rho_j));
                         }
@@ -374,11 +432,19 @@ where
                         pair!(j as usize, i, pack(f, 0.0), pack(w, 0.0));
                     }
                 }
-                let (a, du, mu_max, dxs) = (a.sum(), du.reduce_add(), mu_max.to_array(), dxs.sum());
+                let (mut a, mut du, mu_max, dxs) = (a.sum(), du.reduce_add(), mu_max.to_array(), dxs.sum());
+                if softened {
+                    a += soft.sum();
+                }
+                if consistent {
+                    // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i.
+                    a += (corr[i].dot(vg.sum()) + sg.sum()) / rho_i;
+                    du += p1[i].stress_power;
+                }
                 let mu_max = mu_max[0].max(mu_max[1]);
                 *acc = if kind[i] == ParticleKind::Free { a } else { DVec3::ZERO };
                 out.energy_rate = du;
-                out.signal_speed = p1[i].longitudinal_speed + 1.2 * (alpha * ci + beta * mu_max);
+                out.signal_speed = p1[i].signal_longitudinal_speed + 1.2 * (alpha * ci + beta * mu_max);
                 out.xsph = if kind[i] == ParticleKind::Free { dxs } else { DVec3::ZERO };
             },
         );

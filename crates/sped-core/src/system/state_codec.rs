@@ -18,6 +18,8 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
         out.f64(self.time);
         out.u64(self.step);
         out.u64(self.evaluations);
+        out.vec3(self.gravity_torque);
+        out.vec3(self.gravity_angular_impulse);
         encode_step_limit(out, self.limits.courant);
         encode_step_limit(out, self.limits.force);
         encode_step_limit(out, self.limits.relative_change);
@@ -59,6 +61,8 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
         self.time = input.f64()?;
         self.step = input.u64()?;
         self.evaluations = input.u64()?;
+        self.gravity_torque = input.vec3()?;
+        self.gravity_angular_impulse = input.vec3()?;
         self.limits.courant = decode_step_limit(input)?;
         self.limits.force = decode_step_limit(input)?;
         self.limits.relative_change = decode_step_limit(input)?;
@@ -69,7 +73,16 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
                 let stress_rate = decode_sym(input)?;
                 let density_rate = input.f64()?;
                 let longitudinal_speed = input.f64()?;
-                Ok(Pass1 { stress_rate, density_rate, longitudinal_speed })
+                // The stress power and the Courant signal speed are read
+                // only by the pass 2 of their own evaluation (they are in the
+                // stored energy rate and signal speed): not kept.
+                Ok(Pass1 {
+                    stress_rate,
+                    density_rate,
+                    longitudinal_speed,
+                    stress_power: 0.0,
+                    signal_longitudinal_speed: longitudinal_speed,
+                })
             })
             .collect::<Result<_, DecodeError>>()?;
         let kept = input.len(n)?;
