@@ -3,6 +3,9 @@
 //! history (CSV and plot) to `output/evrard_collapse/`.
 //!
 //! `cargo run --release --example evrard_collapse -- [--particles N] [--end T] [--gravity direct|tree] [--density continuity|summation]`
+//!
+//! `--convergence` runs 1 200, 2 500 and 5 000 particles (tree gravity) and
+//! plots the relative change of the total energy of all three.
 
 use clap::{Parser, ValueEnum};
 use sped::prelude::DensityMode;
@@ -50,10 +53,68 @@ struct Args {
     /// Keep the initial smoothing lengths.
     #[arg(long)]
     constant_h: bool,
+    /// Run 1 200, 2 500 and 5 000 particles and plot them together.
+    #[arg(long)]
+    convergence: bool,
+}
+
+fn convergence(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    let dir = output::dir("evrard_collapse");
+    std::fs::create_dir_all(&dir)?;
+    let mut series = Vec::new();
+    let mut runs = Vec::new();
+    let mut csv = String::from("particles,W0,U0,E0,max_energy_error,steps,wall_s\n");
+    for n in [1200, 2500, 5000] {
+        let mut p = EvrardParams::new(n);
+        p.end_time = a.end;
+        p.courant = a.courant;
+        p.gravity = EvrardGravity::Tree(a.theta);
+        let r = evrard::run(p)?;
+        let i = r.initial();
+        let e0 = i.total();
+        eprintln!(
+            "{} particles: W0 {:.5} (−2/3), U0 {:.5}, E0 {:.5}; max |ΔE|/|E0| {:.2e}; {} steps, {:.0} s",
+            r.particles, i.potential, i.internal, e0, r.energy_error, r.steps, r.wall_s
+        );
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            r.particles, i.potential, i.internal, e0, r.energy_error, r.steps, r.wall_s
+        ));
+        series.push(Series {
+            name: format!("{} particles", r.particles),
+            points: r.history.iter().map(|s| (s.time, (s.total() - e0) / e0.abs())).collect(),
+        });
+        let mut h = Headline {
+            case: "evrard_collapse".into(),
+            resolution: serde_json::json!({"particles": r.particles}),
+            measured: r.history.last().map_or(f64::NAN, |s| s.total()),
+            reference: e0,
+            wall_s: r.wall_s,
+            steps: r.steps,
+            ..Default::default()
+        };
+        h.extra.insert("max_energy_error".into(), r.energy_error.into());
+        h.extra.insert("W0".into(), i.potential.into());
+        runs.push(h);
+    }
+    output::write_text(&dir.join("convergence.csv"), &csv)?;
+    output::plot(
+        &dir.join("convergence.svg"),
+        "Evrard collapse: relative change of the total energy",
+        "t (sqrt(R³/GM))",
+        "(E − E0)/|E0|",
+        (Scale::Linear, Scale::Linear),
+        &series,
+    )?;
+    print(&runs, Default::default());
+    Ok(())
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a = Args::parse();
+    if a.convergence {
+        return convergence(&a);
+    }
     let mut p = EvrardParams::new(a.particles);
     p.end_time = a.end;
     p.courant = a.courant;

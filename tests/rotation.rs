@@ -1,8 +1,8 @@
 //! Rigid rotation stays rigid: a spinning elastic sphere keeps its own
-//! angular momentum with the corrected velocity gradient, loses it
-//! with the plain one, and the correction's fallback keeps sparse and
-//! degenerate neighbourhoods (isolated particles, pairs, lines, planes)
-//! finite and free of amplified strain rates.
+//! angular momentum to round-off with the consistent form (the default for
+//! solids), loses it with the plain gradient, and the correction's fallback
+//! keeps sparse and degenerate neighbourhoods (isolated particles, pairs,
+//! lines, planes) finite and free of amplified strain rates.
 
 use sped::prelude::*;
 use sped_validation::cases::spin::{self, SpinParams};
@@ -10,24 +10,28 @@ use sped_validation::cases::spin::{self, SpinParams};
 #[test]
 fn spinning_elastic_sphere_keeps_its_spin() {
     for shear in [0.5, 0.01] {
-        for corr in [KernelCorrection::VelocityGradient, KernelCorrection::Consistent] {
-            let r = spin::run(SpinParams { kernel_correction: corr, ..SpinParams::new(shear, 20000) }).unwrap();
-            eprintln!("μ = {shear} ρc², {corr:?} 20000: {r:?}");
-        }
-        let r = spin::run(SpinParams::new(shear, 2000)).unwrap();
-        eprintln!("μ = {shear} ρc², corrected: {r:?}");
-        let plain = spin::run(SpinParams { kernel_correction: KernelCorrection::None, ..SpinParams::new(shear, 2000) })
-            .unwrap();
-        eprintln!("μ = {shear} ρc², plain: {plain:?}");
-        // The plain gradient brakes the body within these 2000 steps (0.6 of
-        // a turn): |ΔL|/L = 1.55 (μ = 0.5) and 0.18 (μ = 0.01) measured. The
-        // corrected one leaves the non-central pair forces of the
-        // centrifugal stress: 4.0e-5 and 5.7e-4 measured. That is a guard
-        // against the braking, not yet the 1e-6 over 20 000 steps
-        // (open: the momentum equation's own correction is the next step).
-        assert!(plain.angular_momentum_error > 100.0 * r.angular_momentum_error, "{plain:?} vs {r:?}");
-        assert!(r.angular_momentum_error < 1e-3, "{r:?}");
-        assert!(r.energy_error < 1e-3, "{r:?}");
+        // The default for solids (the consistent form): the stress exerts no
+        // torque where the moment matrix is inverted, which is every particle
+        // of the intact sphere, so over 20 000 steps (6.3 and 7.1 turns)
+        // |ΔL|/L stays at round-off: 3.5e-15 and 3.4e-15 measured against
+        // the 1e-6. The energy drift is leapfrog's time error on the
+        // centrifugal oscillation: 3.3e-6 and 2.9e-6 of KE₀.
+        let r = spin::run(SpinParams::new(shear, 20_000)).unwrap();
+        eprintln!("μ = {shear} ρc², consistent: {r:?}");
+        assert!(r.angular_momentum_error < 1e-6, "{r:?}");
+        assert!(r.energy_error < 1e-4, "{r:?}");
+        assert!(r.turns > 6.0, "{r:?}");
+        // The plain gradient brakes the body within 2000 steps (0.6 of a
+        // turn): |ΔL|/L = 1.55 (μ = 0.5) and 0.18 (μ = 0.01) measured. The
+        // corrected velocity gradient alone leaves the torque of the
+        // centrifugal stress through the plain momentum equation: 4.0e-5 and
+        // 5.7e-4.
+        let short = |kernel_correction| spin::run(SpinParams { kernel_correction, ..SpinParams::new(shear, 2000) });
+        let plain = short(KernelCorrection::None).unwrap();
+        let gradient = short(KernelCorrection::VelocityGradient).unwrap();
+        eprintln!("μ = {shear} ρc², plain: {plain:?}\nvelocity gradient only: {gradient:?}");
+        assert!(plain.angular_momentum_error > 0.1, "{plain:?}");
+        assert!(gradient.angular_momentum_error > 1e-5 && gradient.angular_momentum_error < 1e-3, "{gradient:?}");
     }
 }
 

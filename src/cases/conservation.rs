@@ -35,6 +35,8 @@ pub struct ConservationParams {
     pub spin: f64,
     /// Kernel-gradient correction.
     pub kernel_correction: KernelCorrection,
+    /// Courant factor.
+    pub courant: f64,
 }
 
 impl ConservationParams {
@@ -52,6 +54,7 @@ impl ConservationParams {
             rk2: false,
             spin: 0.04,
             kernel_correction: KernelCorrection::Consistent,
+            courant: 0.3,
         }
     }
 }
@@ -97,9 +100,12 @@ pub fn run(p: ConservationParams) -> Result<ConservationResult, SpedError> {
     let materials = vec![Material::new("rock", eos, HookeElastic::new(p.shear_modulus)?)];
     // No artificial stress: its pair term is a tensor, not central.
     let config = SphConfig { artificial_stress: None, kernel_correction: p.kernel_correction, ..Default::default() };
+    let mut control = TimeStepControl::default();
+    control.courant = p.courant;
     let (summary, c0, c1) = if p.rk2 {
         let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles)
             .config(config)
+            .time_step(control)
             .integrator(MidpointRk2)
             .build()?;
         sim.observe(Schedule::Steps(50), Progress::steps("conservation", p.steps));
@@ -107,7 +113,8 @@ pub fn run(p: ConservationParams) -> Result<ConservationResult, SpedError> {
         let s = sim.run_steps(p.steps)?;
         (s, c0, sim.conserved())
     } else {
-        let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).build()?;
+        let mut sim =
+            SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).time_step(control).build()?;
         sim.observe(Schedule::Steps(50), Progress::steps("conservation", p.steps));
         let c0 = sim.conserved();
         let s = sim.run_steps(p.steps)?;

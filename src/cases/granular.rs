@@ -49,17 +49,34 @@ pub struct GranularParams {
     pub duration: f64,
     /// Friction coefficient.
     pub friction: f64,
+    /// Kernel-gradient correction: the plain gradient by default here (with
+    /// the consistent form a 35° pile slumps to 18.7°, below φ = 22.5°, at
+    /// 12 and 16 particles in the height; the plain gradient gives 22.8° and
+    /// 20.8°).
+    pub kernel_correction: KernelCorrection,
 }
 
 impl GranularParams {
     /// A column of aspect ratio `a`, 12 particles across its smaller side,
     /// run for 10 sqrt(H0/g) (Lube's flows stop within ~3 sqrt(H0/g)).
     pub fn column(aspect: f64) -> Self {
-        Self { pile: Pile::Column { aspect }, resolution: 12, duration: 10.0, friction: MU_D }
+        Self {
+            pile: Pile::Column { aspect },
+            resolution: 12,
+            duration: 10.0,
+            friction: MU_D,
+            kernel_correction: KernelCorrection::None,
+        }
     }
     /// A wedge of slope `angle` (degrees), 16 particles in its height.
     pub fn wedge(angle: f64) -> Self {
-        Self { pile: Pile::Wedge { angle }, resolution: 16, duration: 12.0, friction: MU_D }
+        Self {
+            pile: Pile::Wedge { angle },
+            resolution: 16,
+            duration: 12.0,
+            friction: MU_D,
+            kernel_correction: KernelCorrection::None,
+        }
     }
 }
 
@@ -152,6 +169,7 @@ pub fn run(p: GranularParams) -> Result<GranularResult, SpedError> {
     let config = SphConfig {
         viscosity: Some(ArtificialViscosity { alpha: 0.5, beta: 1.0, epsilon: 0.01 }),
         artificial_stress: None,
+        kernel_correction: p.kernel_correction,
         ..Default::default()
     };
     let mut sim = SimulationBuilder::new(D2, CubicSpline, vec![Material::new("grains", eos, solid)], particles)

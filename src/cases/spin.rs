@@ -25,9 +25,9 @@ pub struct SpinParams {
 }
 
 impl SpinParams {
-    /// `dx = R/5`, the velocity-gradient correction, leapfrog.
+    /// `dx = R/5`, the default correction for solids (consistent), leapfrog.
     pub fn new(shear: f64, steps: u64) -> Self {
-        Self { dx: 0.2, shear, steps, kernel_correction: KernelCorrection::VelocityGradient, rk2: false }
+        Self { dx: 0.2, shear, steps, kernel_correction: KernelCorrection::Auto, rk2: false }
     }
 }
 
