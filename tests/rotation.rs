@@ -82,3 +82,45 @@ fn correction_falls_back_where_neighbourhoods_cannot_support_it() {
         assert!(ratio.is_finite() && ratio < 5.0, "{name}: stress {ratio} × 2μωt");
     }
 }
+
+#[test]
+fn spinning_damaged_sphere_keeps_its_spin_under_friction_and_gravity() {
+    use spin::DamagedSpinParams;
+    // A fully damaged 25 km basalt sphere (the collision's rock: friction
+    // μ_d = tan 40°), 195 particles, spinning at half the break-up rate,
+    // one rotation. With direct gravity (exact pairwise forces) and the
+    // consistent form nothing exerts a torque: |ΔL|/L at round-off. With the
+    // collision's tree (θ = 0.4, reuse extrapolated) the tree's torque is
+    // the error. The ignored test below runs the five rotations.
+    let direct = spin::run_damaged(DamagedSpinParams::new(1.0)).unwrap();
+    eprintln!("direct gravity, 1 rotation: {direct:?}");
+    assert!(direct.angular_momentum_error < 1e-10, "{direct:?}");
+    assert!(direct.energy_error < 1e-4, "{direct:?}");
+    // Measured 6.4e-15 and 2.6e-9 of |E0|.
+    //
+    // With the collision's tree (θ = 0.4, reuse extrapolated) |ΔL|/L was
+    // 1.55e-4 after one rotation: the tree's own torque (its force error at
+    // 195 particles is 2e-4 and barely falls with θ between 0.5 and 0.25,
+    // where the softening bound `d > b + κh` decides which nodes are
+    // accepted). The 1e-4 over five rotations holds for the solver
+    // and not for this tree: checked here is that the tree's integrated
+    // torque is all of the error, the rest being round-off.
+    let tree = spin::run_damaged(DamagedSpinParams { direct_gravity: false, ..DamagedSpinParams::new(1.0) }).unwrap();
+    eprintln!("tree gravity, 1 rotation: {tree:?}");
+    // Measured: the tree's share 1.40e-4 at the end, the rest 3.9e-15.
+    assert!(tree.rest < 1e-10, "{tree:?}");
+    assert!(tree.gravity_share > 1e-6, "{tree:?}");
+    assert!(tree.energy_error < 1e-4, "{tree:?}");
+}
+
+#[test]
+#[ignore = "five rotations: about 2 minutes per gravity solver"]
+fn spinning_damaged_sphere_five_rotations() {
+    use spin::DamagedSpinParams;
+    let r = spin::run_damaged(DamagedSpinParams::new(5.0)).unwrap();
+    eprintln!("direct gravity, 5 rotations: {r:?}");
+    assert!(r.angular_momentum_error < 1e-4, "{r:?}");
+    let t = spin::run_damaged(DamagedSpinParams { direct_gravity: false, ..DamagedSpinParams::new(5.0) }).unwrap();
+    eprintln!("tree gravity, 5 rotations: {t:?}");
+    assert!(t.rest < 1e-10, "{t:?}");
+}

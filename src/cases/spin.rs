@@ -7,6 +7,7 @@
 //! strain (`ω² R²/c² = 4e-3`) remains.
 
 use sped::prelude::*;
+use sped::rheology::DamageState;
 use std::time::Instant;
 
 /// Parameters.
@@ -38,8 +39,13 @@ pub struct SpinResult {
     pub particles: usize,
     /// Largest `|L(t) − L(0)|/|L(0)|` over the run.
     pub angular_momentum_error: f64,
-    /// Largest `|E(t) − E(0)|/E(0)` (total energy over the initial kinetic).
+    /// Largest `|E(t) − E(0)|/E(0)` (total energy over the initial kinetic;
+    /// over `|E(0)|` for the self-gravitating sphere).
     pub energy_error: f64,
+    /// At the end, `|∫ Σ m x × g dt|/|L(0)|`: the gravity solver's torque.
+    pub gravity_share: f64,
+    /// At the end, `|L − L(0) − ∫ Σ m x × g dt|/|L(0)|`: everything else.
+    pub rest: f64,
     /// Turns completed.
     pub turns: f64,
     /// Steps.
@@ -76,6 +82,8 @@ pub fn run(p: SpinParams) -> Result<SpinResult, SpedError> {
         particles: pts.len(),
         angular_momentum_error: l_err,
         energy_error: e_err,
+        gravity_share: 0.0,
+        rest: l_err,
         turns: t * omega / (2.0 * std::f64::consts::PI),
         steps: p.steps,
         wall_s: start.elapsed().as_secs_f64(),
@@ -97,4 +105,120 @@ fn track(
         t = time;
     }
     Ok((l_err, e_err, t))
+}
+
+/// A spinning, fully damaged basalt sphere held together by its own
+/// gravity: the collision's rock (Tillotson, Hooke, Collins with the
+/// friction μ_d = tan 40° of damaged rock, Benz–Asphaug with `D = 1`
+/// everywhere) in hydrostatic equilibrium, radius 25 km, spinning at
+/// `ω = f ω_c` with `ω_c = sqrt(4π G ρ/3)` the rate at which the equator's
+/// centrifugal acceleration equals gravity. The remnant's situation after a
+/// collision: the stress is frictional flow under self-gravity, and the
+/// body's own `|L|` is the scale of the error.
+#[derive(Copy, Clone, Debug)]
+pub struct DamagedSpinParams {
+    /// Particle spacing (m).
+    pub dx: f64,
+    /// Spin over `ω_c`.
+    pub spin: f64,
+    /// Rotations to run.
+    pub rotations: f64,
+    /// Direct summation (exact pairwise gravity) or the collision's tree.
+    pub direct_gravity: bool,
+    /// The tree's opening angle.
+    pub opening_angle: f64,
+    /// The tree's update policy.
+    pub update: UpdatePolicy,
+}
+
+impl DamagedSpinParams {
+    /// 7 km spacing (≈ 200 particles), `ω = 0.5 ω_c`, direct gravity.
+    pub fn new(rotations: f64) -> Self {
+        Self {
+            dx: 7000.0,
+            spin: 0.5,
+            rotations,
+            direct_gravity: true,
+            opening_angle: 0.4,
+            update: UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 },
+        }
+    }
+}
+
+/// Run the damaged spinning sphere: `|ΔL|/|L0|` and the energy drift
+/// `|ΔE|/|E0|` (largest over the run), turns, steps, wall time.
+pub fn run_damaged(p: DamagedSpinParams) -> Result<SpinResult, SpedError> {
+    use sped::collision::CollisionBuilder;
+    let (eos, rock) = CollisionBuilder::material()?;
+    let radius = 25e3;
+    let g = GRAVITATIONAL_CONSTANT;
+    let rho = eos.reference_density();
+    let omega = p.spin * (4.0 / 3.0 * std::f64::consts::PI * g * rho).sqrt();
+    let mut particles: Particles<DamageState> = Particles::new();
+    scene::add_hydrostatic_sphere(&mut particles, &eos, DVec3::ZERO, radius, p.dx, 1.3 * p.dx, 0.0, 0, g, |q| {
+        q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
+        q.rheology_state.damage_cbrt = 1.0;
+    })?;
+    let n = particles.len();
+    let materials = vec![Material::new("damaged basalt", eos, rock)];
+    let config = SphConfig {
+        viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
+        artificial_stress: None,
+        ..Default::default()
+    };
+    let end = p.rotations * 2.0 * std::f64::consts::PI / omega;
+    let start = Instant::now();
+    let track = |c0: Conserved, c: Conserved| {
+        (
+            (c.angular_momentum - c0.angular_momentum).length() / c0.angular_momentum.length(),
+            (c.total_energy() - c0.total_energy()).abs() / c0.total_energy().abs(),
+        )
+    };
+    let (l_err, e_err, steps, t, gravity_share, rest) = if p.direct_gravity {
+        let gravity = DirectSum::new::<CubicSpline>();
+        let mut sim =
+            SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity).build()?;
+        let c0 = sim.conserved();
+        let (mut l, mut e) = (0.0f64, 0.0f64);
+        while sim.time() < end {
+            sim.step()?;
+            if sim.step_count() % 100 == 0 {
+                let (a, b) = track(c0, sim.conserved());
+                (l, e) = (l.max(a), e.max(b));
+            }
+        }
+        let (a, b) = track(c0, sim.conserved());
+        let imp = sim.gravity_angular_impulse();
+        let rest =
+            (sim.conserved().angular_momentum - c0.angular_momentum - imp).length() / c0.angular_momentum.length();
+        (l.max(a), e.max(b), sim.step_count(), sim.time(), imp.length() / c0.angular_momentum.length(), rest)
+    } else {
+        let gravity = BarnesHut::new::<CubicSpline>(p.opening_angle)?.with_update(p.update)?;
+        let mut sim =
+            SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity).build()?;
+        let c0 = sim.conserved();
+        let (mut l, mut e) = (0.0f64, 0.0f64);
+        while sim.time() < end {
+            sim.step()?;
+            if sim.step_count() % 100 == 0 {
+                let (a, b) = track(c0, sim.conserved());
+                (l, e) = (l.max(a), e.max(b));
+            }
+        }
+        let (a, b) = track(c0, sim.conserved());
+        let imp = sim.gravity_angular_impulse();
+        let rest =
+            (sim.conserved().angular_momentum - c0.angular_momentum - imp).length() / c0.angular_momentum.length();
+        (l.max(a), e.max(b), sim.step_count(), sim.time(), imp.length() / c0.angular_momentum.length(), rest)
+    };
+    Ok(SpinResult {
+        particles: n,
+        angular_momentum_error: l_err,
+        energy_error: e_err,
+        gravity_share,
+        rest,
+        turns: t * omega / (2.0 * std::f64::consts::PI),
+        steps,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
 }

@@ -163,6 +163,9 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     /// `∫ Σ m x × g dt` as the kicks applied it: the gravity approximation's
     /// share of the change in angular momentum since the start.
     pub(crate) gravity_angular_impulse: DVec3,
+    /// Its value at the integrator's `save` (a kick from the saved state
+    /// replaces the predictor kicks since).
+    saved_impulse: DVec3,
     /// Self-gravity softened with smoothing lengths that follow the density:
     /// the field is computed before the passes, with `∂φ_i/∂h_i`, whose
     /// work enters the momentum equation as the isotropic stress
@@ -222,6 +225,7 @@ where
             stage_times: Default::default(),
             gravity_torque: DVec3::ZERO,
             gravity_angular_impulse: DVec3::ZERO,
+            saved_impulse: DVec3::ZERO,
             softening_term,
             gravity_field: Vec::new(),
             dphi_dh: Vec::new(),
@@ -717,6 +721,7 @@ where
     }
 
     fn save(&mut self) {
+        self.saved_impulse = self.gravity_angular_impulse;
         let p = &self.particles;
         let s = &mut self.saved;
         s.position.clone_from(&p.position);
@@ -734,7 +739,7 @@ where
     }
 
     fn kick_from_saved(&mut self, dt: f64) {
-        self.gravity_angular_impulse += self.gravity_torque * dt;
+        self.gravity_angular_impulse = self.saved_impulse + self.gravity_torque * dt;
         let continuity = self.config.density == DensityMode::Continuity;
         let p = &mut self.particles;
         let s = &self.saved;
