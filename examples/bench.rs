@@ -7,7 +7,7 @@
 use clap::Parser;
 use sped::gravity::Sources;
 use sped::prelude::*;
-use sped_validation::bench::{block, block_with_gravity, rock_block, side_for};
+use sped_validation::bench::{block, block_with_gravity, rock_block, rock_block_with, side_for};
 use sped_validation::cases::gravity as gcase;
 use std::time::Instant;
 
@@ -52,12 +52,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         pool.install(|| -> Result<(), SpedError> {
-            for kind in ["cell_list", "kd_tree", "cell_list, seed's rock"] {
+            for kind in ["cell_list", "kd_tree", "cell_list, seed's rock", "cell_list, seed's rock, plain gradient"] {
                 eprintln!("bench: {threads} thread(s), {kind} ...");
                 let (search_s, rhs_s, step_s, np, pairs, bytes) = match kind {
                     "cell_list" => measure(block::<CellList>(side), step_reps)?,
                     "kd_tree" => measure(block::<KdTree>(side), step_reps)?,
-                    _ => measure(rock_block::<CellList>(side), step_reps)?,
+                    "cell_list, seed's rock" => measure(rock_block::<CellList>(side), step_reps)?,
+                    _ => measure(rock_block_with::<CellList>(side, KernelCorrection::None), step_reps)?,
                 };
                 let per = step_s / np as f64 * 1e6;
                 let gflops = FLOPS_PER_PAIR * pairs as f64 / rhs_s / 1e9;

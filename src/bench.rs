@@ -76,6 +76,15 @@ pub type Rock = Solid<Collins, BenzAsphaug>;
 pub fn rock_block<N: NeighbourSearch>(
     side: usize,
 ) -> Simulation<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N> {
+    rock_block_with::<N>(side, KernelCorrection::Auto)
+}
+
+/// [`rock_block`] with another kernel-gradient correction (the default
+/// resolves to the consistent form).
+pub fn rock_block_with<N: NeighbourSearch>(
+    side: usize,
+    kernel_correction: KernelCorrection,
+) -> Simulation<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N> {
     let n = side * side * side;
     let volume = n as f64 * DX.powi(3);
     let flaws = deal_flaws(Weibull::BASALT, volume, n, 1).expect("valid");
@@ -87,7 +96,7 @@ pub fn rock_block<N: NeighbourSearch>(
     );
     let eos = Tillotson::new(TillotsonParameters::BASALT).expect("valid");
     SimulationBuilder::new(D3, CubicSpline, vec![Material::new("basalt", eos, rock)], particles)
-        .config(config())
+        .config(SphConfig { kernel_correction, ..config() })
         .search::<N>()
         .build()
         .expect("benchmark scene builds")

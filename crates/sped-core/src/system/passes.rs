@@ -381,7 +381,9 @@ where
                                 * lanes::small_power(fij, art_n);
                         }
                         let vij = vi2 - Vec3x2::new(vel[j0], vel[j1]);
-                        let mut force = t.dot(gw);
+                        // (Nothing left in `t` in the consistent form without
+                        // artificial stress: skip its product.)
+                        let mut force = if consistent && !use_art { Vec3x2::ZERO } else { t.dot(gw) };
                         let rho_j = pack(n0.density, n1.density);
                         if use_visc {
                             // Branch-free: approaching and receding pairs come
