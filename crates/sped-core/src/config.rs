@@ -88,7 +88,8 @@ pub enum KernelCorrection {
     /// stress, not only for central (pressure) forces. A rigid rotation has
     /// zero strain rate. Viscosity and artificial stress keep their plain
     /// pair forms. Costs a 3 × 3 tensor per particle (72 B) and one
-    /// tensor–vector product per pair.
+    /// tensor–vector product per pair. Less proven than the plain form on
+    /// thin structures and granular piles (docs/verification.md).
     Consistent,
     /// The velocity gradient from a weighted least-squares fit with linear
     /// and quadratic terms (moving least squares), exact for quadratic
