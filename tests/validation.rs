@@ -586,13 +586,15 @@ fn short_collision_conserves_mass_and_momenta() {
     // stress exerts no torque where the correction applies in full, so what
     // is left is the tree's torque (measured separately, its integral) and
     // the fallback particles'. Before the consistent form this bound was
-    // 5e-2 of Σ m|x||v| at 150 particles per body; now 4.1e-5 (tree 6.1e-5,
-    // the rest 2.0e-5), energy 8.7e-6 of |E0| measured.
+    // 5e-2 of Σ m|x||v| at 150 particles per body; now 4.06e-5, all of it
+    // the tree's (the rest 8e-16: no particle in the fallback's blend band),
+    // energy 8.7e-6 of |E0| measured.
     eprintln!(
         "|ΔL|/|L0| {:.2e}, tree's share {:.2e}, the rest {:.2e}, energy {:.2e}",
         r.orbital_angular_momentum_error, r.tree_angular_momentum_error, r.sph_angular_momentum_error, r.energy_error
     );
     assert!(r.orbital_angular_momentum_error < 1e-3, "{r:?}");
+    assert!(r.sph_angular_momentum_error < 1e-12, "{r:?}");
     assert!(r.energy_error < 1e-3, "{r:?}");
     assert!(!r.energy.is_empty() && r.energy[0].time == 0.0, "{:?}", r.energy.first());
 }
