@@ -1,8 +1,11 @@
 //! Conservation of mass, momentum, angular momentum and energy in a free 3D
-//! body with random initial velocities, 1000 steps.
+//! body with random initial velocities on a rigid spin, 1000 steps; the
+//! angular momentum is measured against the body's own. Solids with the
+//! consistent form (the default) and with the plain gradient.
 //!
 //! `cargo run --release --example conservation`
 
+use sped::prelude::KernelCorrection;
 use sped_validation::cases::conservation::{self, ConservationParams};
 use sped_validation::summary::{Headline, print};
 
@@ -27,16 +30,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     h.extra.insert("energy_error".into(), fluid.energy_error.into());
     h.extra.insert("note".into(), "measured and reference are bounds: pass if measured < reference".into());
     runs.push(h);
-    // A solid: angular momentum drifts at the discretisation error.
-    for cells in [8, 12, 16] {
-        let r = conservation::run(ConservationParams::new(cells, 22.7e9))?;
+    // A solid: angular momentum to round-off with the consistent form; with
+    // the plain gradient it drifts at the discretisation error.
+    for (cells, kernel_correction) in
+        [8, 12, 16].into_iter().flat_map(|c| [(c, KernelCorrection::Consistent), (c, KernelCorrection::None)])
+    {
+        let r = conservation::run(ConservationParams { kernel_correction, ..ConservationParams::new(cells, 22.7e9) })?;
         eprintln!(
-            "solid  N={:5}: |dP|/P {:.2e}  |dL|/L {:.2e}  |dE|/KE {:.2e}  ({:.1} s)",
+            "solid ({kernel_correction:?}) N={:5}: |dP|/P {:.2e}  |dL|/L {:.2e}  |dE|/KE {:.2e}  ({:.1} s)",
             r.particles, r.momentum_error, r.angular_momentum_error, r.energy_error, r.wall_s
         );
         let mut h = Headline {
             case: "conservation/solid_momentum".into(),
-            resolution: serde_json::json!({"particles": r.particles}),
+            resolution: serde_json::json!({"particles": r.particles, "kernel_correction": format!("{kernel_correction:?}")}),
             measured: r.momentum_error,
             reference: 1e-10,
             wall_s: r.wall_s,
