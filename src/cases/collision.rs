@@ -302,7 +302,7 @@ fn drive<I: Integrator>(
     let (linking, fraction) = (p.linking, p.settle_fraction);
     let (mut dt_before, mut dt_after) = (f64::INFINITY, f64::INFINITY);
     let mut criteria = std::collections::BTreeMap::new();
-    sim.run(Some(end), None, |info, ps| {
+    let outcome = sim.run(Some(end), None, |info, ps| {
         if info.time < contact {
             dt_before = dt_before.min(info.dt);
         } else if info.time < end {
@@ -321,7 +321,15 @@ fn drive<I: Integrator>(
             }
         }
         false
-    })?;
+    });
+    if let Err(e) = outcome {
+        // Keep the state the run stopped in (the particle the error names
+        // is in it) before reporting the error.
+        if let Some(path) = &p.final_snapshot {
+            let _ = sped::core::snapshot::write_csv(path, sim.particles(), sim.time());
+        }
+        return Err(e);
+    }
     let c1 = sim.conserved();
     let l0 = c0.angular_momentum.length();
     let energy = std::mem::take(
