@@ -74,18 +74,17 @@ pub enum KernelCorrection {
     /// does not cure the soft bending of the oscillating plate. Use with care.
     Full,
     /// The variationally consistent corrected SPH of Bonet & Lok (1999):
-    /// the corrected gradient `L_i ∇_i W_ij` (`L_i = M_i⁻¹` of the moment
-    /// matrix weighted by `m_j/ρ_i`, with the same fallback as
-    /// `VelocityGradient`) enters the velocity gradient
-    /// `∇v_i = Σ_j (m_j/ρ_i)(v_j − v_i) ⊗ L_i ∇_i W_ij` and, with each
-    /// particle's own correction on its own stress, the momentum equation
-    /// `dv_i/dt = Σ_j m_j (σ_i L_i/ρ_i² + σ_j L_j/ρ_j²) ∇_i W_ij`; the energy
-    /// equation is `du_i/dt = σ_i : ∇v_i / ρ_i`. Pair forces stay
-    /// antisymmetric (momentum to round-off), the work of the stress on the
-    /// velocity is exactly the internal energy it makes (energy to
-    /// round-off, also with the density rate of the corrected divergence),
-    /// and since `Σ_j (m_j/ρ_i) x_ji ⊗ L_i ∇W_ij = I` wherever the inverse
-    /// applies in full, the stress's torque vanishes: angular momentum is conserved to round-off for any symmetric
+    /// the corrected gradient `L_i ∇_i W_ij` (`L_i = M_i⁻¹`, with the same
+    /// fallback as `VelocityGradient`) enters the velocity gradient and, with
+    /// each particle's own correction on its own stress, the momentum
+    /// equation `dv_i/dt = Σ_j m_j (σ_i L_i + σ_j L_j) ∇_i W_ij /(ρ_i ρ_j)`;
+    /// the energy equation is `du_i/dt = σ_i : ∇v_i / ρ_i` with that same
+    /// velocity gradient. Pair forces stay antisymmetric (momentum to
+    /// round-off), the work of the stress on the velocity is exactly the
+    /// internal energy it makes (energy to round-off, also with the density
+    /// rate of the corrected divergence), and since `Σ_j V_j x_ji ⊗ L_i ∇W_ij
+    /// = I` wherever the inverse applies in full, the stress's torque
+    /// vanishes: angular momentum is conserved to round-off for any symmetric
     /// stress, not only for central (pressure) forces. A rigid rotation has
     /// zero strain rate. Viscosity and artificial stress keep their plain
     /// pair forms. Costs a 3 × 3 tensor per particle (72 B) and one

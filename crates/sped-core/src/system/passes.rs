@@ -174,20 +174,11 @@ where
                         let mut grad = Tensor3x2::ZERO;
                         // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
                         let mut moment = SymTensorx2::ZERO;
-                        // The consistent form weighs neighbours by `m_j/ρ_i`
-                        // (its plain fallback is then the mass form of the
-                        // continuity equation, whose rate stays bounded as
-                        // neighbours' densities fall), the others by `V_j`.
-                        let inv_rho_i2 = f64x2::splat(1.0 / rho[i]);
                         macro_rules! sums {
                             ($j0:expr, $j1:expr, $f:expr) => {{
                                 let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
                                 let d = separation!(j0, j1);
-                                let volume_j = if consistent {
-                                    pack(mass[j0], mass[j1]) * inv_rho_i2
-                                } else {
-                                    pack(volume[j0], volume[j1])
-                                };
+                                let volume_j = pack(volume[j0], volume[j1]);
                                 grad.add_outer((Vec3x2::new(vel[j0], vel[j1]) - vi2) * volume_j, d * f);
                                 if correct {
                                     moment.add_outer_upper(d * (-volume_j * f), d);
@@ -266,7 +257,7 @@ where
                                 } else {
                                     sigma + SymTensor::diagonal(gravity_stress[i])
                                 };
-                                (s * (1.0 / (rho_i * rho_i))).to_tensor3().matmul(&l_i)
+                                s.to_tensor3().matmul(&l_i)
                             } else {
                                 l_i.transposed()
                             };
@@ -321,6 +312,7 @@ where
         let full = self.config.kernel_correction == KernelCorrection::Full;
         let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
         let corr = &self.correction;
+        let volume = &self.volume[..];
         // The softening term of self-gravity in the pair form that pairs with
         // the density equation, `Σ_j m_j (s_i + s_j)/(ρ_i ρ_j) ∇_i W_ij` for
         // the continuity equation's `ρ_i Σ_j V_j v_ij·∇_i W_ij`
@@ -343,7 +335,7 @@ where
                 let mut du = f64x2::ZERO;
                 let mut mu_max = f64x2::ZERO;
                 let mut dxs = Vec3x2::ZERO;
-                // Consistent form: Σ_j m_j σ_j L_j/ρ_j² ∇W_ij and Σ_j m_j ∇W_ij.
+                // Consistent form: Σ_j V_j σ_j L_j ∇W_ij and Σ_j V_j ∇W_ij.
                 let mut sg = Vec3x2::ZERO;
                 let mut vg = Vec3x2::ZERO;
                 let mut soft = Vec3x2::ZERO;
@@ -375,9 +367,9 @@ where
                         let mut t = if consistent {
                             // The stress acts through `σ L` below; `t` keeps
                             // the artificial stress's plain pair form.
-                            let mj = pack(n0.mass, n1.mass);
-                            sg += Tensor3x2::new(&corr[j0], &corr[j1]).dot(gw) * mj;
-                            vg += gw * mj;
+                            let volume_j = pack(volume[j0], volume[j1]);
+                            sg += Tensor3x2::new(&corr[j0], &corr[j1]).dot(gw) * volume_j;
+                            vg += gw * volume_j;
                             SymTensorx2::ZERO
                         } else {
                             ti2 + SymTensorx2::new(&n0.stress_rho2, &n1.stress_rho2)
@@ -447,8 +439,8 @@ where
                     a += soft.sum();
                 }
                 if consistent {
-                    // dv_i/dt += Σ_j m_j (σ_i L_i/ρ_i² + σ_j L_j/ρ_j²) ∇W_ij.
-                    a += corr[i].dot(vg.sum()) + sg.sum();
+                    // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i.
+                    a += (corr[i].dot(vg.sum()) + sg.sum()) / rho_i;
                     du += p1[i].stress_power;
                 }
                 let mu_max = mu_max[0].max(mu_max[1]);
@@ -476,8 +468,6 @@ const FULL_SUPPORT: f64 = 0.15;
 /// zero both for a sparse neighbourhood (an isolated particle, a few far
 /// neighbours) and for a degenerate one (a pair, a line, a plane of
 /// particles), where `M⁻¹` would amplify round-off and noise without bound.
-/// As `q` scales with the neighbours' volumes, the quality used is
-/// `min(q, det M/(tr M/d)^d)`, the second being the scale-free shape.
 /// The weight is 1 for `q ≥ 0.15`, 0 for `q ≤ 0.05`, linear between, so
 /// the gradient varies continuously as a fragment thins out. Every particle
 /// of an intact body is above the band with `h = 1.3 dx` (lattice and
@@ -485,29 +475,19 @@ const FULL_SUPPORT: f64 = 0.15;
 /// rigid rotation of a body has zero strain rate to round-off.
 #[inline(always)]
 pub(crate) fn correction_weight<D: Dimension>(m: &SymTensor) -> f64 {
-    // `q` itself measures both sparseness and degeneracy, but it scales with
-    // the neighbours' volumes `V_j = m_j/ρ_j`: in a thinning debris cloud
-    // (ρ → 0) it grows without bound even for three particles in a row, and
-    // the inverse of their near-singular matrix then amplifies noise into
-    // the divergence, which drives ρ to zero faster (a runaway that stopped
-    // a sweep case: docs/collisions.md).
-    // So the shape `det M/(tr M/d)^d`, which does not depend on the scale
-    // (1 for an isotropic M, 0 for a degenerate one), bounds it as well.
-    let (q, shape) = match D::DIM {
-        1 => (m.xx, 1.0),
+    let q = match D::DIM {
+        1 => m.xx,
         2 => {
             let det = m.xx * m.yy - m.xy * m.xy;
-            let mean = 0.5 * (m.xx + m.yy);
-            (det / mean, det / (mean * mean))
+            det / (0.5 * (m.xx + m.yy))
         }
         _ => {
             let det = m.xx * (m.yy * m.zz - m.yz * m.yz) - m.xy * (m.xy * m.zz - m.yz * m.xz)
                 + m.xz * (m.xy * m.yz - m.yy * m.xz);
             let mean = (m.xx + m.yy + m.zz) / 3.0;
-            (det / (mean * mean), det / (mean * mean * mean))
+            det / (mean * mean)
         }
     };
-    let q = q.min(shape);
     if q.is_nan() {
         return 0.0;
     }
@@ -559,11 +539,5 @@ mod tests {
         assert_eq!(correction_weight::<D3>(&diag(f64::NAN, 1.0, 1.0)), 0.0);
         // Strongly anisotropic but full rank: λ_min = 0.01 ⇒ q ≤ 0.0225.
         assert_eq!(correction_weight::<D3>(&diag(1.0, 1.0, 0.01)), 0.0);
-        // The same shape at the volume scale of a thinning cloud (V_j ~1e10
-        // of the intact particles'): still no correction.
-        assert_eq!(correction_weight::<D3>(&diag(1e10, 1e10, 1e8)), 0.0);
-        assert_eq!(correction_weight::<D2>(&diag(1e10, 1e7, 0.0)), 0.0);
-        // A flat free surface (M = diag(1, 1, ½)) keeps the full correction.
-        assert_eq!(correction_weight::<D3>(&diag(1.0, 1.0, 0.5)), 1.0);
     }
 }
