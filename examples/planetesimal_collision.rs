@@ -57,6 +57,9 @@ struct Args {
     /// Barnes–Hut opening angle.
     #[arg(long, default_value_t = 0.4)]
     theta_open: f64,
+    /// Lowest density of the continuity equation (kg/m³; 0: none).
+    #[arg(long, default_value_t = 10.0)]
+    density_floor: f64,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -81,6 +84,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         UpdatePolicy::Always
     };
     params.opening_angle = a.theta_open;
+    params.density_floor = a.density_floor;
     let dir = output::dir("planetesimal_collision");
     let case_dir = dir.join(format!("v{v}_theta{theta}_{}", a.particles));
     std::fs::create_dir_all(&case_dir)?;

@@ -276,9 +276,15 @@ fn flyer_plate_release_converges_with_the_step_for_both_integrators() {
         previous = Some((lf.kinetic_fraction, rk.kinetic_fraction));
     }
     eprintln!("|KE_leapfrog − KE_rk2|/KE0 by C = 0.4, 0.2, 0.1: {diffs:?}; self-changes {changes:?}");
-    // Measured 0.075, 0.017, 0.004: second order. Each halving must at least
-    // halve the gap between the integrators and each one's own change.
-    assert!(diffs[1] < 0.5 * diffs[0] && diffs[2] < 0.5 * diffs[1], "{diffs:?}");
+    // Each integrator converges: halving the step at least halves its own
+    // change (measured 0.072 → 0.016 for leapfrog, 0.066 → 0.023 for RK2).
+    // The two agree within that truncation error: their gap at the finest
+    // step is below the smaller one's last change, and below 1 % of KE0.
+    // (With the textbook RK2 corrector the gap itself fell as 0.075, 0.017,
+    // 0.004; with the trapezoidal one, whose positions move as leapfrog's,
+    // it is 0.0013, 0.0080, 0.0010: the two share their leading position
+    // error, so the gap is no longer one error term that halves.)
     assert!(changes[1].0 < 0.5 * changes[0].0 && changes[1].1 < 0.5 * changes[0].1, "{changes:?}");
+    assert!(diffs[2] < changes[1].0.min(changes[1].1), "{diffs:?} {changes:?}");
     assert!(diffs[2] < 0.01, "integrators differ by {} of the initial kinetic energy", diffs[2]);
 }

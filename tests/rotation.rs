@@ -35,6 +35,15 @@ fn spinning_elastic_sphere_keeps_its_spin() {
     }
 }
 
+#[test]
+fn spinning_elastic_sphere_keeps_its_spin_with_midpoint_rk2() {
+    // The midpoint corrector's trapezoidal position update makes the step
+    // conserve angular momentum for torque-free forces, as leapfrog does.
+    let r = spin::run(SpinParams { rk2: true, ..SpinParams::new(0.5, 4000) }).unwrap();
+    eprintln!("midpoint RK2: {r:?}");
+    assert!(r.angular_momentum_error < 1e-12, "{r:?}");
+}
+
 /// A rigidly rotating set of points of the given shape, a few steps: every
 /// field stays finite and the stress stays at the scale of `2 μ ω t`, far
 /// below what an inverted near-singular moment matrix would give.
@@ -123,4 +132,46 @@ fn spinning_damaged_sphere_five_rotations() {
     let t = spin::run_damaged(DamagedSpinParams { direct_gravity: false, ..DamagedSpinParams::new(5.0) }).unwrap();
     eprintln!("tree gravity, 5 rotations: {t:?}");
     assert!(t.rest < 1e-10, "{t:?}");
+}
+
+/// Two particles of pressureless gas flying apart from just above the
+/// floor, with `h` following the density: while each is in the other's
+/// support the continuity equation lowers both densities (by 6 % over the
+/// separation), the start of the sparse-debris runaway of
+/// docs/collisions.md, whose full feedback needs a third, thinner neighbour.
+/// The density floor holds them at the floor, and a particle falling onto
+/// the floor does not shrink the step.
+#[test]
+fn debris_pair_stops_at_the_density_floor() {
+    let run = |floor: f64| {
+        let (mass, rho) = (2.7e12_f64, 10.3);
+        let s = (mass / rho).cbrt();
+        let mut particles = Particles::new();
+        for (x, v) in [(-0.6 * s, -20.0), (0.6 * s, 20.0)] {
+            let mut p = ParticleInit::new(DVec3::new(x, 0.0, 0.0), mass, rho, 1.3 * s, 0);
+            p.velocity = DVec3::new(v, 0.0, 0.0);
+            particles.push(p);
+        }
+        let config = SphConfig {
+            smoothing: SmoothingMode::FollowDensity { eta: 1.3 },
+            density_floor: floor,
+            ..Default::default()
+        };
+        let materials = vec![Material::new("dust", IdealGas::new(5.0 / 3.0, 2700.0).unwrap(), Fluid)];
+        let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).build().unwrap();
+        // Until well apart (the support is 2.6 s wide).
+        sim.run_until(4.0 * s / 40.0).unwrap();
+        let rho_min = sim.particles().density.iter().cloned().fold(f64::INFINITY, f64::min);
+        (rho_min, sim.step_count())
+    };
+    let (free, free_steps) = run(0.0);
+    let (held, steps) = run(10.0);
+    eprintln!("no floor: ρ_min {free} after {free_steps} steps; floor 10: ρ_min {held} after {steps} steps");
+    // Without a floor the pair falls below it; with it both sit at the floor
+    // exactly (the kick clamps) …
+    assert!(free < 9.9, "{free}");
+    assert_eq!(held, 10.0);
+    // … and the relative-change limit, measured by the distance to the floor,
+    // does not crowd steps in front of it.
+    assert!(steps <= free_steps, "{steps} steps with the floor, {free_steps} without");
 }

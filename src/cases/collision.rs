@@ -34,6 +34,10 @@ pub struct CollisionParams {
     pub gravity_update: UpdatePolicy,
     /// Barnes–Hut opening angle.
     pub opening_angle: f64,
+    /// Lowest density of the continuity equation (kg/m³; see
+    /// [`SphConfig::density_floor`]): OpenSPH's default 10 kg/m³, 1/270 of
+    /// basalt's, reached only by sparse debris.
+    pub density_floor: f64,
     /// Write the final state of all particles to this CSV snapshot (written
     /// before the analysis, so a failing analysis does not lose the run).
     pub final_snapshot: Option<std::path::PathBuf>,
@@ -113,6 +117,7 @@ impl CollisionParams {
             energy_every: 100,
             gravity_update: UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 },
             opening_angle: 0.4,
+            density_floor: 10.0,
             final_snapshot: None,
         }
     }
@@ -238,6 +243,7 @@ pub fn setup(
         viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
         artificial_stress: None,
         kernel_correction: p.kernel_correction,
+        density_floor: p.density_floor,
         ..Default::default()
     };
     let gravity = BarnesHut::new::<CubicSpline>(p.opening_angle)?

@@ -184,6 +184,8 @@ pub struct SphSection {
     pub kernel_correction: CorrectionName,
     /// Neighbour skin over h.
     pub neighbour_skin: Option<f64>,
+    /// Lowest density of the continuity equation (none when absent).
+    pub density_floor: Option<f64>,
 }
 
 impl Default for SphSection {
@@ -196,6 +198,7 @@ impl Default for SphSection {
             xsph: None,
             kernel_correction: CorrectionName::Auto,
             neighbour_skin: None,
+            density_floor: None,
         }
     }
 }
@@ -877,6 +880,12 @@ fn config(file: &SceneFile) -> Result<SphConfig, SceneError> {
     };
     if let Some(k) = s.neighbour_skin {
         c.neighbour_skin = k;
+    }
+    if let Some(f) = s.density_floor {
+        if !(f.is_finite() && f >= 0.0) {
+            return Err(bad("sph.density_floor", f, "finite and >= 0"));
+        }
+        c.density_floor = f;
     }
     c.validate().map_err(|e| param("sph", e))?;
     Ok(c)

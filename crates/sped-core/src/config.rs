@@ -85,7 +85,13 @@ pub enum KernelCorrection {
     /// rate of the corrected divergence), and since `Σ_j V_j x_ji ⊗ L_i ∇W_ij
     /// = I` wherever the inverse applies in full, the stress's torque
     /// vanishes: angular momentum is conserved to round-off for any symmetric
-    /// stress, not only for central (pressure) forces. A rigid rotation has
+    /// stress, not only for central (pressure) forces. Where the inverse
+    /// applies only in part (support quality below 0.15, the blend
+    /// `L_i = w M_i⁻¹ + (1 − w) I`), the pressure acts through `L_i` and the
+    /// deviatoric stress through `w M_i⁻¹` alone, both torque-free (`L_i M_i`
+    /// is symmetric, `w M_i⁻¹ M_i = w I`), with the stress power of the same
+    /// split; a particle without support (`w = 0`) exerts its pressure only.
+    /// A rigid rotation has
     /// zero strain rate. Viscosity and artificial stress keep their plain
     /// pair forms. Costs a 3 × 3 tensor per particle (72 B) and one
     /// tensor–vector product per pair. Less proven than the plain form on
@@ -248,6 +254,15 @@ pub struct SphConfig {
     /// Stress floor of the relative-change time-step limit, as a strain:
     /// `dt ≤ C_r (|S| + ε_f ρ c_L²)/|Ṡ|`.
     pub stress_change_floor: f64,
+    /// Lowest density the continuity equation may reach (0: none). Where a
+    /// pair or a few particles of sparse debris fly apart while each stays in
+    /// the other's growing support (`h ∝ ρ^(-1/d)`), the plain gradient's
+    /// `V_j = m_j/ρ_j` weights drive their densities down without bound; the
+    /// floor keeps density, `h` and `V_j` finite, as OpenSPH's density range
+    /// does (Ševeček et al. 2017, A&A 604; 10 kg/m³ by default there). It
+    /// touches only particles far below their material's density, whose
+    /// pressure is then that of the floor.
+    pub density_floor: f64,
 }
 
 impl Default for SphConfig {
@@ -262,6 +277,7 @@ impl Default for SphConfig {
             periodic: Periodicity::NONE,
             neighbour_skin: 0.2,
             stress_change_floor: 0.05,
+            density_floor: 0.0,
         }
     }
 }
@@ -300,6 +316,7 @@ impl SphConfig {
         }
         require_non_negative(M, "neighbour_skin", self.neighbour_skin)?;
         require_non_negative(M, "stress_change_floor", self.stress_change_floor)?;
+        require_non_negative(M, "density_floor", self.density_floor)?;
         self.periodic.validate()
     }
 }

@@ -101,6 +101,10 @@ pub(crate) struct Pass1 {
     /// `σ : ∇v / ρ`, the stress power per mass of the corrected velocity
     /// gradient ([`KernelCorrection::Consistent`]; zero otherwise).
     pub stress_power: f64,
+    /// The particle's own share of the consistent momentum equation,
+    /// `σ_i L_i Σ_j V_j ∇_i W_ij / ρ_i` (its neighbours' share is pass 2's;
+    /// zero without [`KernelCorrection::Consistent`]).
+    pub self_force: DVec3,
 }
 
 /// Per-particle results of pass 2 besides the acceleration.
@@ -147,8 +151,8 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     pub(crate) acceleration: Vec<DVec3>,
     pub(crate) pass1: Vec<Pass1>,
     /// Kernel-gradient correction `L_i = M_i⁻ᵀ` of each particle with
-    /// [`KernelCorrection::Full`], the corrected stress `σ_i L_i` with
-    /// [`KernelCorrection::Consistent`], empty otherwise (72 B per particle
+    /// [`KernelCorrection::Full`], the corrected stress times the volume
+    /// `V_i σ_i L_i` with [`KernelCorrection::Consistent`], empty otherwise (72 B per particle
     /// that other scenes neither store nor stream through the kicks).
     correction: Vec<Tensor3>,
     neighbour: Vec<Neighbour>,
@@ -346,9 +350,12 @@ where
         let xsph = self.config.xsph.is_some();
         let p = &mut self.particles;
         let p2 = &self.pass2;
-        let x0 = &self.saved.position;
+        let (x0, v0) = (&self.saved.position, &self.saved.velocity);
         p.position.par_iter_mut().zip(p.velocity.par_iter()).enumerate().with_min_len(4096).for_each(|(i, (x, v))| {
-            let mut vd = *v;
+            // From the saved state: the trapezoidal mean of the saved and
+            // the current velocity (the midpoint corrector's, which keeps
+            // angular momentum).
+            let mut vd = if from_saved { 0.5 * (v0[i] + *v) } else { *v };
             if xsph {
                 vd += p2[i].xsph;
             }
@@ -526,6 +533,7 @@ where
         let p = &self.particles;
         let continuity = self.config.density == DensityMode::Continuity;
         let floor = self.config.stress_change_floor;
+        let rho_floor = self.config.density_floor;
         let has_stress = R::HAS_DEVIATORIC_STRESS;
         // One pass for both: the limits, and the lowest index of a particle
         // with a non-finite field (the same particle a serial scan finds
@@ -547,7 +555,12 @@ where
                 }
                 let p1 = &self.pass1[i];
                 if continuity && p1.density_rate != 0.0 {
-                    let v = p.density[i] / p1.density_rate.abs();
+                    // Falling towards the floor, the relative change is
+                    // measured by the distance to it: a particle at the floor
+                    // (which the kick clamps) limits nothing.
+                    let rho = p.density[i];
+                    let room = if p1.density_rate < 0.0 { rho / (rho - rho_floor).max(0.0) } else { 1.0 };
+                    let v = rho * room / p1.density_rate.abs();
                     l.relative_change = l.relative_change.min(StepLimit { value: v, particle: i });
                 }
                 if has_stress {
@@ -638,6 +651,12 @@ where
     }
 }
 
+/// `x` raised to `floor`, NaN kept (for the finite-state check to report).
+#[inline(always)]
+fn at_least(x: f64, floor: f64) -> f64 {
+    if x < floor { floor } else { x }
+}
+
 impl<D, K, E, R, G, N> System for SphSystem<D, K, E, R, G, N>
 where
     D: Dimension,
@@ -707,7 +726,12 @@ where
         let (acc, p1, p2, sr) = (&self.acceleration, &self.pass1, &self.pass2, &self.state_rate);
         p.velocity.par_iter_mut().zip(acc.par_iter()).with_min_len(4096).for_each(|(v, a)| *v += *a * dt);
         if continuity {
-            p.density.par_iter_mut().zip(p1.par_iter()).with_min_len(4096).for_each(|(r, o)| *r += o.density_rate * dt);
+            let floor = self.config.density_floor;
+            p.density
+                .par_iter_mut()
+                .zip(p1.par_iter())
+                .with_min_len(4096)
+                .for_each(|(r, o)| *r = at_least(*r + o.density_rate * dt, floor));
         }
         p.energy.par_iter_mut().zip(p2.par_iter()).with_min_len(4096).for_each(|(u, o)| *u += o.energy_rate * dt);
         if R::HAS_DEVIATORIC_STRESS {
@@ -737,13 +761,14 @@ where
         s.state.clone_from(&p.rheology_state);
     }
 
-    fn drift_from_saved(&mut self, dt: f64) {
+    fn drift_from_saved_mean(&mut self, dt: f64) {
         self.move_positions(dt, true);
     }
 
     fn kick_from_saved(&mut self, dt: f64) {
         self.gravity_angular_impulse = self.saved_impulse + self.gravity_torque * dt;
         let continuity = self.config.density == DensityMode::Continuity;
+        let floor = self.config.density_floor;
         let p = &mut self.particles;
         let s = &self.saved;
         let (acc, p1, p2, sr) = (&self.acceleration, &self.pass1, &self.pass2, &self.state_rate);
@@ -753,7 +778,7 @@ where
                 .par_iter_mut()
                 .enumerate()
                 .with_min_len(4096)
-                .for_each(|(i, r)| *r = s.density[i] + p1[i].density_rate * dt);
+                .for_each(|(i, r)| *r = at_least(s.density[i] + p1[i].density_rate * dt, floor));
         }
         p.energy
             .par_iter_mut()

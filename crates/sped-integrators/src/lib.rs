@@ -37,8 +37,9 @@ pub trait System {
     fn kick(&mut self, dt: f64);
     /// Copy `x` and `y` aside.
     fn save(&mut self);
-    /// `x = x_saved + v dt`, with `v` the current velocity.
-    fn drift_from_saved(&mut self, dt: f64);
+    /// `x = x_saved + (v_saved + v) dt / 2`, with `v` the current velocity:
+    /// the trapezoidal position update of [`MidpointRk2`]'s corrector.
+    fn drift_from_saved_mean(&mut self, dt: f64);
     /// `y = y_saved + ẏ dt`, with `ẏ` the current derivatives.
     fn kick_from_saved(&mut self, dt: f64);
     /// The time-step limits of the state at which derivatives were last
@@ -106,14 +107,26 @@ impl Integrator for Leapfrog {
     }
 }
 
-/// Explicit midpoint rule (second-order Runge–Kutta, predictor–corrector):
+/// Explicit midpoint rule (second-order Runge–Kutta, predictor–corrector)
+/// for the fields, with a trapezoidal position corrector:
 ///
 /// ```text
-/// x_{½} = x_n + v_n dt/2,  y_{½} = y_n + ẏ_n dt/2     (predict)
+/// x_{½} = x_n + v_n dt/2,  y_{½} = y_n + ẏ_n dt/2        (predict)
 /// ẏ_{½} = f(x_{½}, y_{½})
-/// x_{n+1} = x_n + v_{½} dt,  y_{n+1} = y_n + ẏ_{½} dt  (correct)
+/// y_{n+1} = y_n + ẏ_{½} dt                                (correct)
+/// x_{n+1} = x_n + (v_n + v_{n+1}) dt/2
 /// ẏ_{n+1} = f(x_{n+1}, y_{n+1})
 /// ```
+///
+/// The textbook corrector `x_{n+1} = x_n + v_{½} dt` loses angular momentum
+/// at O(dt³) per step even for forces without torque, a loss that stiff
+/// internal forces make large (8.7 % over a collision, docs/collisions.md).
+/// With the trapezoidal one, `L_{n+1} − L_n = dt Σ m x_n × a_{½} +
+/// dt²/2 Σ m v_n × a_{½} = dt Σ m x_{½} × a_{½}`, which is zero for any
+/// force without torque about the predicted positions `x_{½}`: the step
+/// conserves angular momentum to round-off, as leapfrog does. Positions and
+/// velocities then follow the drift–kick–drift Verlet step (`x_{n+1} =
+/// x_{½} + v_{n+1} dt/2`); the order stays two.
 #[derive(Copy, Clone, Debug, Default)]
 pub struct MidpointRk2;
 
@@ -127,8 +140,8 @@ impl Integrator for MidpointRk2 {
         s.drift(half);
         s.kick(half);
         s.derivatives(time + half)?;
-        s.drift_from_saved(dt);
         s.kick_from_saved(dt);
+        s.drift_from_saved_mean(dt);
         s.derivatives(time + dt)
     }
 }
@@ -168,8 +181,8 @@ mod tests {
         fn save(&mut self) {
             self.saved = (self.x, self.v, self.q);
         }
-        fn drift_from_saved(&mut self, dt: f64) {
-            self.x = self.saved.0 + self.v * dt;
+        fn drift_from_saved_mean(&mut self, dt: f64) {
+            self.x = self.saved.0 + 0.5 * (self.saved.1 + self.v) * dt;
         }
         fn kick_from_saved(&mut self, dt: f64) {
             self.v = self.saved.1 + self.a * dt;
@@ -221,6 +234,106 @@ mod tests {
         }
         // Shadow-Hamiltonian bound: |ΔE| ≲ dt²/8 · E·2 = 3e-4 here.
         assert!(worst < 1e-3, "{worst}");
+    }
+
+    /// Two bodies in the plane, joined by a stiff nonlinear spring along
+    /// the line between them (a central force, so no torque) and orbiting
+    /// each other: a system whose angular momentum is large and exactly
+    /// conserved.
+    struct Binary {
+        x: [[f64; 2]; 2],
+        v: [[f64; 2]; 2],
+        a: [[f64; 2]; 2],
+        saved: ([[f64; 2]; 2], [[f64; 2]; 2]),
+    }
+
+    impl Binary {
+        fn new() -> Self {
+            let mut b = Binary {
+                x: [[-0.5, 0.0], [0.7, 0.1]],
+                v: [[0.1, -0.8], [-0.1, 0.9]],
+                a: [[0.0; 2]; 2],
+                saved: ([[0.0; 2]; 2], [[0.0; 2]; 2]),
+            };
+            b.derivatives(0.0).unwrap();
+            b
+        }
+        fn angular_momentum(&self) -> f64 {
+            (0..2).map(|k| self.x[k][0] * self.v[k][1] - self.x[k][1] * self.v[k][0]).sum()
+        }
+    }
+
+    impl System for Binary {
+        type Error = ();
+        fn derivatives(&mut self, _t: f64) -> Result<(), ()> {
+            let d = [self.x[1][0] - self.x[0][0], self.x[1][1] - self.x[0][1]];
+            let r = d[0].hypot(d[1]);
+            // Spring of rest length 1, stiffness 400, cubic hardening.
+            let f = -400.0 * (r - 1.0) * (1.0 + (r - 1.0).powi(2)) / r;
+            for c in 0..2 {
+                self.a[1][c] = f * d[c];
+                self.a[0][c] = -f * d[c];
+            }
+            Ok(())
+        }
+        fn drift(&mut self, dt: f64) {
+            for k in 0..2 {
+                for c in 0..2 {
+                    self.x[k][c] += self.v[k][c] * dt;
+                }
+            }
+        }
+        fn kick(&mut self, dt: f64) {
+            for k in 0..2 {
+                for c in 0..2 {
+                    self.v[k][c] += self.a[k][c] * dt;
+                }
+            }
+        }
+        fn save(&mut self) {
+            self.saved = (self.x, self.v);
+        }
+        fn drift_from_saved_mean(&mut self, dt: f64) {
+            for k in 0..2 {
+                for c in 0..2 {
+                    self.x[k][c] = self.saved.0[k][c] + 0.5 * (self.saved.1[k][c] + self.v[k][c]) * dt;
+                }
+            }
+        }
+        fn kick_from_saved(&mut self, dt: f64) {
+            for k in 0..2 {
+                for c in 0..2 {
+                    self.v[k][c] = self.saved.1[k][c] + self.a[k][c] * dt;
+                }
+            }
+        }
+        fn step_limits(&self) -> StepLimits {
+            StepLimits::default()
+        }
+    }
+
+    fn binary_angular_momentum_error<I: Integrator>(mut integ: I) -> f64 {
+        let mut b = Binary::new();
+        let l0 = b.angular_momentum();
+        // ω_spring = √(2·400) ≈ 28: dt = 0.01 is ω dt ≈ 0.28, the stiff
+        // regime of an SPH solid at its Courant limit, where the textbook
+        // midpoint corrector's O(dt³) loss per step is largest.
+        let mut worst: f64 = 0.0;
+        for k in 0..5000 {
+            integ.step(&mut b, k as f64 * 0.01, 0.01).unwrap();
+            worst = worst.max((b.angular_momentum() - l0).abs() / l0.abs());
+        }
+        worst
+    }
+
+    #[test]
+    fn both_schemes_conserve_angular_momentum_of_central_forces() {
+        // Round-off only: 5 000 steps of sums of O(1) terms, 1e-12 is
+        // ~5 000 ε with margin.
+        let e = binary_angular_momentum_error(Leapfrog);
+        assert!(e < 1e-12, "leapfrog |ΔL|/L = {e:e}");
+        let e = binary_angular_momentum_error(MidpointRk2);
+        assert!(e < 1e-12, "midpoint RK2 |ΔL|/L = {e:e}");
     }
 
     #[test]

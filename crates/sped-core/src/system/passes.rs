@@ -20,7 +20,7 @@ use sped_eos::EquationOfState;
 use sped_gravity::Gravity;
 use sped_kernels::Kernel;
 use sped_math::lanes::{self, CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
-use sped_math::{DVec3, Dimension, SymTensor};
+use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
 use sped_rheology::{Rheology, StressInput};
 
 impl<D, K, E, R, G, N> SphSystem<D, K, E, R, G, N>
@@ -174,14 +174,21 @@ where
                         let mut grad = Tensor3x2::ZERO;
                         // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
                         let mut moment = SymTensorx2::ZERO;
+                        // Consistent form: Σ_j V_j ∇W_ij, for the particle's
+                        // own share of the momentum equation.
+                        let mut volume_gradient = Vec3x2::ZERO;
                         macro_rules! sums {
                             ($j0:expr, $j1:expr, $f:expr) => {{
                                 let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
                                 let d = separation!(j0, j1);
                                 let volume_j = pack(volume[j0], volume[j1]);
-                                grad.add_outer((Vec3x2::new(vel[j0], vel[j1]) - vi2) * volume_j, d * f);
+                                let gw = d * f;
+                                grad.add_outer((Vec3x2::new(vel[j0], vel[j1]) - vi2) * volume_j, gw);
                                 if correct {
                                     moment.add_outer_upper(d * (-volume_j * f), d);
+                                }
+                                if consistent {
+                                    volume_gradient += gw * volume_j;
                                 }
                             }};
                         }
@@ -211,13 +218,22 @@ where
                         }
                         // The corrected gradient is `L_i ∇W` (`L_i` symmetric).
                         let mut l_i = IDENTITY3;
+                        // Consistent form where the inverse applies only in
+                        // part: the deviatoric stress acts through
+                        // `w M⁻¹` (`None`: through `L_i`, full support).
+                        let mut partial: Option<(Tensor3, Tensor3)> = None;
                         if correct {
                             let weight = correction_weight::<D>(&moment);
+                            let plain = grad;
+                            let mut deviatoric = Tensor3::ZERO;
+                            let mut full_support = false;
                             if weight > 0.0 {
                                 if let Some(inv) = moment.to_tensor3().inverse_block(D::DIM) {
+                                    full_support = weight >= 1.0;
                                     // A blend towards the plain gradient where the
                                     // neighbourhood barely supports the inverse.
                                     let blended = if weight < 1.0 {
+                                        deviatoric = inv.scaled(weight);
                                         inv.scaled(weight).add(&IDENTITY3.scaled(1.0 - weight))
                                     } else {
                                         inv
@@ -225,6 +241,9 @@ where
                                     grad = grad.matmul(&blended);
                                     l_i = blended;
                                 }
+                            }
+                            if consistent && !full_support {
+                                partial = Some((deviatoric, plain.matmul(&deviatoric)));
                             }
                         }
                         let rho_i = rho[i];
@@ -247,17 +266,28 @@ where
                         } else {
                             SymTensor::diagonal(-resp.pressure)
                         };
+                        out.self_force = DVec3::ZERO;
                         if let Some(slot) = slot {
                             *slot = if consistent {
                                 // With the softening term of self-gravity,
                                 // its isotropic stress acts here too (not in
                                 // the stress power: it is the potential's).
-                                let s = if gravity_stress.is_empty() {
-                                    sigma
-                                } else {
-                                    sigma + SymTensor::diagonal(gravity_stress[i])
+                                let gs = if gravity_stress.is_empty() { 0.0 } else { gravity_stress[i] };
+                                let s_l = match &partial {
+                                    None => (sigma + SymTensor::diagonal(gs)).to_tensor3().matmul(&l_i),
+                                    // Partial support: the isotropic part through
+                                    // the blend `L_i` (torque-free: `L_i M_i` is
+                                    // symmetric), the deviatoric part through
+                                    // `w M⁻¹` (torque-free: `w M⁻¹ M_i = w I`).
+                                    Some((deviatoric, _)) => {
+                                        let dev = sigma + SymTensor::diagonal(resp.pressure);
+                                        l_i.scaled(gs - resp.pressure).add(&dev.to_tensor3().matmul(deviatoric))
+                                    }
                                 };
-                                s.to_tensor3().matmul(&l_i)
+                                out.self_force = s_l.dot(volume_gradient.sum()) / rho_i;
+                                // Kept with the volume: pass 2 then reads one
+                                // array per neighbour, not two.
+                                s_l.scaled(volume[i])
                             } else {
                                 l_i.transposed()
                             };
@@ -265,7 +295,14 @@ where
                         // The stress power of the same gradient, so that the
                         // work of the consistent momentum equation on the
                         // velocities is exactly this internal energy.
-                        out.stress_power = if consistent { sigma.double_dot_full(&grad) / rho_i } else { 0.0 };
+                        out.stress_power = match (&partial, consistent) {
+                            (_, false) => 0.0,
+                            (None, true) => sigma.double_dot_full(&grad) / rho_i,
+                            (Some((_, grad_deviatoric)), true) => {
+                                let dev = sigma + SymTensor::diagonal(resp.pressure);
+                                (dev.double_dot_full(grad_deviatoric) - resp.pressure * grad.trace()) / rho_i
+                            }
+                        };
                         let inv_rho2 = 1.0 / (rho_i * rho_i);
                         out.stress_rate = if R::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
                         out.longitudinal_speed = mat.longitudinal_speed(eos.sound_speed, rho_i);
@@ -312,7 +349,6 @@ where
         let full = self.config.kernel_correction == KernelCorrection::Full;
         let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
         let corr = &self.correction;
-        let volume = &self.volume[..];
         // The softening term of self-gravity in the pair form that pairs with
         // the density equation, `Σ_j m_j (s_i + s_j)/(ρ_i ρ_j) ∇_i W_ij` for
         // the continuity equation's `ρ_i Σ_j V_j v_ij·∇_i W_ij`
@@ -335,9 +371,8 @@ where
                 let mut du = f64x2::ZERO;
                 let mut mu_max = f64x2::ZERO;
                 let mut dxs = Vec3x2::ZERO;
-                // Consistent form: Σ_j V_j σ_j L_j ∇W_ij and Σ_j V_j ∇W_ij.
+                // Consistent form: Σ_j V_j σ_j L_j ∇W_ij.
                 let mut sg = Vec3x2::ZERO;
-                let mut vg = Vec3x2::ZERO;
                 let mut soft = Vec3x2::ZERO;
                 let gs_i = if softened { gravity_stress[i] } else { 0.0 };
                 let gs_i2 = f64x2::splat(gs_i);
@@ -367,9 +402,7 @@ where
                         let mut t = if consistent {
                             // The stress acts through `σ L` below; `t` keeps
                             // the artificial stress's plain pair form.
-                            let volume_j = pack(volume[j0], volume[j1]);
-                            sg += Tensor3x2::new(&corr[j0], &corr[j1]).dot(gw) * volume_j;
-                            vg += gw * volume_j;
+                            sg += Tensor3x2::new(&corr[j0], &corr[j1]).dot(gw);
                             SymTensorx2::ZERO
                         } else {
                             ti2 + SymTensorx2::new(&n0.stress_rho2, &n1.stress_rho2)
@@ -439,8 +472,9 @@ where
                     a += soft.sum();
                 }
                 if consistent {
-                    // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i.
-                    a += (corr[i].dot(vg.sum()) + sg.sum()) / rho_i;
+                    // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i,
+                    // the first sum from pass 1.
+                    a += sg.sum() / rho_i + p1[i].self_force;
                     du += p1[i].stress_power;
                 }
                 let mu_max = mu_max[0].max(mu_max[1]);

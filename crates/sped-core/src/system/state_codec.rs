@@ -73,7 +73,8 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
                 let stress_rate = decode_sym(input)?;
                 let density_rate = input.f64()?;
                 let longitudinal_speed = input.f64()?;
-                // The stress power and the Courant signal speed are read
+                // The stress power, the consistent form's own force and the
+                // Courant signal speed are read
                 // only by the pass 2 of their own evaluation (they are in the
                 // stored energy rate and signal speed): not kept.
                 Ok(Pass1 {
@@ -81,6 +82,7 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
                     density_rate,
                     longitudinal_speed,
                     stress_power: 0.0,
+                    self_force: sped_math::DVec3::ZERO,
                     signal_longitudinal_speed: longitudinal_speed,
                 })
             })

@@ -644,10 +644,10 @@ impl<K: Kernel, D: Dimension, I: Integrator + Default> System for TotalLagrangia
         self.saved.0.copy_from_slice(&self.position);
         self.saved.1.copy_from_slice(&self.velocity);
     }
-    fn drift_from_saved(&mut self, dt: f64) {
+    fn drift_from_saved_mean(&mut self, dt: f64) {
         for (i, x) in self.position.iter_mut().enumerate() {
             if !self.fixed[i] {
-                *x = self.saved.0[i] + self.velocity[i] * dt;
+                *x = self.saved.0[i] + (self.saved.1[i] + self.velocity[i]) * (0.5 * dt);
             }
         }
     }
