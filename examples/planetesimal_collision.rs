@@ -60,6 +60,9 @@ struct Args {
     /// Lowest density of the continuity equation (kg/m³; 0: none).
     #[arg(long, default_value_t = 10.0)]
     density_floor: f64,
+    /// Courant factor of the time step.
+    #[arg(long, default_value_t = 0.3)]
+    courant: f64,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -85,6 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     params.opening_angle = a.theta_open;
     params.density_floor = a.density_floor;
+    params.courant = a.courant;
     let dir = output::dir("planetesimal_collision");
     let case_dir = dir.join(format!("v{v}_theta{theta}_{}", a.particles));
     std::fs::create_dir_all(&case_dir)?;

@@ -1,7 +1,9 @@
 //! The seed's planetesimal collision: two 50 km basalt bodies, run until
 //! the largest remnant settles or an end time, then analysed.
 
-use sped::analysis::{Axes, ShapeClass, ShapeRules, caliper_axes, classify, find_clumps, inertia_axes, merge_bound};
+use sped::analysis::{
+    Axes, Rotation, ShapeClass, ShapeRules, caliper_axes, classify, find_clumps, inertia_axes, merge_bound, rotation,
+};
 use sped::collision::{CollisionBuilder, Rock};
 use sped::prelude::*;
 use sped::rheology::DamageState;
@@ -38,6 +40,8 @@ pub struct CollisionParams {
     /// [`SphConfig::density_floor`]): OpenSPH's default 10 kg/m³, 1/270 of
     /// basalt's, reached only by sparse debris.
     pub density_floor: f64,
+    /// Courant factor of the time step.
+    pub courant: f64,
     /// Write the final state of all particles to this CSV snapshot (written
     /// before the analysis, so a failing analysis does not lose the run).
     pub final_snapshot: Option<std::path::PathBuf>,
@@ -118,6 +122,7 @@ impl CollisionParams {
             gravity_update: UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 },
             opening_angle: 0.4,
             density_floor: 10.0,
+            courant: TimeStepControl::default().courant,
             final_snapshot: None,
         }
     }
@@ -132,6 +137,11 @@ pub struct CollisionResult {
     pub mass_fraction: f64,
     /// Mass of the connected body alone over the target mass.
     pub body_fraction: f64,
+    /// Spin period of the largest remnant's rigid rotation `ω = I⁻¹ L` (s;
+    /// infinite for a remnant at rest).
+    pub spin_period: f64,
+    /// Its unit spin axis.
+    pub spin_axis: DVec3,
     /// Caliper axes of the largest remnant.
     pub calipers: Axes,
     /// Inertia-ellipsoid axes.
@@ -198,30 +208,19 @@ pub fn largest_remnant(p: &Particles<DamageState>, linking: f64, g: f64) -> (Vec
 /// Kinetic energy of `members` beyond their rigid translation and rotation,
 /// and their binding-energy scale `(3/5) G M² / R_eq`.
 fn internal_kinetic_energy(p: &Particles<DamageState>, members: &[usize], g: f64) -> (f64, f64) {
+    let rot = remnant_rotation(p, members);
     let m: f64 = members.iter().map(|&i| p.mass[i]).sum();
-    let x0 = members.iter().map(|&i| p.position[i] * p.mass[i]).sum::<DVec3>() / m;
-    let v0 = members.iter().map(|&i| p.velocity[i] * p.mass[i]).sum::<DVec3>() / m;
-    let mut l = DVec3::ZERO;
-    let mut inertia = SymTensor::ZERO;
-    let mut ke = 0.0;
-    for &i in members {
-        let d = p.position[i] - x0;
-        let u = p.velocity[i] - v0;
-        l += d.cross(u) * p.mass[i];
-        inertia += (SymTensor::diagonal(d.length_squared()) - SymTensor::outer(d)) * p.mass[i];
-        ke += 0.5 * p.mass[i] * u.length_squared();
-    }
-    // Rigid rotation ω = I⁻¹ L, by the eigen-decomposition of I.
-    let (vals, vecs) = inertia.eigen();
-    let mut omega = DVec3::ZERO;
-    for k in 0..3 {
-        if vals[k] > 0.0 {
-            omega += vecs[k] * (vecs[k].dot(l) / vals[k]);
-        }
-    }
     let volume: f64 = members.iter().map(|&i| p.mass[i] / p.density[i]).sum();
     let radius = (3.0 * volume / (4.0 * std::f64::consts::PI)).cbrt();
-    ((ke - 0.5 * omega.dot(l)).max(0.0), 0.6 * g * m * m / radius)
+    (rot.internal_kinetic_energy, 0.6 * g * m * m / radius)
+}
+
+/// The rigid rotation of `members`.
+fn remnant_rotation(p: &Particles<DamageState>, members: &[usize]) -> Rotation {
+    let x: Vec<DVec3> = members.iter().map(|&i| p.position[i]).collect();
+    let v: Vec<DVec3> = members.iter().map(|&i| p.velocity[i]).collect();
+    let m: Vec<f64> = members.iter().map(|&i| p.mass[i]).collect();
+    rotation(&x, &v, &m)
 }
 
 /// The simulation type of the collision scene.
@@ -249,7 +248,9 @@ pub fn setup(
     let gravity = BarnesHut::new::<CubicSpline>(p.opening_angle)?
         .with_constant(p.scene.gravitational_constant)?
         .with_update(p.gravity_update)?;
-    Ok(SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity))
+    let mut control = TimeStepControl::default();
+    control.courant = p.courant;
+    Ok(SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity).time_step(control))
 }
 
 /// Run one collision.
@@ -362,11 +363,14 @@ fn drive<I: Integrator>(
     let inertia = inertia_axes(&rel, &mass);
     let fraction = m_lr / target_mass;
     let class = classify(&rel, &mass, &calipers, fraction, &ShapeRules::default());
+    let spin = remnant_rotation(ps, &members);
     analysis_s += t_analysis.elapsed().as_secs_f64();
     Ok(CollisionResult {
         particles: n,
         mass_fraction: fraction,
         body_fraction: m_body / target_mass,
+        spin_period: spin.period(),
+        spin_axis: spin.axis(),
         calipers,
         inertia,
         class,
@@ -403,7 +407,8 @@ impl CollisionResult {
         let threads = rayon::current_num_threads();
         format!(
             "v = {v} m/s, θ = {theta}°: M_lr/M_target {:.3} (connected body {:.3}), calipers a {:.1} b {:.1} c {:.1} km \
-             (b/a {:.2}, c/a {:.2}), inertia b/a {:.2} c/a {:.2}, class {}, {} at t = {:.0} s, {} steps, {:.0} s\n\
+             (b/a {:.2}, c/a {:.2}), inertia b/a {:.2} c/a {:.2}, spin period {:.2} h, class {}, {} at t = {:.0} s, {} steps, \
+             {:.0} s\n\
              {per:.2} µs per particle-step of wall time on {threads} threads ({:.2} per thread); shares of the run: \
              neighbours {:.0} %, pass 1 {:.0} %, pass 2 {:.0} %, gravity {:.0} %, checks {:.0} %, analysis {:.1} %\n\
              energy max |E − E0|/|E0| {:.2e}; |ΔL|/|L0| {:.2e} (tree's share {:.2e}, the rest {:.2e}); smallest step after contact {:.2} \
@@ -417,6 +422,7 @@ impl CollisionResult {
             r.calipers.c_over_a(),
             r.inertia.b_over_a(),
             r.inertia.c_over_a(),
+            r.spin_period / 3600.0,
             r.class.name(),
             if r.settled { "settled" } else { "end time" },
             r.end_time,
@@ -457,6 +463,10 @@ impl CollisionResult {
         e.insert("v".into(), v.into());
         e.insert("theta".into(), theta.into());
         e.insert("body_fraction".into(), r.body_fraction.into());
+        e.insert(
+            "spin_period_h".into(),
+            if r.spin_period.is_finite() { (r.spin_period / 3600.0).into() } else { serde_json::Value::Null },
+        );
         e.insert("a_caliper_m".into(), r.calipers.a.into());
         e.insert("b_caliper_m".into(), r.calipers.b.into());
         e.insert("c_caliper_m".into(), r.calipers.c.into());

@@ -137,24 +137,13 @@ pub fn run(p: EvrardParams) -> Result<EvrardResult, SpedError> {
     let mut control = TimeStepControl::default();
     control.courant = p.courant;
     let start = Instant::now();
+    let builder = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).time_step(control);
     let (history, steps) = match p.gravity {
         EvrardGravity::Direct => {
-            let g = DirectSum::new::<CubicSpline>().with_constant(1.0)?;
-            let sim = SimulationBuilder::new(D3, CubicSpline, materials, particles)
-                .config(config)
-                .time_step(control)
-                .gravity(g)
-                .build()?;
-            drive(sim, p.end_time)?
+            drive(builder.gravity(DirectSum::new::<CubicSpline>().with_constant(1.0)?).build()?, p.end_time)?
         }
         EvrardGravity::Tree(theta) => {
-            let g = BarnesHut::new::<CubicSpline>(theta)?.with_constant(1.0)?;
-            let sim = SimulationBuilder::new(D3, CubicSpline, materials, particles)
-                .config(config)
-                .time_step(control)
-                .gravity(g)
-                .build()?;
-            drive(sim, p.end_time)?
+            drive(builder.gravity(BarnesHut::new::<CubicSpline>(theta)?.with_constant(1.0)?).build()?, p.end_time)?
         }
     };
     let e0 = history[0].total();

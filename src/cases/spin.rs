@@ -145,6 +145,41 @@ impl DamagedSpinParams {
     }
 }
 
+/// Run `sim` to `end`: the largest `|ΔL|/|L0|` and `|ΔE|/|E0|` (sampled
+/// every 100 steps and at the end), steps, time, and at the end the gravity
+/// solver's integrated torque and the rest of `ΔL`, over `|L0|`.
+fn follow_spin<E, R, G>(
+    mut sim: Simulation<D3, CubicSpline, E, R, G>,
+    end: f64,
+) -> Result<(f64, f64, u64, f64, f64, f64), SpedError>
+where
+    E: EquationOfState,
+    R: Rheology,
+    G: Gravity,
+{
+    let c0 = sim.conserved();
+    let l0 = c0.angular_momentum.length();
+    let track = |c: Conserved| {
+        (
+            (c.angular_momentum - c0.angular_momentum).length() / l0,
+            (c.total_energy() - c0.total_energy()).abs() / c0.total_energy().abs(),
+        )
+    };
+    let (mut l, mut e) = (0.0f64, 0.0f64);
+    while sim.time() < end {
+        sim.step()?;
+        if sim.step_count() % 100 == 0 {
+            let (a, b) = track(sim.conserved());
+            (l, e) = (l.max(a), e.max(b));
+        }
+    }
+    let c = sim.conserved();
+    let (a, b) = track(c);
+    let imp = sim.gravity_angular_impulse();
+    let rest = (c.angular_momentum - c0.angular_momentum - imp).length() / l0;
+    Ok((l.max(a), e.max(b), sim.step_count(), sim.time(), imp.length() / l0, rest))
+}
+
 /// Run the damaged spinning sphere: `|ΔL|/|L0|` and the energy drift
 /// `|ΔE|/|E0|` (largest over the run), turns, steps, wall time.
 pub fn run_damaged(p: DamagedSpinParams) -> Result<SpinResult, SpedError> {
@@ -168,48 +203,12 @@ pub fn run_damaged(p: DamagedSpinParams) -> Result<SpinResult, SpedError> {
     };
     let end = p.rotations * 2.0 * std::f64::consts::PI / omega;
     let start = Instant::now();
-    let track = |c0: Conserved, c: Conserved| {
-        (
-            (c.angular_momentum - c0.angular_momentum).length() / c0.angular_momentum.length(),
-            (c.total_energy() - c0.total_energy()).abs() / c0.total_energy().abs(),
-        )
-    };
+    let builder = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config);
     let (l_err, e_err, steps, t, gravity_share, rest) = if p.direct_gravity {
-        let gravity = DirectSum::new::<CubicSpline>();
-        let mut sim =
-            SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity).build()?;
-        let c0 = sim.conserved();
-        let (mut l, mut e) = (0.0f64, 0.0f64);
-        while sim.time() < end {
-            sim.step()?;
-            if sim.step_count() % 100 == 0 {
-                let (a, b) = track(c0, sim.conserved());
-                (l, e) = (l.max(a), e.max(b));
-            }
-        }
-        let (a, b) = track(c0, sim.conserved());
-        let imp = sim.gravity_angular_impulse();
-        let rest =
-            (sim.conserved().angular_momentum - c0.angular_momentum - imp).length() / c0.angular_momentum.length();
-        (l.max(a), e.max(b), sim.step_count(), sim.time(), imp.length() / c0.angular_momentum.length(), rest)
+        follow_spin(builder.gravity(DirectSum::new::<CubicSpline>()).build()?, end)?
     } else {
         let gravity = BarnesHut::new::<CubicSpline>(p.opening_angle)?.with_update(p.update)?;
-        let mut sim =
-            SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity).build()?;
-        let c0 = sim.conserved();
-        let (mut l, mut e) = (0.0f64, 0.0f64);
-        while sim.time() < end {
-            sim.step()?;
-            if sim.step_count() % 100 == 0 {
-                let (a, b) = track(c0, sim.conserved());
-                (l, e) = (l.max(a), e.max(b));
-            }
-        }
-        let (a, b) = track(c0, sim.conserved());
-        let imp = sim.gravity_angular_impulse();
-        let rest =
-            (sim.conserved().angular_momentum - c0.angular_momentum - imp).length() / c0.angular_momentum.length();
-        (l.max(a), e.max(b), sim.step_count(), sim.time(), imp.length() / c0.angular_momentum.length(), rest)
+        follow_spin(builder.gravity(gravity).build()?, end)?
     };
     Ok(SpinResult {
         particles: n,

@@ -46,7 +46,7 @@ impl Grid {
 }
 
 /// Header of the results CSV.
-pub const HEADER: &str = "v,theta,particles_per_body,mass_fraction,body_fraction,a_caliper,b_caliper,c_caliper,a_inertia,b_inertia,c_inertia,class,stop,end_time,steps,wall_s";
+pub const HEADER: &str = "v,theta,particles_per_body,mass_fraction,body_fraction,a_caliper,b_caliper,c_caliper,a_inertia,b_inertia,c_inertia,class,stop,end_time,steps,wall_s,spin_period_h,energy_error,angular_momentum_error";
 
 /// Cases already in the CSV, as (speed, angle) keys.
 pub fn done(csv: &Path) -> Vec<(f64, f64)> {
@@ -102,7 +102,7 @@ where
 /// The CSV line of one finished case (the columns of [`HEADER`]).
 pub fn line(v: f64, theta: f64, particles: usize, r: &crate::cases::collision::CollisionResult) -> String {
     format!(
-        "{v},{theta},{particles},{:.5},{:.5},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{:.1},{},{:.1}",
+        "{v},{theta},{particles},{:.5},{:.5},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{:.1},{},{:.1},{:.3},{:.2e},{:.2e}",
         r.mass_fraction,
         r.body_fraction,
         r.calipers.a,
@@ -115,7 +115,10 @@ pub fn line(v: f64, theta: f64, particles: usize, r: &crate::cases::collision::C
         if r.settled { "settled" } else { "end_time" },
         r.end_time,
         r.steps,
-        r.wall_s
+        r.wall_s,
+        r.spin_period / 3600.0,
+        r.energy_error,
+        r.orbital_angular_momentum_error
     )
 }
 

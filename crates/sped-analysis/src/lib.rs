@@ -13,8 +13,10 @@
 pub mod axes;
 pub mod clumps;
 pub mod estimates;
+pub mod rotation;
 pub mod shape;
 
 pub use axes::{Axes, caliper_axes, inertia_axes};
 pub use clumps::{Clump, find_clumps, merge_bound};
+pub use rotation::{Rotation, rotation};
 pub use shape::{ShapeClass, ShapeRules, classify};

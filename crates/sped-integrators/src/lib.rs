@@ -8,7 +8,8 @@
 //! - [`Leapfrog`]: kick–drift–kick, second order, symplectic for
 //!   position-dependent forces, one derivative evaluation per step.
 //! - [`MidpointRk2`]: the explicit midpoint rule (a predictor–corrector, as in
-//!   Monaghan 2005 §8), second order, two evaluations per step.
+//!   Monaghan 2005 §8) with a trapezoidal position corrector that keeps
+//!   angular momentum, second order, two evaluations per step.
 //! - [`TimeStepControl`]: the adaptive step from the limits a system reports
 //!   (Courant with the longitudinal signal speed, force, relative change).
 #![warn(missing_docs)]
