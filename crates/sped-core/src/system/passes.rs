@@ -181,14 +181,14 @@ where
                             ($j0:expr, $j1:expr, $f:expr) => {{
                                 let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
                                 let d = separation!(j0, j1);
-                                let volume_j = pack(volume[j0], volume[j1]);
-                                let gw = d * f;
-                                grad.add_outer((Vec3x2::new(vel[j0], vel[j1]) - vi2) * volume_j, gw);
+                                // V_j ∇W_ij once, for all three sums.
+                                let vgw = d * (pack(volume[j0], volume[j1]) * f);
+                                grad.add_outer(Vec3x2::new(vel[j0], vel[j1]) - vi2, vgw);
                                 if correct {
-                                    moment.add_outer_upper(d * (-volume_j * f), d);
+                                    moment.add_outer_upper(vgw, d);
                                 }
                                 if consistent {
-                                    volume_gradient += gw * volume_j;
+                                    volume_gradient += vgw;
                                 }
                             }};
                         }
@@ -200,7 +200,8 @@ where
                             sums!(pj[c - 1] as usize, i, pack(pg[c - 1], 0.0));
                         }
                         let mut grad = grad.sum();
-                        let moment = moment.sum();
+                        // (Summed as `+Σ V_j f d ⊗ d`; negation is exact.)
+                        let moment = moment.sum() * -1.0;
                         *count = c as u32;
                         if quadratic {
                             // The fit over the interacting pairs just found
