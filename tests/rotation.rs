@@ -105,7 +105,7 @@ fn spinning_damaged_sphere_keeps_its_spin_under_friction_and_gravity() {
     eprintln!("direct gravity, 1 rotation: {direct:?}");
     assert!(direct.angular_momentum_error < 1e-10, "{direct:?}");
     assert!(direct.energy_error < 1e-4, "{direct:?}");
-    // Measured 6.4e-15 and 2.6e-9 of |E0|.
+    // Measured 4.5e-15 and 3.6e-9 of |E0|.
     //
     // With the collision's tree (θ = 0.4, reuse extrapolated) |ΔL|/L was
     // 1.55e-4 after one rotation: the tree's own torque (its force error at
@@ -116,7 +116,7 @@ fn spinning_damaged_sphere_keeps_its_spin_under_friction_and_gravity() {
     // torque is all of the error, the rest being round-off.
     let tree = spin::run_damaged(DamagedSpinParams { direct_gravity: false, ..DamagedSpinParams::new(1.0) }).unwrap();
     eprintln!("tree gravity, 1 rotation: {tree:?}");
-    // Measured: the tree's share 1.40e-4 at the end, the rest 3.9e-15.
+    // Measured: the tree's share 1.40e-4 at the end, the rest 1.7e-15.
     assert!(tree.rest < 1e-10, "{tree:?}");
     assert!(tree.gravity_share > 1e-6, "{tree:?}");
     assert!(tree.energy_error < 1e-4, "{tree:?}");

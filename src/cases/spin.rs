@@ -192,7 +192,9 @@ pub fn run_damaged(p: DamagedSpinParams) -> Result<SpinResult, SpedError> {
     let mut particles: Particles<DamageState> = Particles::new();
     scene::add_hydrostatic_sphere(&mut particles, &eos, DVec3::ZERO, radius, p.dx, 1.3 * p.dx, 0.0, 0, g, |q| {
         q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
-        q.rheology_state.damage_cbrt = 1.0;
+        // Fully damaged with its one flaw active: a bare `damage_cbrt = 1`
+        // without flaws is capped back to intact rock at the first kick.
+        q.rheology_state = DamageState::fully_damaged();
     })?;
     let n = particles.len();
     let materials = vec![Material::new("damaged basalt", eos, rock)];

@@ -187,3 +187,17 @@ fn von_mises_limits_at_constant_yield_and_fracture_scales_stress() {
     assert!((r.deviatoric_stress - before * 0.5).max_abs() < 1e-6);
     assert!((r.pressure + 1e6).abs() < 1e-6);
 }
+
+#[test]
+fn damage_is_capped_by_the_active_flaws() {
+    // Damage may not exceed (n_act/n)^{1/3}: a state given D = 1 without any
+    // flaw is intact after its first advance (the pitfall of writing
+    // `damage_cbrt = 1` by hand), while `fully_damaged` (one flaw, active)
+    // stays at D = 1.
+    let mut bare = DamageState { damage_cbrt: 1.0, ..Default::default() };
+    bare.advance(&DamageState::default(), 1.0);
+    assert_eq!(bare.damage(), 0.0);
+    let mut full = DamageState::fully_damaged();
+    full.advance(&DamageState::default(), 1.0);
+    assert_eq!(full.damage(), 1.0);
+}
