@@ -7,7 +7,9 @@
 use clap::Parser;
 use sped::gravity::Sources;
 use sped::prelude::*;
-use sped_validation::bench::{block, block_with_gravity, rock_block, rock_block_with, side_for};
+use sped_validation::bench::{
+    block, block_with_gravity, collision_config, rock_block, rock_block_configured, rock_block_with, side_for,
+};
 use sped_validation::cases::gravity as gcase;
 use std::time::Instant;
 
@@ -16,6 +18,19 @@ use std::time::Instant;
 /// pass 2: distance 8, gradient 12, stress sum 6, artificial stress 6 + 12 + 3,
 /// tensor·vector 15, viscosity 14, accumulation 10). FMA counts as 2.
 const FLOPS_PER_PAIR: f64 = 38.0 + 86.0;
+
+/// The rows of the table: the elastic block with either search, and the
+/// seed's rock with the block's settings (artificial stress) and with the
+/// collision's (no artificial stress), each with the default consistent
+/// form and with the plain kernel gradient.
+const ROWS: [&str; 6] = [
+    "cell_list",
+    "kd_tree",
+    "cell_list, seed's rock",
+    "cell_list, seed's rock, plain gradient",
+    "cell_list, seed's rock, collision settings",
+    "cell_list, seed's rock, collision settings, plain gradient",
+];
 
 fn time<F: FnMut()>(reps: usize, mut f: F) -> f64 {
     f();
@@ -36,6 +51,15 @@ struct Args {
     /// and stop, for profilers.
     #[arg(long)]
     first: Option<usize>,
+    /// Run only the rows whose name contains this text (e.g. `collision`).
+    #[arg(long)]
+    rows: Option<String>,
+    /// Run on these thread counts only.
+    #[arg(long, value_delimiter = ',', default_values_t = [1u16, 2], value_parser = clap::value_parser!(u16).range(1..))]
+    threads: Vec<u16>,
+    /// Skip the gravity table.
+    #[arg(long)]
+    no_gravity: bool,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -49,16 +73,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| threads | search | particles | neighbours | search (ms) | rhs (ms) | step (ms) | µs/particle-step | particle-steps/s/thread | bytes/particle | GFLOP/s |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    for threads in [1usize, 2] {
+    for threads in args.threads.iter().map(|&t| usize::from(t)) {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         pool.install(|| -> Result<(), SpedError> {
-            for kind in ["cell_list", "kd_tree", "cell_list, seed's rock", "cell_list, seed's rock, plain gradient"] {
+            for kind in ROWS {
+                if args.rows.as_ref().is_some_and(|r| !kind.contains(r.as_str())) {
+                    continue;
+                }
                 eprintln!("bench: {threads} thread(s), {kind} ...");
                 let (search_s, rhs_s, step_s, np, pairs, bytes) = match kind {
                     "cell_list" => measure(block::<CellList>(side), step_reps)?,
                     "kd_tree" => measure(block::<KdTree>(side), step_reps)?,
                     "cell_list, seed's rock" => measure(rock_block::<CellList>(side), step_reps)?,
-                    _ => measure(rock_block_with::<CellList>(side, KernelCorrection::None), step_reps)?,
+                    "cell_list, seed's rock, plain gradient" => {
+                        measure(rock_block_with::<CellList>(side, KernelCorrection::None), step_reps)?
+                    }
+                    "cell_list, seed's rock, collision settings" => measure(
+                        rock_block_configured::<CellList>(side, collision_config(KernelCorrection::Consistent)),
+                        step_reps,
+                    )?,
+                    _ => measure(
+                        rock_block_configured::<CellList>(side, collision_config(KernelCorrection::None)),
+                        step_reps,
+                    )?,
                 };
                 let per = step_s / np as f64 * 1e6;
                 let gflops = FLOPS_PER_PAIR * pairs as f64 / rhs_s / 1e9;
@@ -81,8 +118,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         })?;
     }
-    let gravity_rows = gravity_table(side)?;
-    let first = &rows[0];
+    let gravity_rows = if args.no_gravity { Vec::new() } else { gravity_table(side)? };
+    let Some(first) = rows.first() else {
+        return Err(format!("--rows {:?} matches none of {ROWS:?}", args.rows).into());
+    };
     println!(
         "{}",
         serde_json::json!({

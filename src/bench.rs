@@ -3,6 +3,7 @@
 //! step), or Tillotson + Hooke + Benz–Asphaug fracture + Collins strength
 //! with friction (the seed's rheology); optionally with gravity.
 
+use crate::cases::collision::{self, CollisionParams};
 use sped::prelude::*;
 use sped::rheology::{BenzAsphaug, Collins, DamageState, RheologyState, Solid, Weibull, deal_flaws};
 
@@ -85,6 +86,21 @@ pub fn rock_block_with<N: NeighbourSearch>(
     side: usize,
     kernel_correction: KernelCorrection,
 ) -> Simulation<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N> {
+    rock_block_configured::<N>(side, SphConfig { kernel_correction, ..config() })
+}
+
+/// The SPH options of the collision scene ([`collision::sph_config`]) with
+/// the given kernel-gradient correction (the collision's own is the
+/// consistent form).
+pub fn collision_config(kernel_correction: KernelCorrection) -> SphConfig {
+    collision::sph_config(&CollisionParams { kernel_correction, ..CollisionParams::new(1000, 200.0, 15.0) })
+}
+
+/// The block of the seed's rock with any SPH options.
+pub fn rock_block_configured<N: NeighbourSearch>(
+    side: usize,
+    config: SphConfig,
+) -> Simulation<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N> {
     let n = side * side * side;
     let volume = n as f64 * DX.powi(3);
     let flaws = deal_flaws(Weibull::BASALT, volume, n, 1).expect("valid");
@@ -96,7 +112,7 @@ pub fn rock_block_with<N: NeighbourSearch>(
     );
     let eos = Tillotson::new(TillotsonParameters::BASALT).expect("valid");
     SimulationBuilder::new(D3, CubicSpline, vec![Material::new("basalt", eos, rock)], particles)
-        .config(SphConfig { kernel_correction, ..config() })
+        .config(config)
         .search::<N>()
         .build()
         .expect("benchmark scene builds")

@@ -226,6 +226,19 @@ fn remnant_rotation(p: &Particles<DamageState>, members: &[usize]) -> Rotation {
 /// The simulation type of the collision scene.
 pub type CollisionSimulation = Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut>;
 
+/// The collision scene's SPH options: artificial viscosity α = 1, β = 2,
+/// no artificial stress, the run's kernel-gradient correction and density
+/// floor.
+pub fn sph_config(p: &CollisionParams) -> SphConfig {
+    SphConfig {
+        viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
+        artificial_stress: None,
+        kernel_correction: p.kernel_correction,
+        density_floor: p.density_floor,
+        ..Default::default()
+    }
+}
+
 /// The collision scene's builder for `particles` (the scene's own, or
 /// `Particles::new()` to resume from a checkpoint): the seed's rock in
 /// both bodies, artificial viscosity α = 1, β = 2, Barnes–Hut gravity
@@ -238,13 +251,7 @@ pub fn setup(
     let (eos, rock) = CollisionBuilder::material()?;
     let materials: Vec<Material<Tillotson, Rock>> =
         vec![Material::new("target", eos, rock), Material::new("impactor", eos, rock)];
-    let config = SphConfig {
-        viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
-        artificial_stress: None,
-        kernel_correction: p.kernel_correction,
-        density_floor: p.density_floor,
-        ..Default::default()
-    };
+    let config = sph_config(p);
     let gravity = BarnesHut::new::<CubicSpline>(p.opening_angle)?
         .with_constant(p.scene.gravitational_constant)?
         .with_update(p.gravity_update)?;

@@ -43,10 +43,8 @@ const IDENTITY3: Tensor3 = Tensor3 { m: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0,
 /// that a neighbour costs few memory transfers (written by pass 1).
 #[derive(Copy, Clone, Debug, Default)]
 pub(crate) struct Neighbour {
-    /// Total effective stress over density squared, `σ/ρ²`, `σ = −P δ + S`.
-    pub stress_rho2: SymTensor,
-    /// Artificial stress `R` (zero when off).
-    pub artificial_stress: SymTensor,
+    /// The particle's stress as its neighbours' pair terms read it.
+    pub stress: PairStress,
     /// EOS sound speed.
     pub sound_speed: f64,
     /// Density.
@@ -55,6 +53,62 @@ pub(crate) struct Neighbour {
     pub mass: f64,
     /// Smoothing length.
     pub smoothing_length: f64,
+}
+
+/// The stress terms of one particle that the pair loop of pass 2 reads,
+/// laid out by the momentum equation's form, so that every form reads one
+/// record of two cache lines per neighbour:
+///
+/// - plain and velocity-gradient forms: `σ/ρ²` (`σ = −P δ + S`) in the
+///   first six slots, the artificial stress `R` (zero when off) in the
+///   last six;
+/// - consistent form without artificial stress: `V σ L` (row-major, not
+///   symmetric) in the first nine;
+/// - consistent form with artificial stress: `R` in the last six, `V σ L`
+///   in the system's side array (fifteen values do not fit).
+///
+/// Which accessor is meaningful follows from the configuration, which both
+/// passes read.
+#[derive(Copy, Clone, Debug, Default)]
+pub(crate) struct PairStress {
+    terms: [f64; 12],
+}
+
+impl PairStress {
+    /// `σ/ρ²` and `R`.
+    #[inline(always)]
+    pub fn plain(stress_rho2: &SymTensor, artificial: &SymTensor) -> Self {
+        let (a, r) = (stress_rho2, artificial);
+        Self { terms: [a.xx, a.yy, a.zz, a.xy, a.xz, a.yz, r.xx, r.yy, r.zz, r.xy, r.xz, r.yz] }
+    }
+
+    /// `V σ L`.
+    #[inline(always)]
+    pub fn consistent(stress_l: &Tensor3) -> Self {
+        let m = &stress_l.m;
+        Self { terms: [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2], 0.0, 0.0, 0.0] }
+    }
+
+    /// `σ/ρ²` (plain forms).
+    #[inline(always)]
+    pub fn stress_rho2(&self) -> SymTensor {
+        let t = &self.terms;
+        SymTensor { xx: t[0], yy: t[1], zz: t[2], xy: t[3], xz: t[4], yz: t[5] }
+    }
+
+    /// `R` (every form but the consistent one without artificial stress).
+    #[inline(always)]
+    pub fn artificial(&self) -> SymTensor {
+        let t = &self.terms;
+        SymTensor { xx: t[6], yy: t[7], zz: t[8], xy: t[9], xz: t[10], yz: t[11] }
+    }
+
+    /// `V σ L` (consistent form without artificial stress).
+    #[inline(always)]
+    pub fn stress_l(&self) -> Tensor3 {
+        let t = &self.terms;
+        Tensor3 { m: [[t[0], t[1], t[2]], [t[3], t[4], t[5]], [t[6], t[7], t[8]]] }
+    }
 }
 
 /// The interacting pairs of the current evaluation (inside the support, not
@@ -95,6 +149,13 @@ pub(crate) struct Pass1 {
     /// Longitudinal elastic wave speed `c_L` (the scale of the stress-change
     /// limit of the step).
     pub longitudinal_speed: f64,
+}
+
+/// What pass 1 finds of a particle that only pass 2 of the same particle
+/// reads (apart from [`Pass1`], which the kicks and the step limits stream
+/// through and which stays in one cache line).
+#[derive(Copy, Clone, Debug, Default)]
+pub(crate) struct OwnTerms {
     /// The longitudinal signal speed of the Courant limit (`c_L`, or `c`
     /// where the rheology carries no shear: [`Material::signal_speed`]).
     pub signal_longitudinal_speed: f64,
@@ -150,10 +211,12 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     pub(crate) search: N,
     pub(crate) acceleration: Vec<DVec3>,
     pub(crate) pass1: Vec<Pass1>,
+    own: Vec<OwnTerms>,
     /// Kernel-gradient correction `L_i = M_i⁻ᵀ` of each particle with
     /// [`KernelCorrection::Full`], the corrected stress times the volume
-    /// `V_i σ_i L_i` with [`KernelCorrection::Consistent`], empty otherwise (72 B per particle
-    /// that other scenes neither store nor stream through the kicks).
+    /// `V_i σ_i L_i` with [`KernelCorrection::Consistent`] and artificial
+    /// stress (without, it is in the neighbour record), empty otherwise
+    /// (72 B per particle that other scenes neither store nor stream).
     correction: Vec<Tensor3>,
     neighbour: Vec<Neighbour>,
     pairs: Pairs,
@@ -217,11 +280,8 @@ where
             search,
             acceleration: vec![DVec3::ZERO; n],
             pass1: vec![Pass1::default(); n],
-            correction: if matches!(config.kernel_correction, KernelCorrection::Full | KernelCorrection::Consistent) {
-                vec![IDENTITY3; n]
-            } else {
-                Vec::new()
-            },
+            own: vec![OwnTerms::default(); n],
+            correction: if keeps_correction(&config) { vec![IDENTITY3; n] } else { Vec::new() },
             neighbour: vec![Neighbour::default(); n],
             pairs: Pairs::default(),
             pass2: vec![Pass2::default(); n],
@@ -326,6 +386,7 @@ where
         let saved = b(&s.position) + b(&s.velocity) + b(&s.density) + b(&s.energy) + b(&s.stress) + b(&s.state);
         let work = b(&self.acceleration)
             + b(&self.pass1)
+            + b(&self.own)
             + b(&self.correction)
             + b(&self.gravity_field)
             + b(&self.dphi_dh)
@@ -558,9 +619,14 @@ where
                     // Falling towards the floor, the relative change is
                     // measured by the distance to it: a particle at the floor
                     // (which the kick clamps) limits nothing.
+                    // (`ρ/|ρ̇|` scaled by `ρ/(ρ − floor)`, in one division.)
                     let rho = p.density[i];
-                    let room = if p1.density_rate < 0.0 { rho / (rho - rho_floor).max(0.0) } else { 1.0 };
-                    let v = rho * room / p1.density_rate.abs();
+                    let rate = p1.density_rate.abs();
+                    let v = if rho_floor > 0.0 && p1.density_rate < 0.0 {
+                        rho * rho / ((rho - rho_floor).max(0.0) * rate)
+                    } else {
+                        rho / rate
+                    };
                     l.relative_change = l.relative_change.min(StepLimit { value: v, particle: i });
                 }
                 if has_stress {
@@ -578,29 +644,64 @@ where
         if bad == usize::MAX { Ok(()) } else { Err(self.non_finite(bad)) }
     }
 
-    /// The plastic return of the stored stress after a kick
+    /// `y = y_base + ẏ dt` for every field but the positions, with `y_base`
+    /// the current state (a kick) or the saved one (`from_saved`), and with
+    /// `plastic_return` the plastic return of the stored stress
     /// ([`Rheology::return_stress`] at the EOS pressure of the kicked density
     /// and energy, with the kicked rheology state): whatever the integrator,
-    /// the stress it leaves is admissible, so a step never carries a trial
-    /// stress outside the yield surface into the next. Compiled away for
-    /// rheologies without a yield limit.
-    fn return_stress(&mut self) {
-        if !(R::HAS_DEVIATORIC_STRESS && R::RETURNS_STRESS) {
-            return;
-        }
+    /// the stress a kept state holds is admissible, so a step never carries
+    /// a trial stress outside the yield surface into the next. One pass per
+    /// material: each particle's fields are loaded once. The return is
+    /// compiled away for rheologies without a yield limit.
+    fn advance_fields(&mut self, dt: f64, from_saved: bool, plastic_return: bool) {
+        let continuity = self.config.density == DensityMode::Continuity;
+        let floor = self.config.density_floor;
         let p = &mut self.particles;
+        let s = &self.saved;
+        let (acc, p1, p2, sr) = (&self.acceleration, &self.pass1, &self.pass2, &self.state_rate);
+        if from_saved {
+            p.velocity
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(4096)
+                .for_each(|(i, v)| *v = s.velocity[i] + acc[i] * dt);
+        } else {
+            p.velocity.par_iter_mut().zip(acc.par_iter()).with_min_len(4096).for_each(|(v, a)| *v += *a * dt);
+        }
+        let stressed = R::HAS_DEVIATORIC_STRESS;
+        let stateful = std::mem::size_of::<R::State>() > 0;
+        let ret = plastic_return && R::HAS_DEVIATORIC_STRESS && R::RETURNS_STRESS;
         for (m, range) in self.ranges.iter().enumerate() {
             let mat = &self.materials[m];
-            let r = range.clone();
-            p.deviatoric_stress[r.clone()]
+            let first = range.start;
+            p.density[range.clone()]
                 .par_iter_mut()
-                .zip(p.density[r.clone()].par_iter())
-                .zip(p.energy[r.clone()].par_iter())
-                .zip(p.rheology_state[r].par_iter())
+                .zip(p.energy[range.clone()].par_iter_mut())
+                .zip(p.deviatoric_stress[range.clone()].par_iter_mut())
+                .zip(p.rheology_state[range.clone()].par_iter_mut())
+                .enumerate()
                 .with_min_len(4096)
-                .for_each(|(((stress, rho), u), state)| {
-                    let pressure = mat.eos.evaluate(*rho, *u).pressure;
-                    mat.rheology.return_stress(pressure, *u, state, stress);
+                .for_each(|(k, (((rho, u), stress), state))| {
+                    let i = first + k;
+                    if continuity {
+                        let base = if from_saved { s.density[i] } else { *rho };
+                        *rho = at_least(base + p1[i].density_rate * dt, floor);
+                    }
+                    *u = if from_saved { s.energy[i] } else { *u } + p2[i].energy_rate * dt;
+                    if stressed {
+                        *stress = if from_saved { s.stress[i] } else { *stress } + p1[i].stress_rate * dt;
+                    }
+                    if stateful {
+                        if from_saved {
+                            state.advance_from(&s.state[i], &sr[i], dt);
+                        } else {
+                            state.advance(&sr[i], dt);
+                        }
+                    }
+                    if ret {
+                        let pressure = mat.eos.evaluate(*rho, *u).pressure;
+                        mat.rheology.return_stress(pressure, *u, state, stress);
+                    }
                 });
         }
     }
@@ -648,6 +749,17 @@ where
             momentum_scale,
             angular_momentum_scale,
         }
+    }
+}
+
+/// True when a tensor per particle is kept beside the neighbour records:
+/// `L_i` for the full correction, `V_i σ_i L_i` for the consistent form
+/// with artificial stress.
+fn keeps_correction(config: &SphConfig) -> bool {
+    match config.kernel_correction {
+        KernelCorrection::Full => true,
+        KernelCorrection::Consistent => config.artificial_stress.is_some(),
+        _ => false,
     }
 }
 
@@ -721,30 +833,15 @@ where
 
     fn kick(&mut self, dt: f64) {
         self.gravity_angular_impulse += self.gravity_torque * dt;
-        let continuity = self.config.density == DensityMode::Continuity;
-        let p = &mut self.particles;
-        let (acc, p1, p2, sr) = (&self.acceleration, &self.pass1, &self.pass2, &self.state_rate);
-        p.velocity.par_iter_mut().zip(acc.par_iter()).with_min_len(4096).for_each(|(v, a)| *v += *a * dt);
-        if continuity {
-            let floor = self.config.density_floor;
-            p.density
-                .par_iter_mut()
-                .zip(p1.par_iter())
-                .with_min_len(4096)
-                .for_each(|(r, o)| *r = at_least(*r + o.density_rate * dt, floor));
-        }
-        p.energy.par_iter_mut().zip(p2.par_iter()).with_min_len(4096).for_each(|(u, o)| *u += o.energy_rate * dt);
-        if R::HAS_DEVIATORIC_STRESS {
-            p.deviatoric_stress
-                .par_iter_mut()
-                .zip(p1.par_iter())
-                .with_min_len(4096)
-                .for_each(|(s, o)| *s += o.stress_rate * dt);
-        }
-        if std::mem::size_of::<R::State>() > 0 {
-            p.rheology_state.par_iter_mut().zip(sr.par_iter()).with_min_len(4096).for_each(|(s, r)| s.advance(r, dt));
-        }
-        self.return_stress();
+        self.advance_fields(dt, false, true);
+    }
+
+    /// The kick without the plastic return: the next evaluation returns the
+    /// stress in place ([`Rheology::evaluate`]'s contract), with the same
+    /// pressure, energy and state, so a return here would be done twice.
+    fn predict(&mut self, dt: f64) {
+        self.gravity_angular_impulse += self.gravity_torque * dt;
+        self.advance_fields(dt, false, false);
     }
 
     fn save(&mut self) {
@@ -767,42 +864,29 @@ where
 
     fn kick_from_saved(&mut self, dt: f64) {
         self.gravity_angular_impulse = self.saved_impulse + self.gravity_torque * dt;
-        let continuity = self.config.density == DensityMode::Continuity;
-        let floor = self.config.density_floor;
-        let p = &mut self.particles;
-        let s = &self.saved;
-        let (acc, p1, p2, sr) = (&self.acceleration, &self.pass1, &self.pass2, &self.state_rate);
-        p.velocity.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, v)| *v = s.velocity[i] + acc[i] * dt);
-        if continuity {
-            p.density
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(4096)
-                .for_each(|(i, r)| *r = at_least(s.density[i] + p1[i].density_rate * dt, floor));
-        }
-        p.energy
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(i, u)| *u = s.energy[i] + p2[i].energy_rate * dt);
-        if R::HAS_DEVIATORIC_STRESS {
-            p.deviatoric_stress
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(4096)
-                .for_each(|(i, st)| *st = s.stress[i] + p1[i].stress_rate * dt);
-        }
-        if std::mem::size_of::<R::State>() > 0 {
-            p.rheology_state
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(4096)
-                .for_each(|(i, st)| st.advance_from(&s.state[i], &sr[i], dt));
-        }
-        self.return_stress();
+        self.advance_fields(dt, true, true);
     }
 
     fn step_limits(&self) -> StepLimits {
         self.limits
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pair_stress_returns_what_each_form_stored() {
+        let a = SymTensor { xx: 1.0, yy: 2.0, zz: 3.0, xy: 4.0, xz: 5.0, yz: 6.0 };
+        let r = SymTensor { xx: -1.0, yy: -2.0, zz: -3.0, xy: -4.0, xz: -5.0, yz: -6.0 };
+        let plain = PairStress::plain(&a, &r);
+        assert_eq!(plain.stress_rho2(), a);
+        assert_eq!(plain.artificial(), r);
+        // V σ L is not symmetric: every component kept in its place.
+        let t = Tensor3 { m: [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]] };
+        assert_eq!(PairStress::consistent(&t).stress_l(), t);
+        // Two cache lines with the scalars.
+        assert_eq!(std::mem::size_of::<Neighbour>(), 128);
     }
 }

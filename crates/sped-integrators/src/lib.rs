@@ -36,6 +36,14 @@ pub trait System {
     fn drift(&mut self, dt: f64);
     /// `y += ẏ dt`.
     fn kick(&mut self, dt: f64);
+    /// `y += ẏ dt` for a state that is only evaluated next
+    /// ([`System::derivatives`]) and never kept: the predictor of a step.
+    /// A system may skip here what that evaluation repeats (the SPH core's
+    /// plastic return, which the rheology's evaluation applies in place);
+    /// the default is [`System::kick`].
+    fn predict(&mut self, dt: f64) {
+        self.kick(dt);
+    }
     /// Copy `x` and `y` aside.
     fn save(&mut self);
     /// `x = x_saved + (v_saved + v) dt / 2`, with `v` the current velocity:
@@ -101,7 +109,7 @@ impl Integrator for Leapfrog {
         s.kick(half);
         s.save();
         s.drift(dt);
-        s.kick(half);
+        s.predict(half);
         s.derivatives(time + dt)?;
         s.kick_from_saved(half);
         Ok(())
@@ -139,7 +147,7 @@ impl Integrator for MidpointRk2 {
         let half = 0.5 * dt;
         s.save();
         s.drift(half);
-        s.kick(half);
+        s.predict(half);
         s.derivatives(time + half)?;
         s.kick_from_saved(dt);
         s.drift_from_saved_mean(dt);

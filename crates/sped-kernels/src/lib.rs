@@ -80,6 +80,15 @@ pub trait Kernel: Copy + Clone + Debug + Default + Send + Sync + 'static {
         (pack(w0, w1), pack(f0, f1))
     }
 
+    /// The gradient factor of [`Kernel::w_and_gradient_factor_hinv_x2`]
+    /// alone, bit for bit, for passes that keep no kernel values. The
+    /// default drops `W`; kernels whose `W` costs operations the compiler
+    /// cannot drop evaluate the factor alone.
+    #[inline(always)]
+    fn gradient_factor_hinv_x2<D: Dimension>(r: f64x2, hinv: f64x2) -> f64x2 {
+        Self::w_and_gradient_factor_hinv_x2::<D>(r, hinv).1
+    }
+
     /// `W` from `1/h`.
     #[inline(always)]
     fn w_hinv<D: Dimension>(r: f64, hinv: f64) -> f64 {
@@ -175,6 +184,16 @@ impl Kernel for CubicSpline {
         let outer = f64x2::splat(-0.75) * t * t / q;
         let derivative = inner_mask.blend(inner, outer);
         (n * shape, n * hinv * hinv * derivative)
+    }
+    #[inline(always)]
+    fn gradient_factor_hinv_x2<D: Dimension>(r: f64x2, hinv: f64x2) -> f64x2 {
+        let n = f64x2::splat(Self::normalisation(D::DIM)) * lanes::pow_dim(hinv, D::DIM);
+        let q = r * hinv;
+        let t = (f64x2::splat(2.0) - q).fast_max(f64x2::ZERO);
+        let inner_mask = q.cmp_lt(f64x2::ONE);
+        let inner = f64x2::splat(-3.0) + f64x2::splat(2.25) * q;
+        let outer = f64x2::splat(-0.75) * t * t / q;
+        n * hinv * hinv * inner_mask.blend(inner, outer)
     }
 }
 
@@ -467,10 +486,13 @@ mod tests {
             // The pair loops use the lane form; it must not change any pair.
             fn check<K: Kernel, D: Dimension>(r: [f64; 2], hinv: [f64; 2]) -> Result<(), TestCaseError> {
                 let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(pack(r[0], r[1]), pack(hinv[0], hinv[1]));
+                // The factor alone (pair loops that keep no W) is the same.
+                let g = K::gradient_factor_hinv_x2::<D>(pack(r[0], r[1]), pack(hinv[0], hinv[1]));
                 for k in 0..2 {
                     let (ws, fs) = K::w_and_gradient_factor_hinv::<D>(r[k], hinv[k]);
                     prop_assert_eq!(w.to_array()[k].to_bits(), ws.to_bits(), "{} W lane {}", K::NAME, k);
                     prop_assert_eq!(f.to_array()[k].to_bits(), fs.to_bits(), "{} f lane {}", K::NAME, k);
+                    prop_assert_eq!(g.to_array()[k].to_bits(), fs.to_bits(), "{} f alone, lane {}", K::NAME, k);
                 }
                 Ok(())
             }

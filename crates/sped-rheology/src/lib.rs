@@ -133,8 +133,10 @@ pub trait Rheology: Clone + Debug + Send + Sync + 'static {
     /// `state`: the radial return of a yield criterion. The core calls it
     /// after every change of the stored stress by the integrator (each
     /// kick), so the stress a step leaves, a snapshot writes and a
-    /// checkpoint keeps is admissible; [`Rheology::evaluate`] applies the
-    /// same return to the state it evaluates. The default does nothing.
+    /// checkpoint keeps is admissible. [`Rheology::evaluate`] must apply the
+    /// same return in place to the stress it is given (the core relies on it
+    /// and skips the return of a predictor kick, whose state is evaluated
+    /// next and never kept). The default does nothing.
     #[inline(always)]
     fn return_stress(&self, _pressure: f64, _energy: f64, _state: &Self::State, _stress: &mut SymTensor) {}
 

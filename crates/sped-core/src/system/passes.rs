@@ -10,7 +10,7 @@
 //! closures: closures holding the lane accumulators were not inlined, which
 //! sent every accumulation through memory.
 
-use super::{IDENTITY3, MIN_LEN, Neighbour, SphSystem};
+use super::{IDENTITY3, MIN_LEN, Neighbour, PairStress, SphSystem, keeps_correction};
 use crate::config::{DensityMode, KernelCorrection};
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
@@ -43,11 +43,16 @@ where
             self.config.kernel_correction,
             KernelCorrection::VelocityGradient | KernelCorrection::Full | KernelCorrection::Consistent
         );
-        let full = self.config.kernel_correction == KernelCorrection::Full;
         let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
-        // A tensor per particle is kept for pass 2: `L_i` or `σ_i L_i`.
-        let keep = full || consistent;
+        // A tensor per particle is kept for pass 2 beside the records: `L_i`,
+        // or `V_i σ_i L_i` with artificial stress (without, it is in the
+        // record).
+        let keep = keeps_correction(&self.config);
         let quadratic = self.config.kernel_correction == KernelCorrection::Quadratic;
+        // Kernel values are kept only for the terms that read them (pass 2's
+        // artificial stress and XSPH, the quadratic fit); without them the
+        // pair loop evaluates the gradient factor alone.
+        let keep_w = art.is_some() || self.config.xsph.is_some() || quadratic;
         let p = &mut self.particles;
         let (pos, vel, h, rho, u, mass) =
             (&p.position, &p.velocity, &p.smoothing_length, &p.density, &p.energy, &p.mass);
@@ -73,6 +78,7 @@ where
             };
             self.pass1[a..b]
                 .par_iter_mut()
+                .zip(self.own[a..b].par_iter_mut())
                 .zip(pairs.count[a..b].par_iter_mut())
                 .zip(pairs.index[a * stride..b * stride].par_chunks_mut(stride))
                 .zip(pairs.gradient[a * stride..b * stride].par_chunks_mut(stride))
@@ -89,7 +95,10 @@ where
                 .for_each(
                     |(
                         k,
-                        (((((((((((out, count), pj), pg), pw), nb), stress), state), rate), pressure), sound), slot),
+                        (
+                            (((((((((((out, own), count), pj), pg), pw), nb), stress), state), rate), pressure), sound),
+                            slot,
+                        ),
                     )| {
                         let i = a + k;
                         let xi = pos[i];
@@ -140,16 +149,26 @@ where
                             // With one smoothing length 2/(h_i + h_j) is 1/h_i
                             // exactly (doubling is exact): no division per pair.
                             let hinv = if uniform_h { hinv_i } else { f64x2::splat(2.0) / hsum };
-                            let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv);
-                            let (w, f) = (w.to_array(), f.to_array());
-                            pj[c] = j0 as u32;
-                            pg[c] = f[0];
-                            pw[c] = w[0];
-                            c += inside & 1;
-                            pj[c] = j1 as u32;
-                            pg[c] = f[1];
-                            pw[c] = w[1];
-                            c += inside >> 1;
+                            if keep_w {
+                                let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv);
+                                let (w, f) = (w.to_array(), f.to_array());
+                                pj[c] = j0 as u32;
+                                pg[c] = f[0];
+                                pw[c] = w[0];
+                                c += inside & 1;
+                                pj[c] = j1 as u32;
+                                pg[c] = f[1];
+                                pw[c] = w[1];
+                                c += inside >> 1;
+                            } else {
+                                let f = K::gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv).to_array();
+                                pj[c] = j0 as u32;
+                                pg[c] = f[0];
+                                c += inside & 1;
+                                pj[c] = j1 as u32;
+                                pg[c] = f[1];
+                                c += inside >> 1;
+                            }
                         }
                         if let [j] = *chunks.remainder() {
                             // The odd last one, alone (the scalar form of the same terms).
@@ -267,36 +286,41 @@ where
                         } else {
                             SymTensor::diagonal(-resp.pressure)
                         };
-                        out.self_force = DVec3::ZERO;
+                        own.self_force = DVec3::ZERO;
+                        // Consistent form: `V_i σ_i L_i`, for the record or
+                        // the side array.
+                        let mut stress_l = None;
+                        if consistent {
+                            // With the softening term of self-gravity, its
+                            // isotropic stress acts here too (not in the
+                            // stress power: it is the potential's).
+                            let gs = if gravity_stress.is_empty() { 0.0 } else { gravity_stress[i] };
+                            let s_l = match &partial {
+                                None => (sigma + SymTensor::diagonal(gs)).to_tensor3().matmul(&l_i),
+                                // Partial support: the isotropic part through
+                                // the blend `L_i` (torque-free: `L_i M_i` is
+                                // symmetric), the deviatoric part through
+                                // `w M⁻¹` (torque-free: `w M⁻¹ M_i = w I`).
+                                Some((deviatoric, _)) => {
+                                    let dev = sigma + SymTensor::diagonal(resp.pressure);
+                                    l_i.scaled(gs - resp.pressure).add(&dev.to_tensor3().matmul(deviatoric))
+                                }
+                            };
+                            own.self_force = s_l.dot(volume_gradient.sum()) * (1.0 / rho_i);
+                            // Kept with the volume: pass 2 then reads one
+                            // tensor per neighbour, not two.
+                            stress_l = Some(s_l.scaled(volume[i]));
+                        }
                         if let Some(slot) = slot {
-                            *slot = if consistent {
-                                // With the softening term of self-gravity,
-                                // its isotropic stress acts here too (not in
-                                // the stress power: it is the potential's).
-                                let gs = if gravity_stress.is_empty() { 0.0 } else { gravity_stress[i] };
-                                let s_l = match &partial {
-                                    None => (sigma + SymTensor::diagonal(gs)).to_tensor3().matmul(&l_i),
-                                    // Partial support: the isotropic part through
-                                    // the blend `L_i` (torque-free: `L_i M_i` is
-                                    // symmetric), the deviatoric part through
-                                    // `w M⁻¹` (torque-free: `w M⁻¹ M_i = w I`).
-                                    Some((deviatoric, _)) => {
-                                        let dev = sigma + SymTensor::diagonal(resp.pressure);
-                                        l_i.scaled(gs - resp.pressure).add(&dev.to_tensor3().matmul(deviatoric))
-                                    }
-                                };
-                                out.self_force = s_l.dot(volume_gradient.sum()) / rho_i;
-                                // Kept with the volume: pass 2 then reads one
-                                // array per neighbour, not two.
-                                s_l.scaled(volume[i])
-                            } else {
-                                l_i.transposed()
+                            *slot = match stress_l {
+                                Some(s_l) => s_l,
+                                None => l_i.transposed(),
                             };
                         }
                         // The stress power of the same gradient, so that the
                         // work of the consistent momentum equation on the
                         // velocities is exactly this internal energy.
-                        out.stress_power = match (&partial, consistent) {
+                        own.stress_power = match (&partial, consistent) {
                             (_, false) => 0.0,
                             (None, true) => sigma.double_dot_full(&grad) / rho_i,
                             (Some((_, grad_deviatoric)), true) => {
@@ -306,14 +330,19 @@ where
                         };
                         let inv_rho2 = 1.0 / (rho_i * rho_i);
                         out.stress_rate = if R::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
-                        out.longitudinal_speed = mat.longitudinal_speed(eos.sound_speed, rho_i);
-                        out.signal_longitudinal_speed =
-                            mat.signal_speed(eos.sound_speed, rho_i, eos.pressure, u[i], state);
+                        (out.longitudinal_speed, own.signal_longitudinal_speed) =
+                            mat.speeds(eos.sound_speed, rho_i, eos.pressure, u[i], state);
+                        let artificial = match art {
+                            Some(a) => artificial_stress(&sigma, a.epsilon * inv_rho2),
+                            None => SymTensor::ZERO,
+                        };
                         *nb = Neighbour {
-                            stress_rho2: sigma * inv_rho2,
-                            artificial_stress: match art {
-                                Some(a) => artificial_stress(&sigma, a.epsilon * inv_rho2),
-                                None => SymTensor::ZERO,
+                            stress: match stress_l {
+                                Some(s_l) if art.is_none() => PairStress::consistent(&s_l),
+                                // (With artificial stress `V σ L` is in the
+                                // side array.)
+                                Some(_) => PairStress::plain(&SymTensor::ZERO, &artificial),
+                                None => PairStress::plain(&(sigma * inv_rho2), &artificial),
                             },
                             sound_speed: eos.sound_speed,
                             density: rho_i,
@@ -339,7 +368,7 @@ where
         // `vel[j]` need no bounds check of their own.
         let n = nbs.len();
         let (pos, vel, kind) = (&p.position[..n], &p.velocity[..n], &p.kind);
-        let p1 = &self.pass1;
+        let own = &self.own;
         let (alpha, beta, eps2) = visc.map_or((0.0, 0.0, 0.01), |v| (v.alpha, v.beta, v.epsilon));
         let use_visc = visc.is_some();
         let (art_n, art_shape_dp) = art.map_or((0, 1.0), |a| (a.exponent, K::shape(a.spacing_over_h, D::DIM)));
@@ -350,6 +379,8 @@ where
         let full = self.config.kernel_correction == KernelCorrection::Full;
         let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
         let corr = &self.correction;
+        // Pass 1's choice: `V σ L` beside the records with artificial stress.
+        let side_stress_l = consistent && art.is_some();
         // The softening term of self-gravity in the pair form that pairs with
         // the density equation, `Σ_j m_j (s_i + s_j)/(ρ_i ρ_j) ∇_i W_ij` for
         // the continuity equation's `ρ_i Σ_j V_j v_ij·∇_i W_ij`
@@ -365,7 +396,7 @@ where
                 let vi = vel[i];
                 let me = nbs[i];
                 let (hi, rho_i, ci, ti, ri) =
-                    (me.smoothing_length, me.density, me.sound_speed, me.stress_rho2, me.artificial_stress);
+                    (me.smoothing_length, me.density, me.sound_speed, me.stress.stress_rho2(), me.stress.artificial());
                 // Two neighbours per iteration, one per f64x2 lane (each
                 // lane is the scalar pair term bit for bit; see `lanes`).
                 let mut a = Vec3x2::ZERO;
@@ -401,17 +432,23 @@ where
                                 Vec3x2::new(corr[i].add(&corr[j0]).dot(g0) * 0.5, corr[i].add(&corr[j1]).dot(g1) * 0.5);
                         }
                         let mut t = if consistent {
-                            // The stress acts through `σ L` below; `t` keeps
+                            // The stress acts through `V σ L` (from the record,
+                            // or beside it with artificial stress); `t` keeps
                             // the artificial stress's plain pair form.
-                            sg += Tensor3x2::new(&corr[j0], &corr[j1]).dot(gw);
+                            let s_l = if side_stress_l {
+                                Tensor3x2::new(&corr[j0], &corr[j1])
+                            } else {
+                                Tensor3x2::new(&n0.stress.stress_l(), &n1.stress.stress_l())
+                            };
+                            sg += s_l.dot(gw);
                             SymTensorx2::ZERO
                         } else {
-                            ti2 + SymTensorx2::new(&n0.stress_rho2, &n1.stress_rho2)
+                            ti2 + SymTensorx2::new(&n0.stress.stress_rho2(), &n1.stress.stress_rho2())
                         };
                         if use_art {
                             // f_ij = W(r, h̄)/W(Δp, h̄) = W(r, h̄) h̄^d / (σ_d f(Δp/h)).
                             let fij = w_ij * lanes::pow_dim(hij, D::DIM) * f64x2::splat(inv_w_dp);
-                            t += (ri2 + SymTensorx2::new(&n0.artificial_stress, &n1.artificial_stress))
+                            t += (ri2 + SymTensorx2::new(&n0.stress.artificial(), &n1.stress.artificial()))
                                 * lanes::small_power(fij, art_n);
                         }
                         let vij = vi2 - Vec3x2::new(vel[j0], vel[j1]);
@@ -475,13 +512,13 @@ where
                 if consistent {
                     // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i,
                     // the first sum from pass 1.
-                    a += sg.sum() / rho_i + p1[i].self_force;
-                    du += p1[i].stress_power;
+                    a += sg.sum() * (1.0 / rho_i) + own[i].self_force;
+                    du += own[i].stress_power;
                 }
                 let mu_max = mu_max[0].max(mu_max[1]);
                 *acc = if kind[i] == ParticleKind::Free { a } else { DVec3::ZERO };
                 out.energy_rate = du;
-                out.signal_speed = p1[i].signal_longitudinal_speed + 1.2 * (alpha * ci + beta * mu_max);
+                out.signal_speed = own[i].signal_longitudinal_speed + 1.2 * (alpha * ci + beta * mu_max);
                 out.xsph = if kind[i] == ParticleKind::Free { dxs } else { DVec3::ZERO };
             },
         );
@@ -510,19 +547,22 @@ const FULL_SUPPORT: f64 = 0.15;
 /// rigid rotation of a body has zero strain rate to round-off.
 #[inline(always)]
 pub(crate) fn correction_weight<D: Dimension>(m: &SymTensor) -> f64 {
-    let q = match D::DIM {
-        1 => m.xx,
-        2 => {
-            let det = m.xx * m.yy - m.xy * m.xy;
-            det / (0.5 * (m.xx + m.yy))
-        }
+    // q = num/den.
+    let (num, den) = match D::DIM {
+        1 => (m.xx, 1.0),
+        2 => (m.xx * m.yy - m.xy * m.xy, 0.5 * (m.xx + m.yy)),
         _ => {
             let det = m.xx * (m.yy * m.zz - m.yz * m.yz) - m.xy * (m.xy * m.zz - m.yz * m.xz)
                 + m.xz * (m.xy * m.yz - m.yy * m.xz);
             let mean = (m.xx + m.yy + m.zz) / 3.0;
-            det / (mean * mean)
+            (det, mean * mean)
         }
     };
+    // Full support, the common case, without the division.
+    if den > 0.0 && num >= FULL_SUPPORT * den {
+        return 1.0;
+    }
+    let q = num / den;
     if q.is_nan() {
         return 0.0;
     }

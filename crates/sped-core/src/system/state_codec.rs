@@ -1,7 +1,7 @@
 //! The system's part of a checkpoint: what [`SphSystem`] carries between
 //! steps, written and read back in a fixed order.
 
-use super::{Neighbour, Pass1, Pass2, SphSystem};
+use super::{Neighbour, OwnTerms, Pass1, Pass2, SphSystem};
 use sped_gravity::Gravity;
 use sped_math::Tensor3;
 use sped_math::bytes::{DecodeError, Decoder, Encoder};
@@ -74,17 +74,10 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
                 let density_rate = input.f64()?;
                 let longitudinal_speed = input.f64()?;
                 // The stress power, the consistent form's own force and the
-                // Courant signal speed are read
-                // only by the pass 2 of their own evaluation (they are in the
-                // stored energy rate and signal speed): not kept.
-                Ok(Pass1 {
-                    stress_rate,
-                    density_rate,
-                    longitudinal_speed,
-                    stress_power: 0.0,
-                    self_force: sped_math::DVec3::ZERO,
-                    signal_longitudinal_speed: longitudinal_speed,
-                })
+                // Courant signal speed ([`OwnTerms`]) are read only by the
+                // pass 2 of their own evaluation (they are in the stored
+                // energy rate and signal speed): not kept.
+                Ok(Pass1 { stress_rate, density_rate, longitudinal_speed })
             })
             .collect::<Result<_, DecodeError>>()?;
         let kept = input.len(n)?;
@@ -109,6 +102,7 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
         if g.remaining() != 0 {
             return Err(input.error(format!("{} bytes of gravity state left unread", g.remaining())));
         }
+        self.own = vec![OwnTerms::default(); n];
         self.neighbour = vec![Neighbour::default(); n];
         self.volume = vec![0.0; n];
         self.lists.valid = false;
