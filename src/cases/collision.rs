@@ -268,6 +268,13 @@ pub fn run(p: &CollisionParams) -> Result<CollisionResult, SpedError> {
 /// Run one collision, or continue one from `checkpoint` (written by a run
 /// with the same parameters, see [`CollisionParams::checkpoint`]).
 pub fn run_from(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result<CollisionResult, SpedError> {
+    // The whole run on a pool thread (see `Simulation::step`): the observers
+    // and the settle test between steps then hand nothing to the pool either.
+    rayon::scope(|_| run_on_worker(p, checkpoint))
+}
+
+/// [`run_from`]'s body.
+fn run_on_worker(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result<CollisionResult, SpedError> {
     let (particles, placement) = p.scene.particles()?;
     let n = particles.len();
     let target_mass: f64 = (0..n).filter(|&i| particles.material[i] == 0).map(|i| particles.mass[i]).sum();

@@ -613,7 +613,13 @@ where
             dt = 0.5 * (end - t);
         }
         let mut integ = self.integrator.clone();
-        integ.step(&mut self.system, t, dt)?;
+        // On a pool thread: the step's many loops over all particles then
+        // run inline where they are too short to split, instead of each being
+        // handed from this thread to the pool and waited for (which cost
+        // ~7 % of a 1 000-particle collision's wall time). Inline already
+        // when called from a pool thread.
+        let system = &mut self.system;
+        rayon::scope(|_| integ.step(system, t, dt))?;
         self.integrator = integ;
         self.system.time = if t + dt >= end { end } else { t + dt };
         self.system.step += 1;

@@ -699,7 +699,7 @@ where
                         }
                     }
                     if ret {
-                        let pressure = mat.eos.evaluate(*rho, *u).pressure;
+                        let pressure = mat.eos.pressure(*rho, *u);
                         mat.rheology.return_stress(pressure, *u, state, stress);
                     }
                 });

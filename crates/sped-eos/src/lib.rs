@@ -35,6 +35,14 @@ pub trait EquationOfState: Clone + Debug + Send + Sync + 'static {
     /// Pressure and sound speed at density `density` and specific internal
     /// energy `energy`.
     fn evaluate(&self, density: f64, energy: f64) -> EosState;
+    /// The pressure of [`EquationOfState::evaluate`] alone, bit for bit,
+    /// for callers that need no sound speed (the plastic return after a
+    /// kick). The default evaluates both; models whose sound speed costs
+    /// more than the pressure compute the pressure alone.
+    #[inline]
+    fn pressure(&self, density: f64, energy: f64) -> f64 {
+        self.evaluate(density, energy).pressure
+    }
     /// Reference (zero-pressure) density `ρ0`; used to initialise bodies.
     fn reference_density(&self) -> f64;
     /// Bulk modulus `K = ρ0 ∂P/∂ρ` at the reference state (for signal
@@ -70,6 +78,14 @@ impl EquationOfState for AnyEos {
             AnyEos::LinearElastic(e) => e.evaluate(density, energy),
             AnyEos::Tillotson(e) => e.evaluate(density, energy),
             AnyEos::IdealGas(e) => e.evaluate(density, energy),
+        }
+    }
+    #[inline]
+    fn pressure(&self, density: f64, energy: f64) -> f64 {
+        match self {
+            AnyEos::LinearElastic(e) => e.pressure(density, energy),
+            AnyEos::Tillotson(e) => e.pressure(density, energy),
+            AnyEos::IdealGas(e) => e.pressure(density, energy),
         }
     }
     fn reference_density(&self) -> f64 {
