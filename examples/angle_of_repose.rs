@@ -10,10 +10,19 @@
 //!
 //! `cargo run --release --example angle_of_repose`
 
+use clap::Parser;
 use sped_validation::cases::granular::{self, GranularParams, MU_D};
 use sped_validation::summary::{Headline, print};
 
+/// This example takes no options (`--help` describes it).
+#[derive(Parser, Debug)]
+#[command(
+    about = "Angle of repose of the friction model: a steep pile slumps to the friction angle, a gentle one stays"
+)]
+struct Args {}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    Args::parse();
     let phi = MU_D.asin().to_degrees();
     let mut runs = Vec::new();
     for angle in [35.0, 15.0] {

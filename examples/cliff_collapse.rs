@@ -7,6 +7,7 @@
 
 use clap::Parser;
 use sped_validation::cases::granular::{self, GranularParams, lube_runout};
+use sped_validation::cli::positive;
 use sped_validation::output::{self, Scale, Series};
 use sped_validation::summary::{Headline, print};
 
@@ -16,13 +17,6 @@ struct Args {
     /// Aspect ratios H0/L0 of the columns, comma-separated (each > 0).
     #[arg(long, value_delimiter = ',', default_values_t = [0.5, 1.0, 2.0, 4.0, 8.0], value_parser = positive)]
     aspects: Vec<f64>,
-}
-
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
-        _ => Err(format!("`{s}` is not a positive number")),
-    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

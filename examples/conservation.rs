@@ -5,11 +5,18 @@
 //!
 //! `cargo run --release --example conservation`
 
+use clap::Parser;
 use sped::prelude::KernelCorrection;
 use sped_validation::cases::conservation::{self, ConservationParams};
 use sped_validation::summary::{Headline, print};
 
+/// This example takes no options (`--help` describes it).
+#[derive(Parser, Debug)]
+#[command(about = "Conservation of mass, momentum, angular momentum and energy in a spinning free body")]
+struct Args {}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    Args::parse();
     let mut runs = Vec::new();
     // A fluid (μ = 0): central forces, so angular momentum to round-off.
     let fluid = conservation::run(ConservationParams::new(12, 0.0))?;

@@ -3,10 +3,17 @@
 //!
 //! `cargo run --release --example elastic_wave`
 
+use clap::Parser;
 use sped_validation::cases::elastic_wave::{self, Sides, WaveParams};
 use sped_validation::summary::{Headline, print};
 
+/// This example takes no options (`--help` describes it).
+#[derive(Parser, Debug)]
+#[command(about = "A longitudinal pulse in a basalt bar: front speed against c_L and the bar speed")]
+struct Args {}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    Args::parse();
     let mut runs = Vec::new();
     for (sides, name) in [(Sides::Periodic, "uniaxial_strain"), (Sides::Free, "thin_bar")] {
         eprintln!("elastic_wave: {name} ...");

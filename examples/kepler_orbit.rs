@@ -3,10 +3,17 @@
 //!
 //! `cargo run --release --example kepler_orbit`
 
+use clap::Parser;
 use sped_validation::cases::gravity::{self, KeplerParams};
 use sped_validation::summary::{Headline, print};
 
+/// This example takes no options (`--help` describes it).
+#[derive(Parser, Debug)]
+#[command(about = "Two self-gravitating bodies on a circular orbit: period against Kepler's")]
+struct Args {}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    Args::parse();
     let params = KeplerParams::example();
     let r = gravity::kepler(params)?;
     eprintln!(

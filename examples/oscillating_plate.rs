@@ -12,32 +12,74 @@
 //! 0 turns it off) and `--correction` its kernel-gradient correction
 //! (velocity gradient).
 
+use clap::{Parser, ValueEnum};
 use sped_validation::cases::oscillating_plate::{self, Formulation, PlateParams};
+use sped_validation::cli::{non_negative, positive};
 use sped_validation::output::{self, Scale, Series};
 use sped_validation::summary::{Headline, print};
 
+/// Which solver runs the plate.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FormulationArg {
+    Both,
+    Total,
+    Updated,
+}
+
+/// The updated-Lagrangian solver's kernel-gradient correction.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum CorrectionArg {
+    None,
+    Velocity,
+    Full,
+    Quadratic,
+}
+
+/// The oscillating plate against thin-plate theory.
+#[derive(Parser, Debug)]
+#[command(about = "The oscillating plate (Gray, Monaghan & Swift 2001): period against thin-plate theory")]
+struct Args {
+    /// Add dx = H/5 and H/20, with the run time of each.
+    #[arg(long)]
+    convergence: bool,
+    /// Run dx = H/N alone.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
+    rows: Option<u32>,
+    /// Which solver.
+    #[arg(long, value_enum, default_value = "both")]
+    formulation: FormulationArg,
+    /// h/dx.
+    #[arg(long, default_value_t = 1.3, value_parser = positive)]
+    h: f64,
+    /// The total-Lagrangian hourglass stiffness.
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    hourglass: f64,
+    /// The updated-Lagrangian artificial stress's strength (0: off).
+    #[arg(long, default_value_t = 0.3, value_parser = non_negative)]
+    epsilon: f64,
+    /// The updated-Lagrangian kernel-gradient correction.
+    #[arg(long, value_enum, default_value = "velocity")]
+    correction: CorrectionArg,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let arg = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
-    let convergence = args.iter().any(|a| a == "--convergence");
-    let rows: Vec<usize> = match arg("--rows").and_then(|r| r.parse().ok()) {
-        Some(r) => vec![r],
-        None if convergence => vec![10, 5, 20],
+    let args = Args::parse();
+    let rows: Vec<usize> = match args.rows {
+        Some(r) => vec![r as usize],
+        None if args.convergence => vec![10, 5, 20],
         None => vec![10],
     };
-    let epsilon: f64 = arg("--epsilon").and_then(|e| e.parse().ok()).unwrap_or(0.3);
-    let h_over_dx: f64 = arg("--h").and_then(|e| e.parse().ok()).unwrap_or(1.3);
-    let hourglass: f64 = arg("--hourglass").and_then(|e| e.parse().ok()).unwrap_or(1.0);
-    let formulations = match arg("--formulation").as_deref() {
-        Some("total") => vec![Formulation::TotalLagrangian],
-        Some("updated") => vec![Formulation::UpdatedLagrangian],
-        _ => vec![Formulation::TotalLagrangian, Formulation::UpdatedLagrangian],
+    let (epsilon, h_over_dx, hourglass) = (args.epsilon, args.h, args.hourglass);
+    let formulations = match args.formulation {
+        FormulationArg::Total => vec![Formulation::TotalLagrangian],
+        FormulationArg::Updated => vec![Formulation::UpdatedLagrangian],
+        FormulationArg::Both => vec![Formulation::TotalLagrangian, Formulation::UpdatedLagrangian],
     };
-    let kernel_correction = match arg("--correction").as_deref() {
-        Some("none") => sped::prelude::KernelCorrection::None,
-        Some("full") => sped::prelude::KernelCorrection::Full,
-        Some("quadratic") => sped::prelude::KernelCorrection::Quadratic,
-        _ => sped::prelude::KernelCorrection::VelocityGradient,
+    let kernel_correction = match args.correction {
+        CorrectionArg::None => sped::prelude::KernelCorrection::None,
+        CorrectionArg::Full => sped::prelude::KernelCorrection::Full,
+        CorrectionArg::Quadratic => sped::prelude::KernelCorrection::Quadratic,
+        CorrectionArg::Velocity => sped::prelude::KernelCorrection::VelocityGradient,
     };
     let mut runs = Vec::new();
     let mut csv = String::from("formulation,rows,t_s,tip_deflection_m\n");

@@ -4,10 +4,19 @@
 //!
 //! `cargo run --release --example rubber_rings`
 
+use clap::Parser;
 use sped_validation::cases::rubber_rings::{self, RingParams};
 use sped_validation::summary::{Headline, print};
 
+/// This example takes no options (`--help` describes it).
+#[derive(Parser, Debug)]
+#[command(
+    about = "Two rubber rings collide and separate (Gray, Monaghan & Swift 2001), with and without artificial stress"
+)]
+struct Args {}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    Args::parse();
     let mut runs = Vec::new();
     for remedy in [true, false] {
         let params = RingParams::example(remedy);

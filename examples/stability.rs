@@ -3,10 +3,20 @@
 //!
 //! `cargo run --release --example stability [-- --quick]`
 
+use clap::Parser;
 use sped_validation::cases::stability::{self, Outcome};
 
+/// Stiff and extreme cases.
+#[derive(Parser, Debug)]
+#[command(about = "Stiff and extreme cases: what each run did (finished, or the typed error it stopped with)")]
+struct Args {
+    /// Each case at a tenth of its steps or particles.
+    #[arg(long)]
+    quick: bool,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let quick = Args::parse().quick;
     let k = if quick { 10 } else { 1 };
     let runs: Vec<Outcome> = vec![
         stability::expansion_into_vacuum(2000 / k)?,

@@ -7,33 +7,37 @@
 //! 1980) instead of Benz & Asphaug's summed crack radii.
 //! (`--width W`: a 3D bar of W × W particles across with free sides).
 
+use clap::Parser;
 use sped_validation::cases::linear_fit;
 use sped_validation::cases::tensile_bar::{self, BarParams, Growth};
+use sped_validation::cli::positive;
 use sped_validation::summary::{Headline, print};
 
+/// A basalt bar pulled at constant strain rate.
+#[derive(Parser, Debug)]
+#[command(about = "Peak tensile stress of a basalt bar against strain rate (Grady–Kipp 3/(m+3))")]
+struct Args {
+    /// Strain rates (1/s), comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [1e2, 3e2, 1e3, 3e3, 1e4, 3e4, 1e5], value_parser = positive)]
+    rates: Vec<f64>,
+    /// Particles along the bar.
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u32).range(10..))]
+    particles: u32,
+    /// A 3D bar of W × W particles across with free sides (0: 1D).
+    #[arg(long, default_value_t = 0)]
+    width: u32,
+    /// Grow damage as the summed crack volume (Grady & Kipp 1980) instead
+    /// of Benz & Asphaug's summed crack radii.
+    #[arg(long)]
+    crack_volume: bool,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let rates: Vec<f64> = args
-        .iter()
-        .position(|a| a == "--rates")
-        .and_then(|i| args.get(i + 1))
-        .map(|s| s.split(',').filter_map(|x| x.parse().ok()).collect())
-        .unwrap_or_else(|| vec![1e2, 3e2, 1e3, 3e3, 1e4, 3e4, 1e5]);
-    let particles: usize = args
-        .iter()
-        .position(|a| a == "--particles")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(200);
-    let width: usize = args
-        .iter()
-        .position(|a| a == "--width")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0);
+    let args = Args::parse();
+    let (rates, particles, width) = (args.rates, args.particles as usize, args.width as usize);
     let mut rows = Vec::new();
     for &r in &rates {
-        let growth = if args.iter().any(|a| a == "--crack-volume") { Growth::CrackVolume } else { Growth::RadiusSum };
+        let growth = if args.crack_volume { Growth::CrackVolume } else { Growth::RadiusSum };
         let bar = BarParams { particles, growth, ..BarParams::new(r) };
         let res = if width > 0 { tensile_bar::run_3d(bar, width)? } else { tensile_bar::run(bar)? };
         eprintln!(

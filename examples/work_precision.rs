@@ -5,11 +5,12 @@
 //! `output/work_precision/`, and the table of `docs/verification.md`'s
 //! work–precision section regenerated from the runs.
 //!
-//! `cargo run --release --example work_precision [-- --quick] [-- --plate] [-- --from-csv PATH]`
+//! `cargo run --release --example work_precision [-- --quick] [--plate] [--from-csv PATH]`
 //!
 //! `--from-csv` rebuilds the table, the plots and the docs section from the CSV
 //! of an earlier run without running anything.
 
+use clap::Parser;
 use sped::kernels::Kernel;
 use sped::prelude::*;
 use sped_validation::cases::elastic_wave::{self, Sides, WaveParams};
@@ -170,7 +171,7 @@ fn read_points(path: &std::path::Path) -> Result<Vec<Point>, Box<dyn std::error:
 }
 
 /// Run every case.
-fn measure(quick: bool, res: &[usize]) -> Result<Vec<Point>, Box<dyn std::error::Error>> {
+fn measure(quick: bool, plate: bool, res: &[usize]) -> Result<Vec<Point>, Box<dyn std::error::Error>> {
     let res = res.to_vec();
     let mut pts = Vec::new();
     sod_points::<CubicSpline, Leapfrog>("cubic_spline/leapfrog", &res, &mut pts)?;
@@ -185,7 +186,7 @@ fn measure(quick: bool, res: &[usize]) -> Result<Vec<Point>, Box<dyn std::error:
     wave_points::<Gaussian, Leapfrog>("gaussian/leapfrog", widths, &mut pts)?;
     wave_points::<CubicSpline, MidpointRk2>("cubic_spline/rk2", widths, &mut pts)?;
     // The plate is slow (minutes per run at H/10): only with --plate.
-    if std::env::args().any(|a| a == "--plate") {
+    if plate {
         let rows = [4, 5, 7, 10];
         plate_points::<CubicSpline, Leapfrog>("cubic_spline/leapfrog", &rows, &mut pts)?;
         plate_points::<WendlandC2, Leapfrog>("wendland_c2/leapfrog", &rows, &mut pts)?;
@@ -270,15 +271,29 @@ fn measure(quick: bool, res: &[usize]) -> Result<Vec<Point>, Box<dyn std::error:
     Ok(pts)
 }
 
+/// Work–precision of the cases with an exact or analytic reference.
+#[derive(Parser, Debug)]
+#[command(about = "Work–precision: error against run time and particle count, per kernel and integrator")]
+struct Args {
+    /// Fewer and smaller runs.
+    #[arg(long)]
+    quick: bool,
+    /// Add the oscillating plate (minutes per run at H/10).
+    #[arg(long)]
+    plate: bool,
+    /// Rebuild the table, plots and docs from an earlier run's CSV,
+    /// running nothing.
+    #[arg(long, value_name = "PATH")]
+    from_csv: Option<std::path::PathBuf>,
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args: Vec<String> = std::env::args().collect();
-    let quick = args.iter().any(|a| a == "--quick");
+    let args = Args::parse();
+    let quick = args.quick;
     let res: Vec<usize> = if quick { vec![50, 100, 200, 400] } else { vec![50, 100, 200, 400, 800] };
-    // `--from-csv PATH`: rebuild the table, plots and docs from an earlier run.
-    let from = args.iter().position(|a| a == "--from-csv").and_then(|i| args.get(i + 1));
-    let pts = match from {
-        Some(path) => read_points(std::path::Path::new(path))?,
-        None => measure(quick, &res)?,
+    let pts = match &args.from_csv {
+        Some(path) => read_points(path)?,
+        None => measure(quick, args.plate, &res)?,
     };
     let dir = output::dir("work_precision");
     let mut csv = String::from("case,method,particles,error,wall_s\n");

@@ -5,5 +5,6 @@
 
 pub mod bench;
 pub mod cases;
+pub mod cli;
 pub mod output;
 pub mod summary;

@@ -20,12 +20,20 @@ fn code(name: &str, args: &[&str]) -> (i32, String) {
 
 #[test]
 fn examples_reject_unknown_flags_and_bad_values() {
-    let cases: [(&str, &str, &[&str]); 5] = [
+    // (example, a flag its --help names, a bad value of one of its flags)
+    let cases: [(&str, &str, &[&str]); 12] = [
         ("bench", "--particles", &["--particles", "abc"]),
         ("cliff_collapse", "--aspects", &["--aspects", "1,-2"]),
         ("collision_sweep", "--grid", &["--grid", "huge"]),
+        ("evrard_collapse", "--particles", &["--particles", "-3"]),
         ("gravity_accuracy", "--quick", &["--quick=maybe"]),
         ("hydrostatic_sphere", "--always", &["--always=3"]),
+        ("oscillating_plate", "--formulation", &["--h", "-1"]),
+        ("planetesimal_collision", "--theta", &["--v", "abc"]),
+        ("stability", "--quick", &["--quick=3"]),
+        ("tensile_bar", "--rates", &["--rates", "1e3,-5"]),
+        ("tensile_bar", "--crack-volume", &["--particles", "2"]),
+        ("work_precision", "--from-csv", &["--plate=yes"]),
     ];
     for (name, flag, bad) in cases {
         let (c, help) = code(name, &["--help"]);
@@ -33,6 +41,12 @@ fn examples_reject_unknown_flags_and_bad_values() {
         assert!(help.contains(flag), "{name} --help does not name {flag}:\n{help}");
         assert_eq!(code(name, &["--partcles", "100"]).0, 2, "{name}: unknown flag accepted");
         assert_eq!(code(name, bad).0, 2, "{name}: {bad:?} accepted");
+    }
+    // Examples without options still answer --help and refuse any flag
+    // instead of running their default.
+    for name in ["angle_of_repose", "conservation", "elastic_wave", "kepler_orbit", "rubber_rings"] {
+        assert_eq!(code(name, &["--help"]).0, 0, "{name} --help");
+        assert_eq!(code(name, &["--quick"]).0, 2, "{name}: unknown flag accepted");
     }
     // An index beyond the grid is an error, not a run of nothing.
     assert_eq!(code("collision_sweep", &["--index", "999"]).0, 2);

@@ -1,0 +1,35 @@
+//! Value parsers for the examples' command lines (clap): a bad value is
+//! refused with exit code 2 before any work, naming the flag's own value.
+
+/// A finite number `> 0`.
+pub fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
+}
+
+/// A finite number `≥ 0`.
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("`{s}` is not a number ≥ 0")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parsers_refuse_what_no_run_can_use() {
+        assert_eq!(positive("1.5"), Ok(1.5));
+        assert_eq!(non_negative("0"), Ok(0.0));
+        for bad in ["0", "-1", "nan", "inf", "abc", ""] {
+            assert!(positive(bad).is_err(), "{bad}");
+        }
+        for bad in ["-1e-9", "NaN", "-inf", "x"] {
+            assert!(non_negative(bad).is_err(), "{bad}");
+        }
+    }
+}
