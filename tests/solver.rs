@@ -1,0 +1,289 @@
+//! Integration tests of the solver itself: parallel runs equal serial ones
+//! bit for bit, both neighbour searches agree, bad input and non-finite
+//! states are typed errors, snapshots, stiff and extreme cases, and
+//! checkpoints (bit-identical resume, damaged or foreign checkpoints
+//! rejected, a run killed while writing).
+
+mod common;
+
+use common::{block_config, random_block, stretched_rock, stretched_rock_scene};
+use sped::prelude::*;
+
+#[test]
+fn parallel_run_is_bit_identical_to_serial() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let (materials, particles) = random_block(12);
+            let mut sim =
+                SimulationBuilder::new(D3, CubicSpline, materials, particles).config(block_config()).build().unwrap();
+            sim.run_steps(60).unwrap();
+            (sim.state_hash(), sim.time())
+        })
+    };
+    let (h1, t1) = run(1);
+    let (h2, t2) = run(2);
+    assert_eq!(t1.to_bits(), t2.to_bits());
+    assert_eq!(h1, h2, "1 and 2 threads differ");
+}
+
+#[test]
+fn kd_tree_and_cell_list_agree() {
+    // Same pairs, different summation order: equal to round-off.
+    let (materials, particles) = random_block(8);
+    let mut a = SimulationBuilder::new(D3, CubicSpline, materials.clone(), particles.clone())
+        .config(block_config())
+        .build()
+        .unwrap();
+    let mut b = SimulationBuilder::new(D3, CubicSpline, materials, particles)
+        .config(block_config())
+        .search::<KdTree>()
+        .build()
+        .unwrap();
+    a.run_steps(20).unwrap();
+    b.run_steps(20).unwrap();
+    let (pa, pb) = (a.particles(), b.particles());
+    for i in 0..pa.len() {
+        let d = (pa.position[i] - pb.position[i]).length();
+        assert!(d < 1e-9, "particle {i}: {d}");
+    }
+}
+
+#[test]
+fn coincident_particles_are_rejected() {
+    let (materials, mut particles) = random_block(4);
+    let x = particles.position[3];
+    particles.position[7] = x;
+    match SimulationBuilder::new(D3, CubicSpline, materials, particles).build() {
+        Err(SpedError::CoincidentParticles { .. }) => {}
+        other => panic!("expected CoincidentParticles, got {other:?}"),
+    }
+}
+
+#[test]
+fn invalid_particles_and_parameters_are_rejected() {
+    let (materials, mut particles) = random_block(4);
+    particles.smoothing_length[5] = -1.0;
+    let e = SimulationBuilder::new(D3, CubicSpline, materials.clone(), particles).build().unwrap_err();
+    assert!(matches!(e, SpedError::InvalidParticle { field: "smoothing_length", .. }), "{e}");
+    let (_, particles) = random_block(4);
+    let cfg = SphConfig { xsph: Some(f64::NAN), ..Default::default() };
+    let e = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(cfg).build().unwrap_err();
+    assert!(matches!(e, SpedError::Parameter(_)), "{e}");
+    assert!(HookeElastic::new(f64::NAN).is_err());
+    assert!(LinearElastic::new(-1.0, 1.0).is_err());
+}
+
+#[test]
+fn nan_in_state_stops_with_particle_and_field() {
+    let (materials, particles) = random_block(5);
+    let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).build().unwrap();
+    sim.run_steps(2).unwrap();
+    let victim = 17;
+    sim.particles_mut().energy[victim] = f64::NAN;
+    let err = sim.run_steps(1).unwrap_err();
+    eprintln!("{err}");
+    match err {
+        SpedError::NonFinite { particle, field, .. } => {
+            assert_eq!(particle, victim);
+            assert_eq!(field, "energy");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn collapsing_time_step_is_a_typed_error() {
+    let (materials, particles) = random_block(5);
+    let mut control = TimeStepControl::default();
+    control.min_dt = 1.0;
+    let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).time_step(control).build().unwrap();
+    match sim.run_steps(1).unwrap_err() {
+        SpedError::TimeStep { source, .. } => {
+            eprintln!("{source}");
+            assert!(source.particle < 125);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn snapshots_are_written_for_paraview_and_csv() {
+    let dir = std::env::temp_dir().join(format!("sped-validation-{}", std::process::id()));
+    let (materials, particles) = random_block(4);
+    let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).build().unwrap();
+    sim.observe(Schedule::Steps(5), Snapshots::new(&dir, "block", Formats { csv: true, vtu: true }));
+    sim.run_steps(10).unwrap();
+    sim.run_steps(3).unwrap();
+    // Start, steps 5 and 10, then the end of the second run (step 13): the
+    // end of the first run and the start of the second are step 10 again,
+    // which is not written twice.
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "vtu")).count(), 4, "{files:?}");
+    assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "pvd")).count(), 1, "{files:?}");
+    assert_eq!(files.iter().filter(|p| p.extension().is_some_and(|e| e == "csv")).count(), 4);
+    // One ParaView index listing the four VTU files in time order.
+    let pvd = std::fs::read_to_string(dir.join("block.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 4, "{pvd}");
+    assert!(pvd.contains("block_00000.vtu") && pvd.contains("block_00003.vtu"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn stiff_and_extreme_cases_never_reach_nan() {
+    use sped_validation::cases::stability;
+    let runs = [
+        stability::expansion_into_vacuum(200).unwrap(),
+        stability::slow_spin(2000).unwrap(),
+        stability::extreme_poisson(1e9, 1e11, 300).unwrap(),
+        stability::extreme_poisson(1e12, 1e9, 300).unwrap(),
+        stability::hypervelocity_impact(200).unwrap(),
+        stability::rubble_pile(200).unwrap(),
+    ];
+    for r in &runs {
+        eprintln!("{}: {} steps, energy error {:.2e}, {} ({})", r.case, r.steps, r.energy_error, r.outcome, r.note);
+        assert!(!r.non_finite, "{r:?}");
+        assert_eq!(r.outcome, "finished", "{r:?}");
+    }
+    // The slow spinner keeps its energy: leapfrog with c_L/v ≈ 1e4.
+    assert!(runs[1].energy_error < 1e-3, "{:?}", runs[1]);
+}
+
+/// Checkpoint and restart: N steps, checkpoint, resume, N steps must equal
+/// 2N straight steps bit for bit (every field, derivative, limit and model
+/// state: the state digest), for the seed's fracturing rock under both
+/// integrators and for the collision scene with reused tree gravity.
+#[test]
+fn resumed_runs_are_bit_identical() {
+    // Fracturing rock: damage grows during these steps (ε̇ = 50 /s, see
+    // `stretched_rock_fractures_reproducibly`).
+    fn rock<I: Integrator>(integrator: I) {
+        let (n1, n2) = (120, 80);
+        let mut straight = stretched_rock_scene(50.0, 3, true).integrator(integrator.clone()).build().unwrap();
+        straight.run_steps(n1 + n2).unwrap();
+        let mut first = stretched_rock_scene(50.0, 3, true).integrator(integrator.clone()).build().unwrap();
+        first.run_steps(n1).unwrap();
+        let bytes = first.checkpoint_bytes(b"stretched rock");
+        let ck = Checkpoint::from_bytes(&bytes).unwrap();
+        assert_eq!(ck.user_data(), b"stretched rock");
+        assert_eq!(ck.state_digest(), first.state_digest());
+        assert_eq!(ck.header.step, n1);
+        drop(first);
+        let mut resumed = stretched_rock_scene(50.0, 3, false).integrator(integrator).resume(&ck).unwrap();
+        assert_eq!(resumed.step_count(), n1);
+        resumed.run_steps(n2).unwrap();
+        assert_eq!(resumed.state_hash(), straight.state_hash());
+        assert_eq!(resumed.state_digest(), straight.state_digest(), "{}", I::NAME);
+        assert_eq!(resumed.time().to_bits(), straight.time().to_bits());
+        let damaged = resumed.particles().rheology_state.iter().filter(|s| s.damage() > 0.0).count();
+        assert!(damaged > 0, "the check must cover a state with damage");
+    }
+    rock(Leapfrog);
+    rock(MidpointRk2);
+
+    // Two 100-particle bodies with Barnes–Hut gravity reused between full
+    // evaluations: the reuse cache travels in the checkpoint.
+    use sped_validation::cases::collision::{CollisionParams, setup};
+    let p = CollisionParams::new(100, 200.0, 30.0);
+    let (particles, _) = p.scene.particles().unwrap();
+    let mut straight = setup(&p, particles.clone()).unwrap().build().unwrap();
+    straight.run_steps(60).unwrap();
+    let mut first = setup(&p, particles).unwrap().build().unwrap();
+    first.run_steps(27).unwrap();
+    let ck = Checkpoint::from_bytes(&first.checkpoint_bytes(&[])).unwrap();
+    let mut resumed = setup(&p, Particles::new()).unwrap().resume(&ck).unwrap();
+    resumed.run_steps(33).unwrap();
+    assert!(resumed.gravity().stats().reused > 0, "{:?}", resumed.gravity().stats());
+    assert_eq!(resumed.state_digest(), straight.state_digest());
+}
+
+#[test]
+fn checkpoints_reject_damage_and_other_scenes() {
+    let mut sim = stretched_rock(50.0, 3);
+    sim.run_steps(5).unwrap();
+    let bytes = sim.checkpoint_bytes(&[]);
+    // Cut short, or one bit flipped: the checksum catches it.
+    for bad in [bytes[..bytes.len() - 9].to_vec(), {
+        let mut b = bytes.clone();
+        b[bytes.len() / 2] ^= 4;
+        b
+    }] {
+        let e = Checkpoint::from_bytes(&bad).unwrap_err();
+        assert!(matches!(e, SpedError::Checkpoint { .. }), "{e}");
+    }
+    assert!(Checkpoint::from_bytes(b"not a checkpoint at all, just text").is_err());
+    // Another scene: a different integrator, or another Weibull modulus.
+    let ck = Checkpoint::from_bytes(&bytes).unwrap();
+    let e = stretched_rock_scene(50.0, 3, false).integrator(MidpointRk2).resume(&ck).unwrap_err();
+    assert!(e.to_string().contains("integrator leapfrog"), "{e}");
+    let rock = Solid::new(
+        HookeElastic::new(22.7e9).unwrap(),
+        Collins::sugiura_basalt(),
+        BenzAsphaug::new(26.7e9, 22.7e9, 2700.0, 8.0).unwrap(),
+    );
+    let eos = Tillotson::new(TillotsonParameters::BASALT).unwrap();
+    let other = SimulationBuilder::new(D3, CubicSpline, vec![Material::new("basalt", eos, rock)], Particles::new())
+        .config(block_config());
+    let e = other.resume(&ck).unwrap_err();
+    assert!(e.to_string().contains("a parameter differs"), "{e}");
+    // A missing file is an I/O error naming the path.
+    let e = Checkpoint::read("/nonexistent/sped.ckpt").unwrap_err();
+    assert!(e.to_string().contains("/nonexistent/sped.ckpt"), "{e}");
+}
+
+/// The child process of `checkpoint_survives_sigkill`: writes checkpoints
+/// of a running simulation to `SPED_CHECKPOINT_CHILD` as fast as it can,
+/// until it is killed.
+#[test]
+#[ignore = "run by checkpoint_survives_sigkill as a child process"]
+fn checkpoint_writer_child() {
+    let Ok(path) = std::env::var("SPED_CHECKPOINT_CHILD") else { return };
+    let mut sim = stretched_rock(50.0, 3);
+    loop {
+        sim.run_steps(1).unwrap();
+        sim.write_checkpoint(&path, b"child").unwrap();
+    }
+}
+
+/// A run killed with SIGKILL at random moments while it writes
+/// checkpoints leaves a complete, loadable checkpoint every time (the last
+/// one whose rename happened), from which the run resumes.
+#[test]
+fn checkpoint_survives_sigkill() {
+    let exe = std::env::current_exe().unwrap();
+    let dir = std::env::temp_dir().join(format!("sped-sigkill-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.ckpt");
+    // Kill delays from a fixed LCG: reproducible, spread over 0–40 ms after
+    // the first checkpoint exists (a write takes ~0.1–1 ms here, a step
+    // ~1 ms, so the kills land in writes, renames and steps alike).
+    let mut s: u64 = 0x5eed;
+    let mut steps_seen = Vec::new();
+    for _ in 0..12 {
+        let _ = std::fs::remove_file(&path);
+        let mut child = std::process::Command::new(&exe)
+            .args(["--ignored", "--exact", "checkpoint_writer_child", "--test-threads=1"])
+            .env("SPED_CHECKPOINT_CHILD", &path)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        while !path.exists() {
+            assert!(start.elapsed().as_secs() < 60, "the child wrote no checkpoint");
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let delay = (s >> 33) % 40_000;
+        std::thread::sleep(std::time::Duration::from_micros(delay));
+        child.kill().unwrap(); // SIGKILL on Unix
+        child.wait().unwrap();
+        let ck = Checkpoint::read(&path).unwrap();
+        assert_eq!(ck.user_data(), b"child");
+        steps_seen.push(ck.header.step);
+        let mut sim = stretched_rock_scene(50.0, 3, false).resume(&ck).unwrap();
+        sim.run_steps(2).unwrap();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(steps_seen.iter().any(|&s| s > 1), "kills all landed before the second checkpoint: {steps_seen:?}");
+}
