@@ -12,6 +12,7 @@
 use clap::{Parser, ValueEnum};
 use sped::prelude::{KernelCorrection, UpdatePolicy};
 use sped_validation::cases::collision::{self, CollisionIntegrator, CollisionParams};
+use sped_validation::cli::{impact_angle, non_negative, positive};
 use sped_validation::output;
 use sped_validation::summary::print;
 
@@ -30,19 +31,19 @@ enum CorrectionArg {
 
 /// One planetesimal collision.
 #[derive(Parser, Debug)]
-#[command(about = "Two equal 50 km basalt planetesimals collide (Sugiura et al. 2018)")]
+#[command(about = "Two equal 50 km basalt planetesimals collide (Sugiura et al. 2018)", allow_negative_numbers = true)]
 struct Args {
     /// Impact speed (m/s).
-    #[arg(long, default_value_t = 200.0)]
+    #[arg(long, default_value_t = 200.0, value_parser = positive)]
     v: f64,
     /// Impact angle (degrees, 0 = head-on).
-    #[arg(long, default_value_t = 15.0)]
+    #[arg(long, default_value_t = 15.0, value_parser = impact_angle)]
     theta: f64,
     /// Particles per body.
-    #[arg(long, default_value_t = 2000)]
-    particles: usize,
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(50..))]
+    particles: u64,
     /// Longest run after contact (s).
-    #[arg(long)]
+    #[arg(long, value_parser = positive)]
     settle: Option<f64>,
     /// Time integrator.
     #[arg(long, value_enum, default_value = "leapfrog")]
@@ -52,23 +53,23 @@ struct Args {
     kernel_correction: CorrectionArg,
     /// Reuse the gravity field while particles move less than this
     /// fraction of h (0: recompute every evaluation).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, value_parser = non_negative)]
     gravity_reuse: f64,
     /// Barnes–Hut opening angle.
-    #[arg(long, default_value_t = 0.4)]
+    #[arg(long, default_value_t = 0.4, value_parser = positive)]
     theta_open: f64,
     /// Lowest density of the continuity equation (kg/m³; 0: none).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = non_negative)]
     density_floor: f64,
     /// Courant factor of the time step.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, value_parser = positive)]
     courant: f64,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a = Args::parse();
     let (v, theta) = (a.v, a.theta);
-    let mut params = CollisionParams::new(a.particles, v, theta);
+    let mut params = CollisionParams::new(a.particles as usize, v, theta);
     if let Some(s) = a.settle {
         params.settle_time = s;
     }
@@ -97,6 +98,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     r.picture(&dir.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta)?;
     r.write_energy(&case_dir)?;
     eprintln!("{}", r.describe(v, theta));
-    print(&[r.headline(v, theta, a.particles)], Default::default());
+    print(&[r.headline(v, theta, a.particles as usize)], Default::default());
     Ok(())
 }

@@ -17,6 +17,15 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
+/// An impact angle in degrees: finite, `0 ≤ θ < 90` (0 head-on, 90 a
+/// graze that never touches).
+pub fn impact_angle(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && (0.0..90.0).contains(&x) => Ok(x),
+        _ => Err(format!("`{s}` is not an angle in degrees from 0 (head-on) up to 90")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -30,6 +39,11 @@ mod tests {
         }
         for bad in ["-1e-9", "NaN", "-inf", "x"] {
             assert!(non_negative(bad).is_err(), "{bad}");
+        }
+        assert_eq!(impact_angle("0"), Ok(0.0));
+        assert_eq!(impact_angle("45"), Ok(45.0));
+        for bad in ["90", "-5", "nan", "100"] {
+            assert!(impact_angle(bad).is_err(), "{bad}");
         }
     }
 }

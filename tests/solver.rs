@@ -287,3 +287,43 @@ fn checkpoint_survives_sigkill() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(steps_seen.iter().any(|&s| s > 1), "kills all landed before the second checkpoint: {steps_seen:?}");
 }
+
+/// The run's own options are checked before the first step (issue 17): a
+/// NaN end time returns an error instead of running forever or running the
+/// step budget silently; a bad time-step factor or energy-guard limit stops
+/// the build, naming the parameter.
+#[test]
+fn run_options_are_checked_before_the_first_step() {
+    let build = |control: TimeStepControl| {
+        let (materials, particles) = random_block(4);
+        SimulationBuilder::new(D3, CubicSpline, materials, particles).config(block_config()).time_step(control).build()
+    };
+    let name_of = |e: SpedError| match e {
+        SpedError::Parameter(p) => p.name,
+        other => panic!("expected a parameter error, got {other}"),
+    };
+    for (field, value) in [("courant", f64::NAN), ("courant", -1.0), ("force", 0.0), ("growth", 0.5), ("fixed_dt", 0.0)]
+    {
+        let mut c = TimeStepControl::default();
+        match field {
+            "courant" => c.courant = value,
+            "force" => c.force = value,
+            "growth" => c.growth = value,
+            _ => c.fixed_dt = Some(value),
+        }
+        let Err(e) = build(c) else { panic!("{field} = {value} accepted") };
+        assert_eq!(name_of(e), field, "{field} = {value}");
+    }
+    let (materials, particles) = random_block(4);
+    let guarded = SimulationBuilder::new(D3, CubicSpline, materials, particles).energy_guard(f64::NAN).build();
+    let Err(e) = guarded else { panic!("a NaN energy guard accepted") };
+    assert_eq!(name_of(e), "energy_guard");
+
+    let mut sim = build(TimeStepControl::default()).unwrap();
+    assert_eq!(name_of(sim.run_until(f64::NAN).unwrap_err()), "end");
+    assert_eq!(name_of(sim.run(Some(f64::NAN), Some(200), |_, _| false).unwrap_err()), "end");
+    assert_eq!(sim.step_count(), 0, "no step was taken");
+    // A finite end still runs.
+    sim.run(Some(1e-3), Some(3), |_, _| false).unwrap();
+    assert_eq!(sim.step_count(), 3);
+}

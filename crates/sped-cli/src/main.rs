@@ -8,8 +8,19 @@ use sped_cli::error::{CliError, EXIT_OK};
 use sped_cli::{RunOptions, Scene, run_scene};
 use sped_validation::cases::collision::{self, CollisionParams};
 use sped_validation::cases::sweep::{self, Grid};
+use sped_validation::cli::{impact_angle, positive};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// Particles per body of a collision: an integer of at least 50 (fewer
+/// cannot resolve a body's shape: the remnant's axes would be noise).
+fn particles_per_body(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n >= 50 => Ok(n),
+        Ok(n) => Err(format!("{n} particles per body cannot resolve a body's shape: at least 50")),
+        Err(_) => Err(format!("`{s}` is not a particle count")),
+    }
+}
 
 const EXIT_CODES: &str = "Exit codes: 0 finished (end time, step budget or settled); 1 the simulation \
 stopped with an error (non-finite state, collapsing time step, energy blow-up); 2 bad arguments, scene \
@@ -43,18 +54,19 @@ enum Command {
         check: bool,
     },
     /// Two equal 50 km basalt planetesimals collide (Sugiura et al. 2018).
+    #[command(allow_negative_numbers = true)]
     Collide {
-        /// Impact speed (m/s).
-        #[arg(long, default_value_t = 200.0)]
+        /// Impact speed (m/s, > 0).
+        #[arg(long, default_value_t = 200.0, value_parser = positive)]
         v: f64,
-        /// Impact angle (degrees, 0 = head-on).
-        #[arg(long, default_value_t = 15.0)]
+        /// Impact angle (degrees, 0 = head-on, below 90).
+        #[arg(long, default_value_t = 15.0, value_parser = impact_angle)]
         theta: f64,
-        /// Particles per body.
-        #[arg(long, default_value_t = 2000)]
+        /// Particles per body (at least 50).
+        #[arg(long, default_value_t = 2000, value_parser = particles_per_body)]
         particles: usize,
-        /// Longest run after contact (s).
-        #[arg(long)]
+        /// Longest run after contact (s, > 0).
+        #[arg(long, value_parser = positive)]
         settle: Option<f64>,
         /// Output folder.
         #[arg(long, default_value = "output/collide")]
@@ -64,12 +76,13 @@ enum Command {
         checkpoint_every: Option<u64>,
     },
     /// The v–θ sweep of collisions (resumable: finished cases are skipped).
+    #[command(allow_negative_numbers = true)]
     Sweep {
         /// `small` (5 speeds × 4 angles) or `full` (8 × 9).
         #[arg(long, default_value = "small")]
         grid: String,
-        /// Particles per body.
-        #[arg(long, default_value_t = 1000)]
+        /// Particles per body (at least 50).
+        #[arg(long, default_value_t = 1000, value_parser = particles_per_body)]
         particles: usize,
         /// Run only case I (row-major over v, θ), for job arrays.
         #[arg(long)]
@@ -82,15 +95,16 @@ enum Command {
         report: bool,
     },
     /// The largest remnant of a CSV snapshot: mass, axes, shape class.
+    #[command(allow_negative_numbers = true)]
     Analyze {
         /// A snapshot written by sped (CSV, with mass, density, velocity
         /// and smoothing length).
         snapshot: PathBuf,
-        /// Friends-of-friends linking length over the mean smoothing length.
-        #[arg(long, default_value_t = 1.5)]
+        /// Friends-of-friends linking length over the mean smoothing length (> 0).
+        #[arg(long, default_value_t = 1.5, value_parser = positive)]
         linking: f64,
-        /// Target mass (kg); default: the mass of material 0.
-        #[arg(long)]
+        /// Target mass (kg, > 0); default: the mass of material 0.
+        #[arg(long, value_parser = positive)]
         target_mass: Option<f64>,
         /// Write the snapshot again into DIR with `clump` and
         /// `remnant_body` columns (CSV and VTU, for ParaView).

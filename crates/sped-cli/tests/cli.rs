@@ -168,3 +168,38 @@ fn analyze_measures_a_snapshot() {
     assert!(dir.join("snapshot_00000_clumps.vtu").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Collision and analysis parameters are checked where they enter, before
+/// any work, with the flag's own name (issue 17): a NaN, negative or zero
+/// settle time (which removed the end time, or stopped at contact with a
+/// "bi-lobe" of two targets), too few particles per body, an angle outside
+/// [0, 90), a linking length or target mass that is not positive.
+#[test]
+fn collision_and_analysis_parameters_exit_2_naming_the_flag() {
+    let dir = tmp("params");
+    let bad: [&[&str]; 13] = [
+        &["collide", "--settle", "NaN"],
+        &["collide", "--settle", "-1"],
+        &["collide", "--settle", "0"],
+        &["collide", "--particles", "0"],
+        &["collide", "--particles", "2"],
+        &["collide", "--v", "-200"],
+        &["collide", "--theta", "90"],
+        &["collide", "--theta", "nan"],
+        &["sweep", "--particles", "10"],
+        &["analyze", "x.csv", "--linking", "0"],
+        &["analyze", "x.csv", "--linking", "-1"],
+        &["analyze", "x.csv", "--linking", "NaN"],
+        &["analyze", "x.csv", "--target-mass", "0"],
+    ];
+    for args in bad {
+        let o = sped().args(args).current_dir(&dir).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        let flag = args.iter().find(|a| a.starts_with("--")).unwrap();
+        assert!(err.contains(flag), "{args:?} does not name {flag}: {err}");
+    }
+    // Nothing was written.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -8,10 +8,15 @@ use sped_rheology::RheologyState;
 /// Cell-centred points of a square (2D) or cubic (3D) lattice of spacing
 /// `dx` inside the box `[lo, hi)` that satisfy `inside`. Unused axes are 0.
 /// A box an integer number of spacings wide is filled exactly: the first
-/// row sits `dx/2` inside `lo`, the last `dx/2` inside `hi`.
+/// row sits `dx/2` inside `lo`, the last `dx/2` inside `hi`. Otherwise the
+/// rows whose centres lie in the box are kept (never a point outside it),
+/// and a box narrower than `dx/2` holds none.
 pub fn lattice<D: Dimension>(lo: DVec3, hi: DVec3, dx: f64, inside: impl Fn(DVec3) -> bool) -> Vec<DVec3> {
-    let count =
-        |k: usize| -> usize { if k < D::DIM { ((hi[k] - lo[k]) / dx - 1e-9).ceil().max(0.0) as usize } else { 1 } };
+    // Centres `lo + (i + ½) dx < hi` (with a round-off allowance of 1e-9
+    // spacings, so that an integer width keeps its last row).
+    let count = |k: usize| -> usize {
+        if k < D::DIM { ((hi[k] - lo[k]) / dx - 0.5 - 1e-9).ceil().max(0.0) as usize } else { 1 }
+    };
     let (nx, ny, nz) = (count(0), count(1), count(2));
     let mut out = Vec::with_capacity(nx * ny * nz);
     for k in 0..nz {
@@ -173,6 +178,19 @@ mod tests {
         assert!(pts.iter().all(|p| p.z == 0.0));
         let pts = lattice::<D3>(DVec3::ZERO, DVec3::splat(1.0), 0.25, |p| p.x < 0.5);
         assert_eq!(pts.len(), 2 * 4 * 4);
+    }
+
+    #[test]
+    fn lattice_never_places_a_point_outside_its_box() {
+        // A 0.4 m box at spacing 10 holds no centre (it got one at (5, 5, 5)).
+        assert!(lattice::<D3>(DVec3::ZERO, DVec3::splat(0.4), 10.0, |_| true).is_empty());
+        // Fractional widths: the rows whose centres fit, every point inside.
+        for (width, rows) in [(2.4, 2), (2.5, 2), (2.6, 3), (3.0, 3), (0.3 / 0.1, 3), (0.7 / 0.1, 7)] {
+            let hi = DVec3::new(width, 1.0, 1.0);
+            let pts = lattice::<D3>(DVec3::ZERO, hi, 1.0, |_| true);
+            assert_eq!(pts.len(), rows, "width {width}");
+            assert!(pts.iter().all(|p| p.x >= 0.0 && p.x < width), "width {width}");
+        }
     }
 
     #[test]

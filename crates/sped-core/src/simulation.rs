@@ -153,11 +153,21 @@ where
         }
     }
 
+    /// The time-step control and the energy guard's limit.
+    fn validate_run_options(&self) -> Result<(), SpedError> {
+        self.control.validate()?;
+        if let Some(limit) = self.energy_guard {
+            sped_math::error::require_positive("SimulationBuilder", "energy_guard", limit)?;
+        }
+        Ok(())
+    }
+
     /// Validate, sort the particles by material and Z-order, and evaluate
     /// the initial derivatives.
     pub fn build(mut self) -> Result<Simulation<D, K, E, R, G, I, N>, SpedError> {
         self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
         self.config.validate()?;
+        self.validate_run_options()?;
         let mut particles = self.particles;
         particles.validate()?;
         if self.materials.is_empty() {
@@ -232,6 +242,9 @@ where
         self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
         use crate::checkpoint::decode_conserved;
         self.config.validate()?;
+        if let Some(limit) = self.energy_guard {
+            sped_math::error::require_positive("SimulationBuilder", "energy_guard", limit)?;
+        }
         let expected = header_of::<D, K, E, R, G, I, N>(
             &self.materials,
             &self.config,
@@ -695,6 +708,18 @@ where
         max_steps: Option<u64>,
         mut stop: impl FnMut(&StepInfo, &Particles<R::State>) -> bool,
     ) -> Result<RunSummary, SpedError> {
+        if let Some(e) = end {
+            // (A NaN end is never reached: the run would not stop.)
+            if e.is_nan() || e == f64::INFINITY {
+                return Err(sped_math::ParameterError::new(
+                    "Simulation::run",
+                    "end",
+                    e,
+                    "a finite time (None: no end)",
+                )
+                .into());
+            }
+        }
         let start = Instant::now();
         let first_step = self.system.step;
         self.notify(end, |_| true, false)?;

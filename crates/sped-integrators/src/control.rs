@@ -1,6 +1,8 @@
 //! Adaptive time-step control.
 
+use sped_math::ParameterError;
 use sped_math::bytes::{DecodeError, Decoder, Encoder};
+use sped_math::error::{require_non_negative, require_positive};
 
 /// Which limit set a time step.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
@@ -152,6 +154,41 @@ impl Default for TimeStepControl {
 }
 
 impl TimeStepControl {
+    /// Check every factor before a run uses them: the Courant, force and
+    /// relative-change factors finite and > 0, the growth finite and ≥ 1,
+    /// the largest step > 0 (∞ allowed), the floor finite, ≥ 0 and below
+    /// the largest step, a fixed step finite and > 0. (A NaN factor would
+    /// otherwise show up steps later as a non-finite position, a negative
+    /// one as a step below the floor.)
+    ///
+    /// ```
+    /// use sped_integrators::TimeStepControl;
+    /// let mut c = TimeStepControl::default();
+    /// assert!(c.validate().is_ok());
+    /// c.courant = -1.0;
+    /// assert_eq!(c.validate().unwrap_err().name, "courant");
+    /// ```
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        const M: &str = "TimeStepControl";
+        require_positive(M, "courant", self.courant)?;
+        require_positive(M, "force", self.force)?;
+        require_positive(M, "relative_change", self.relative_change)?;
+        if !(self.growth.is_finite() && self.growth >= 1.0) {
+            return Err(ParameterError::new(M, "growth", self.growth, "finite and >= 1"));
+        }
+        if !(self.max_dt > 0.0) {
+            return Err(ParameterError::new(M, "max_dt", self.max_dt, "> 0 (infinity allowed)"));
+        }
+        require_non_negative(M, "min_dt", self.min_dt)?;
+        if self.min_dt >= self.max_dt {
+            return Err(ParameterError::new(M, "min_dt", self.min_dt, "below max_dt"));
+        }
+        if let Some(dt) = self.fixed_dt {
+            require_positive(M, "fixed_dt", dt)?;
+        }
+        Ok(())
+    }
+
     /// The next step and the criterion that set it.
     pub fn next(&mut self, l: &StepLimits) -> Result<(f64, Criterion, usize), TimeStepError> {
         if let Some(dt) = self.fixed_dt {
