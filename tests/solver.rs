@@ -54,9 +54,22 @@ fn coincident_particles_are_rejected() {
     let (materials, mut particles) = random_block(4);
     let x = particles.position[3];
     particles.position[7] = x;
+    // A third particle a hair away (the same Morton key, so between the two
+    // in sort order): the check still finds the pair, named by the caller's
+    // indices.
+    particles.position[5] = x + DVec3::splat(1e-9);
     match SimulationBuilder::new(D3, CubicSpline, materials, particles).build() {
-        Err(SpedError::CoincidentParticles { .. }) => {}
-        other => panic!("expected CoincidentParticles, got {other:?}"),
+        Err(SpedError::CoincidentParticles { first: 3, second: 7, .. }) => {}
+        other => panic!("expected CoincidentParticles of 3 and 7, got {other:?}"),
+    }
+    // Duplicates in different materials.
+    let (mut materials, mut particles) = random_block(4);
+    materials.push(materials[0].clone());
+    particles.material[10] = 1;
+    particles.position[10] = particles.position[2];
+    match SimulationBuilder::new(D3, CubicSpline, materials, particles).build() {
+        Err(SpedError::CoincidentParticles { first: 2, second: 10, .. }) => {}
+        other => panic!("expected CoincidentParticles of 2 and 10 across materials, got {other:?}"),
     }
 }
 

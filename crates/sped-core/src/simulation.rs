@@ -183,9 +183,9 @@ where
                 });
             }
         }
+        check_coincident(&particles)?;
         let order = material_morton_order(&particles);
         particles.permute(&order);
-        check_coincident(&particles)?;
         let mut ranges = Vec::with_capacity(self.materials.len());
         let mut start = 0;
         for m in 0..self.materials.len() as u32 {
@@ -379,11 +379,14 @@ fn header_of<
 /// Reject two particles at one position (the kernel gradient of a pair at
 /// zero distance is undefined and the pair would never separate).
 fn check_coincident<S: RheologyState>(p: &Particles<S>) -> Result<(), SpedError> {
-    // After the Morton sort equal positions have equal keys and are adjacent.
-    for i in 1..p.len() {
-        if p.position[i] == p.position[i - 1] {
-            let x = p.position[i];
-            return Err(SpedError::CoincidentParticles { first: i - 1, second: i, x: x.x, y: x.y, z: x.z });
+    // Exactly equal positions, whatever the material and the sort order: a
+    // hash of the coordinates' bits (−0 taken as +0; NaN was refused
+    // before). Indices are the caller's (the check runs before the sort).
+    let key = |x: DVec3| [x.x + 0.0, x.y + 0.0, x.z + 0.0].map(f64::to_bits);
+    let mut seen = std::collections::HashMap::with_capacity(p.len());
+    for (i, &x) in p.position.iter().enumerate() {
+        if let Some(first) = seen.insert(key(x), i) {
+            return Err(SpedError::CoincidentParticles { first, second: i, x: x.x, y: x.y, z: x.z });
         }
     }
     Ok(())
