@@ -65,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let start = std::time::Instant::now();
-    let n = sweep::run(&csv, &grid, only, |v, th| -> Result<String, Box<dyn std::error::Error>> {
+    let n = sweep::run(&csv, &grid, particles, only, |v, th| -> Result<String, Box<dyn std::error::Error>> {
         let mut p = CollisionParams::new(particles, v, th);
         p.progress = false;
         let r = collision::run(&p)?;

@@ -48,40 +48,66 @@ impl Grid {
 /// Header of the results CSV.
 pub const HEADER: &str = "v,theta,particles_per_body,mass_fraction,body_fraction,a_caliper,b_caliper,c_caliper,a_inertia,b_inertia,c_inertia,class,stop,end_time,steps,wall_s,spin_period_h,energy_error,angular_momentum_error";
 
-/// Cases already in the CSV, as (speed, angle) keys.
-pub fn done(csv: &Path) -> Vec<(f64, f64)> {
+/// Cases already in the CSV, as (speed, angle, particles per body) keys:
+/// a case at another resolution is another case.
+pub fn done(csv: &Path) -> Vec<(f64, f64, usize)> {
     let Ok(text) = std::fs::read_to_string(csv) else { return Vec::new() };
     text.lines()
         .skip(1)
         .filter_map(|l| {
             let mut it = l.split(',');
-            Some((it.next()?.parse().ok()?, it.next()?.parse().ok()?))
+            Some((it.next()?.parse().ok()?, it.next()?.parse().ok()?, it.next()?.parse().ok()?))
         })
         .collect()
 }
 
-/// Append one line (with the header first if the file is new), in one write.
+/// Append one line (with the header first if the file is new), in one
+/// write. A file that starts with another header (an older sweep's
+/// columns, or not a sweep at all) is refused, never extended.
 pub fn append(csv: &Path, line: &str) -> std::io::Result<()> {
     if let Some(d) = csv.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(d)?;
     }
+    check_header(csv)?;
     let mut f = OpenOptions::new().create(true).append(true).open(csv)?;
     let text = if f.metadata()?.len() == 0 { format!("{HEADER}\n{line}\n") } else { format!("{line}\n") };
     f.write_all(text.as_bytes())
 }
 
-/// Run every case of `grid` (or only `only`) not yet in `csv`, appending
-/// the line `run(v, θ)` returns. Stops at the first error, leaving the
-/// finished cases in place.
+/// `Ok` for a missing or empty file or one with this sweep's header.
+pub fn check_header(csv: &Path) -> std::io::Result<()> {
+    match std::fs::read_to_string(csv) {
+        Ok(text) => match text.lines().next() {
+            None => Ok(()),
+            Some(first) if first == HEADER => Ok(()),
+            Some(_) => Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "{}: its first line is not this sweep's header (another format): choose another --csv",
+                    csv.display()
+                ),
+            )),
+        },
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+    }
+}
+
+/// Run every case of `grid` (or only `only`) at `particles` per body not
+/// yet in `csv`, appending the line `run(v, θ)` returns. Stops at the first
+/// error, leaving the finished cases in place. The CSV's header is checked
+/// before the first case runs.
 pub fn run<E>(
     csv: &Path,
     grid: &Grid,
+    particles: usize,
     only: Option<usize>,
     mut run: impl FnMut(f64, f64) -> Result<String, E>,
 ) -> Result<usize, E>
 where
     E: From<std::io::Error>,
 {
+    check_header(csv)?;
     let finished = done(csv);
     let mut count = 0;
     for i in 0..grid.len() {
@@ -89,7 +115,7 @@ where
             continue;
         }
         let Some((v, th)) = grid.case(i) else { continue };
-        if finished.iter().any(|&(a, b)| a == v && b == th) {
+        if finished.iter().any(|&(a, b, n)| a == v && b == th && n == particles) {
             continue;
         }
         let line = run(v, th)?;
@@ -198,17 +224,17 @@ mod tests {
         let line = |v: f64, th: f64| format!("{v},{th},1,0,0,0,0,0,0,0,0,x,end_time,0,0,0");
         // First sitting: interrupted after 7 cases.
         let mut calls = 0;
-        let r = run(&csv, &grid, None, |v, th| {
+        let r = run(&csv, &grid, 1, None, |v, th| {
             calls += 1;
             if calls > 7 { Err(std::io::Error::other("killed")) } else { Ok(line(v, th)) }
         });
         assert!(r.is_err());
         assert_eq!(done(&csv).len(), 7);
         // One case by index, as a job array would.
-        assert_eq!(run(&csv, &grid, Some(12), |v, th| Ok::<_, std::io::Error>(line(v, th))).unwrap(), 1);
+        assert_eq!(run(&csv, &grid, 1, Some(12), |v, th| Ok::<_, std::io::Error>(line(v, th))).unwrap(), 1);
         // Second sitting finishes the rest, running each remaining case once.
         let mut seen = Vec::new();
-        let n = run(&csv, &grid, None, |v, th| {
+        let n = run(&csv, &grid, 1, None, |v, th| {
             seen.push((v, th));
             Ok::<_, std::io::Error>(line(v, th))
         })
@@ -220,6 +246,22 @@ mod tests {
         all.dedup();
         assert_eq!(all.len(), grid.len(), "a case was repeated");
         assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().next().unwrap(), HEADER);
+        // Another resolution into the same file: every case is new (it was
+        // skipped as done before the key had the resolution).
+        let line2 = |v: f64, th: f64| format!("{v},{th},2,0,0,0,0,0,0,0,0,x,end_time,0,0,0");
+        let n = run(&csv, &grid, 2, None, |v, th| Ok::<_, std::io::Error>(line2(v, th))).unwrap();
+        assert_eq!(n, grid.len());
+        assert_eq!(run(&csv, &grid, 2, None, |v, th| Ok::<_, std::io::Error>(line2(v, th))).unwrap(), 0);
+        // A file with another header is refused before any case runs.
+        let other = dir.join("other.csv");
+        std::fs::write(&other, "time,x,y\n1,2,3\n").unwrap();
+        let mut ran = false;
+        let r = run(&other, &grid, 1, None, |v, th| {
+            ran = true;
+            Ok::<_, std::io::Error>(line(v, th))
+        });
+        assert!(r.is_err() && !ran);
+        assert_eq!(std::fs::read_to_string(&other).unwrap(), "time,x,y\n1,2,3\n", "the file is unchanged");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -183,7 +183,7 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 other => return Err(CliError::Usage(format!("--grid {other}: expected small or full"))),
             };
             let start = std::time::Instant::now();
-            let n = sweep::run(&csv, &g, index, |v, th| -> Result<String, CliError> {
+            let n = sweep::run(&csv, &g, particles, index, |v, th| -> Result<String, CliError> {
                 let mut p = CollisionParams::new(particles, v, th);
                 p.progress = !cli.quiet;
                 let r = collision::run(&p)?;
