@@ -95,9 +95,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&case_dir)?;
     params.final_snapshot = Some(case_dir.join("final.csv"));
     let r = collision::run(&params)?;
-    r.picture(&dir.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta)?;
-    r.write_energy(&case_dir)?;
+    // The result first; the files and the picture after it, each failure a
+    // warning (a missing font must not cost the run's result).
     eprintln!("{}", r.describe(v, theta));
     print(&[r.headline(v, theta, a.particles as usize)], Default::default());
+    if let Err(e) = r.write_energy(&case_dir) {
+        eprintln!("planetesimal_collision: warning: the energy history was not written: {e}");
+    }
+    if let Err(e) = r.picture(&dir.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
+        eprintln!("planetesimal_collision: warning: the remnant picture was not drawn: {e}");
+    }
     Ok(())
 }

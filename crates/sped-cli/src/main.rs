@@ -141,14 +141,26 @@ fn collide_params(
     p
 }
 
+/// Create `dir` and write (then remove) a probe file in it: a folder the
+/// run could not write to is found before the run, not after it.
+fn writable_dir(dir: &Path, flag: &str) -> Result<(), CliError> {
+    let fail = |e: std::io::Error| CliError::Io(format!("{flag} {}: {e}", dir.display()));
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let probe = dir.join(format!(".sped-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)
+}
+
 fn collide(p: &CollisionParams, output: &Path, checkpoint: Option<&Checkpoint>) -> Result<(), CliError> {
     let (v, theta) = (p.scene.speed, p.scene.angle_deg);
+    writable_dir(output, "--output")?;
     let r = collision::run_from(p, checkpoint)?;
-    std::fs::create_dir_all(output).map_err(|e| CliError::Io(format!("{}: {e}", output.display())))?;
-    r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta)
-        .map_err(|e| CliError::Other(e.to_string()))?;
+    // The result first; the picture last, its failure a warning.
     eprintln!("{}", r.describe(v, theta));
     println!("{}", r.headline(v, theta, p.scene.target_particles).to_json());
+    if let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
+        eprintln!("sped: warning: the remnant picture was not drawn: {e}");
+    }
     Ok(())
 }
 
@@ -182,6 +194,13 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 "full" => Grid::full(),
                 other => return Err(CliError::Usage(format!("--grid {other}: expected small or full"))),
             };
+            // The results file's folder and header, before the first case.
+            if csv.is_dir() {
+                return Err(CliError::Io(format!("--csv {}: is a folder, not a file", csv.display())));
+            }
+            let folder = csv.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            writable_dir(folder, "--csv")?;
+            sweep::check_header(&csv).map_err(|e| CliError::Io(format!("--csv {e}")))?;
             let start = std::time::Instant::now();
             let n = sweep::run(&csv, &g, particles, index, |v, th| -> Result<String, CliError> {
                 let mut p = CollisionParams::new(particles, v, th);

@@ -203,3 +203,25 @@ fn collision_and_analysis_parameters_exit_2_naming_the_flag() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Outputs are checked before the run (issue 17): `collide --output` on a
+/// file and `sweep --csv` on a folder or on another program's CSV exit 3
+/// at once, print no result and change nothing.
+#[test]
+fn unwritable_outputs_exit_3_before_the_run() {
+    let dir = tmp("outputs");
+    let file = write(&dir, "not_a_folder", "keep me");
+    let o = sped().args(["-q", "collide", "--particles", "50", "--output"]).arg(&file).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--output"));
+    assert!(o.stdout.is_empty(), "a result line from a run that should not have started");
+    let o = sped().args(["-q", "sweep", "--particles", "50", "--csv"]).arg(&dir).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    let foreign = write(&dir, "other.csv", "time,x\n0,1\n");
+    let o = sped().args(["-q", "sweep", "--particles", "50", "--csv"]).arg(&foreign).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stdout.is_empty());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    assert_eq!(std::fs::read_to_string(&foreign).unwrap(), "time,x\n0,1\n");
+    let _ = std::fs::remove_dir_all(&dir);
+}
