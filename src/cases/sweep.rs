@@ -76,8 +76,9 @@ pub fn append(csv: &Path, line: &str) -> std::io::Result<()> {
 
 /// `Ok` for a missing or empty file or one with this sweep's header.
 pub fn check_header(csv: &Path) -> std::io::Result<()> {
-    match std::fs::read_to_string(csv) {
-        Ok(text) => match text.lines().next() {
+    use std::io::BufRead;
+    match std::fs::File::open(csv) {
+        Ok(f) => match std::io::BufReader::new(f).lines().next().transpose()? {
             None => Ok(()),
             Some(first) if first == HEADER => Ok(()),
             Some(_) => Err(std::io::Error::new(

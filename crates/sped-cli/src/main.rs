@@ -194,13 +194,13 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 "full" => Grid::full(),
                 other => return Err(CliError::Usage(format!("--grid {other}: expected small or full"))),
             };
-            // The results file's folder and header, before the first case.
+            // The results file's folder before the first case (its header
+            // is checked by `sweep::run`, also before the first case).
             if csv.is_dir() {
                 return Err(CliError::Io(format!("--csv {}: is a folder, not a file", csv.display())));
             }
             let folder = csv.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
             writable_dir(folder, "--csv")?;
-            sweep::check_header(&csv).map_err(|e| CliError::Io(format!("--csv {e}")))?;
             let start = std::time::Instant::now();
             let n = sweep::run(&csv, &g, particles, index, |v, th| -> Result<String, CliError> {
                 let mut p = CollisionParams::new(particles, v, th);

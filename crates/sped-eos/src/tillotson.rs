@@ -196,35 +196,6 @@ impl Tillotson {
         (pressure, dp_drho, dp_du)
     }
 
-    /// `P` of the compressed/cold branch (the expressions of
-    /// [`Tillotson::compressed`]).
-    #[inline(always)]
-    fn compressed_pressure(&self, rho: f64, u: f64) -> f64 {
-        let p = &self.p;
-        let eta = rho / p.reference_density;
-        let mu = eta - 1.0;
-        let w0 = 1.0 / (p.e0 * eta * eta);
-        let omega = u * w0 + 1.0;
-        let g = p.a + p.b / omega;
-        g * rho * u + p.a_modulus * mu + p.b_modulus * mu * mu
-    }
-
-    /// `P` of the hot expanded branch (the expressions of
-    /// [`Tillotson::expanded`]).
-    #[inline(always)]
-    fn expanded_pressure(&self, rho: f64, u: f64) -> f64 {
-        let p = &self.p;
-        let eta = rho / p.reference_density;
-        let mu = eta - 1.0;
-        let z = 1.0 / eta - 1.0;
-        let w0 = 1.0 / (p.e0 * eta * eta);
-        let omega = u * w0 + 1.0;
-        let eb = (-p.beta * z).exp();
-        let f = (-p.alpha * z * z).exp();
-        let g = p.b * rho * u / omega + p.a_modulus * mu * eb;
-        p.a * rho * u + g * f
-    }
-
     /// `(P, ∂P/∂ρ, ∂P/∂u)` of the hot expanded branch.
     #[inline(always)]
     fn expanded(&self, rho: f64, u: f64) -> (f64, f64, f64) {
@@ -251,6 +222,14 @@ impl Tillotson {
     /// Pressure and its partial derivatives `(P, ∂P/∂ρ|_u, ∂P/∂u|_ρ)`.
     #[inline]
     pub fn pressure_and_derivatives(&self, density: f64, energy: f64) -> (f64, f64, f64) {
+        self.branches(density, energy)
+    }
+
+    /// The branch selection of [`Tillotson::pressure_and_derivatives`],
+    /// always inlined, so that a caller of the pressure alone lets the
+    /// compiler drop the derivatives.
+    #[inline(always)]
+    fn branches(&self, density: f64, energy: f64) -> (f64, f64, f64) {
         let p = &self.p;
         let rho = density.max(1e-300);
         let u = energy.max(0.0);
@@ -270,22 +249,11 @@ impl Tillotson {
 }
 
 impl EquationOfState for Tillotson {
-    /// The branches of [`Tillotson::pressure_and_derivatives`] without the
-    /// derivatives.
+    /// The pressure of [`Tillotson::pressure_and_derivatives`]; the
+    /// derivatives, unused, are compiled away.
     #[inline]
     fn pressure(&self, density: f64, energy: f64) -> f64 {
-        let p = &self.p;
-        let rho = density.max(1e-300);
-        let u = energy.max(0.0);
-        if rho >= p.reference_density || u <= p.e_iv {
-            self.compressed_pressure(rho, u)
-        } else if u >= p.e_cv {
-            self.expanded_pressure(rho, u)
-        } else {
-            let (pc, pe) = (self.compressed_pressure(rho, u), self.expanded_pressure(rho, u));
-            let we = (u - p.e_iv) / (p.e_cv - p.e_iv);
-            we * pe + (1.0 - we) * pc
-        }
+        self.branches(density, energy).0
     }
     #[inline]
     fn evaluate(&self, density: f64, energy: f64) -> EosState {
