@@ -7,11 +7,15 @@ use std::sync::OnceLock;
 /// Register a TrueType font for the plots' text (plotters lays text out with
 /// `ab_glyph` for both backends): `$SPED_FONT`, else DejaVu Sans or
 /// Liberation Sans where Linux distributions put them, or Arial on macOS.
-/// Returns false when none is found: the PNG copies are then skipped and
+/// Returns false when none is found, or when `SPED_FONT` is `none` (no
+/// pictures, e.g. on a headless node): the PNG copies are then skipped and
 /// the SVG fails with a message asking for `SPED_FONT`.
 pub fn png_font() -> bool {
     static READY: OnceLock<bool> = OnceLock::new();
     *READY.get_or_init(|| {
+        if std::env::var_os("SPED_FONT").is_some_and(|f| f == "none") {
+            return false;
+        }
         let mut candidates: Vec<PathBuf> = std::env::var_os("SPED_FONT").map(PathBuf::from).into_iter().collect();
         candidates.extend(
             [

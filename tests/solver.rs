@@ -340,3 +340,42 @@ fn run_options_are_checked_before_the_first_step() {
     sim.run(Some(1e-3), Some(3), |_, _| false).unwrap();
     assert_eq!(sim.step_count(), 3);
 }
+
+/// A checkpoint written mid-run carries the wall time its stage times were
+/// measured in (it carried the wall time of the runs before, so after a
+/// resume the JSON line's `time_shares` summed to 1.82); a resume that does
+/// not fit names the file it was read from; an empty scene is named as such.
+#[test]
+fn checkpoints_keep_wall_time_and_name_their_file() {
+    let dir = std::env::temp_dir().join(format!("sped-wall-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (path, copy) = (dir.join("run.sped"), dir.join("mid.sped"));
+    let mut sim = stretched_rock(50.0, 3);
+    sim.checkpoint_every(&path, CheckpointEvery::Steps(10), Vec::new());
+    // The checkpoint of step 20 is written before `stop` sees step 20.
+    sim.run(None, Some(30), |info, _| {
+        if info.step == 20 {
+            std::fs::copy(&path, &copy).unwrap();
+        }
+        false
+    })
+    .unwrap();
+    let ck = Checkpoint::read(&copy).unwrap();
+    assert_eq!(ck.header.step, 20);
+    let resumed = stretched_rock_scene(50.0, 3, false).resume(&ck).unwrap();
+    let st = resumed.stage_times();
+    let staged = st.neighbours + st.pass1 + st.pass2 + st.gravity + st.checks;
+    assert!(staged > 0.0 && staged <= resumed.wall_seconds(), "stages {staged} s, wall {} s", resumed.wall_seconds());
+    assert!(resumed.wall_seconds() < sim.wall_seconds(), "the mid-run wall time is that of 20 of the 30 steps");
+
+    let e = stretched_rock_scene(50.0, 3, false).integrator(MidpointRk2).resume(&ck).unwrap_err();
+    assert!(e.to_string().contains(&copy.display().to_string()), "{e}");
+    // Reading is worded as reading.
+    let e = Checkpoint::read(dir.join("missing.sped")).unwrap_err();
+    assert!(matches!(e, SpedError::Read { .. }) && e.to_string().starts_with("reading "), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+
+    let (materials, _) = random_block(2);
+    let e = SimulationBuilder::new(D3, CubicSpline, materials, Particles::<()>::new()).build().unwrap_err();
+    assert!(e.to_string().contains("no particles"), "{e}");
+}

@@ -40,7 +40,7 @@ impl CliError {
             CliError::Io(_) | CliError::Other(_) => EXIT_IO,
             CliError::Simulation(e) => match e {
                 SpedError::Checkpoint { .. } => EXIT_CHECKPOINT,
-                SpedError::Io { .. } => EXIT_IO,
+                SpedError::Io { .. } | SpedError::Read { .. } => EXIT_IO,
                 SpedError::Parameter(_)
                 | SpedError::InvalidParticle { .. }
                 | SpedError::CoincidentParticles { .. }

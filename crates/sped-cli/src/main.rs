@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use sped::prelude::*;
 use sped_cli::analyze::{AnalyzeOptions, analyze};
 use sped_cli::error::{CliError, EXIT_OK};
+use sped_cli::runner::{Existing, check_memory, run_files, writable_dir};
 use sped_cli::{RunOptions, Scene, run_scene};
 use sped_validation::cases::collision::{self, CollisionParams};
 use sped_validation::cases::sweep::{self, Grid};
@@ -47,11 +48,15 @@ enum Command {
         #[arg(long)]
         output: Option<PathBuf>,
         /// Write a checkpoint every N steps (default: the scene's setting).
-        #[arg(long)]
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         checkpoint_every: Option<u64>,
-        /// Only parse and check the scene file.
+        /// Check everything before the first step and stop: the scene file,
+        /// the memory its particles need, the output folder (nothing is
+        /// written), and its first state built.
         #[arg(long)]
         check: bool,
+        #[command(flatten)]
+        existing: ExistingFlags,
     },
     /// Two equal 50 km basalt planetesimals collide (Sugiura et al. 2018).
     #[command(allow_negative_numbers = true)]
@@ -72,8 +77,10 @@ enum Command {
         #[arg(long, default_value = "output/collide")]
         output: PathBuf,
         /// Write a checkpoint every N steps to OUTPUT/checkpoint.sped.
-        #[arg(long)]
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         checkpoint_every: Option<u64>,
+        #[command(flatten)]
+        existing: ExistingFlags,
     },
     /// The v–θ sweep of collisions (resumable: finished cases are skipped).
     #[command(allow_negative_numbers = true)]
@@ -84,7 +91,7 @@ enum Command {
         /// Particles per body (at least 50).
         #[arg(long, default_value_t = 1000, value_parser = particles_per_body)]
         particles: usize,
-        /// Run only case I (row-major over v, θ), for job arrays.
+        /// Run only case I (row-major over v, θ, from 0), for job arrays.
         #[arg(long)]
         index: Option<usize>,
         /// The results file.
@@ -111,11 +118,39 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         write: Option<PathBuf>,
     },
-    /// Continue a run from its checkpoint.
+    /// Continue a run from its checkpoint, writing into the checkpoint's
+    /// folder (where the run wrote it).
     Resume {
         /// The checkpoint file.
         checkpoint: PathBuf,
+        /// Write the rest of the run into DIR instead (its series starts at
+        /// the resume time; the checkpoint's folder is left as it is).
+        #[arg(long, value_name = "DIR")]
+        output: Option<PathBuf>,
     },
+}
+
+/// What to do when the output folder already holds a run's output.
+#[derive(clap::Args, Debug, Clone, Copy)]
+#[group(multiple = false)]
+struct ExistingFlags {
+    /// Replace the earlier run's output in the folder (its snapshots, index
+    /// and checkpoint are removed first; other files are kept).
+    #[arg(long)]
+    force: bool,
+    /// Write into a fresh numbered folder beside it (DIR-2, DIR-3, …).
+    #[arg(long)]
+    output_new: bool,
+}
+
+impl ExistingFlags {
+    fn policy(self) -> Existing {
+        match (self.force, self.output_new) {
+            (true, _) => Existing::Replace,
+            (_, true) => Existing::NewFolder,
+            _ => Existing::Refuse,
+        }
+    }
 }
 
 fn collide_params(
@@ -141,25 +176,85 @@ fn collide_params(
     p
 }
 
-/// Create `dir` and write (then remove) a probe file in it: a folder the
-/// run could not write to is found before the run, not after it.
-fn writable_dir(dir: &Path, flag: &str) -> Result<(), CliError> {
-    let fail = |e: std::io::Error| CliError::Io(format!("{flag} {}: {e}", dir.display()));
-    std::fs::create_dir_all(dir).map_err(fail)?;
-    let probe = dir.join(format!(".sped-probe-{}", std::process::id()));
-    std::fs::write(&probe, b"").map_err(fail)?;
-    std::fs::remove_file(&probe).map_err(fail)
+/// The files a collision writes into its folder: the checkpoint (when it
+/// writes one) and the remnant picture of its case.
+fn collision_files(p: &CollisionParams, output: &Path) -> Vec<PathBuf> {
+    let (v, theta) = (p.scene.speed, p.scene.angle_deg);
+    let svg = output.join(format!("remnant_v{v}_theta{theta}.svg"));
+    let mut files = vec![svg.with_extension("png"), svg];
+    if p.checkpoint.is_some() {
+        files.push(output.join("checkpoint.sped"));
+    }
+    files
 }
 
-fn collide(p: &CollisionParams, output: &Path, checkpoint: Option<&Checkpoint>) -> Result<(), CliError> {
+/// Everything a collision checks before its first step: the memory of its
+/// particles, its output folder (writable; the files it would write not
+/// there already, unless `existing` says otherwise), and a font for the
+/// picture (without one the picture is skipped, with a warning now).
+/// Returns the folder it writes into and whether to draw.
+fn collide_preflight(
+    p: &mut CollisionParams,
+    output: &Path,
+    existing: Existing,
+    resuming: bool,
+) -> Result<(PathBuf, bool), CliError> {
+    let per_body = p.scene.target_particles;
+    check_memory(3, 2.0 * per_body as f64, true, &format!("--particles {per_body} (per body, two bodies)"))?;
+    if output.exists() && !output.is_dir() {
+        return Err(CliError::Io(format!("--output {}: is a file, not a folder", output.display())));
+    }
+    let mut dir = output.to_path_buf();
+    let taken: Vec<PathBuf> = collision_files(p, output).into_iter().filter(|f| f.exists()).collect();
+    if !taken.is_empty() && !resuming {
+        match existing {
+            Existing::Refuse => {
+                let names: Vec<String> =
+                    taken.iter().map(|f| f.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
+                return Err(CliError::Io(format!(
+                    "--output {}: holds this case's output from another run ({}); nothing was changed. Use --force \
+                     to replace it, --output-new for a fresh folder beside it, or another --output",
+                    output.display(),
+                    names.join(", ")
+                )));
+            }
+            Existing::NewFolder => {
+                let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or("output".into());
+                dir = (2..10_000)
+                    .map(|k| output.with_file_name(format!("{name}-{k}")))
+                    .find(|d| collision_files(p, d).iter().all(|f| !f.exists()) && run_files(d).is_empty())
+                    .ok_or_else(|| {
+                        CliError::Io(format!("--output {}: no free numbered folder beside it", output.display()))
+                    })?;
+            }
+            _ => {}
+        }
+    }
+    writable_dir(&dir, "--output", true)?;
+    if let Some((path, _, _)) = &mut p.checkpoint {
+        *path = dir.join("checkpoint.sped");
+    }
+    let draw = sped_validation::output::png_font();
+    if !draw {
+        eprintln!(
+            "sped: warning: no TrueType font found: the remnant picture will be skipped (set SPED_FONT to a .ttf file); the result line is printed as usual"
+        );
+    }
+    Ok((dir, draw))
+}
+
+fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&Checkpoint>) -> Result<(), CliError> {
     let (v, theta) = (p.scene.speed, p.scene.angle_deg);
-    writable_dir(output, "--output")?;
     let r = collision::run_from(p, checkpoint)?;
     // The result first; the picture last, its failure a warning.
     eprintln!("{}", r.describe(v, theta));
-    println!("{}", r.headline(v, theta, p.scene.target_particles).to_json());
-    if let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
-        eprintln!("sped: warning: the remnant picture was not drawn: {e}");
+    let mut line = r.headline(v, theta, p.scene.target_particles).to_json();
+    line["output"] = output.display().to_string().into();
+    println!("{line}");
+    if draw {
+        if let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
+            eprintln!("sped: warning: the remnant picture was not drawn: {e}");
+        }
     }
     Ok(())
 }
@@ -171,19 +266,39 @@ fn read_scene(path: &Path) -> Result<Scene, CliError> {
 
 fn main_inner(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Run { scene, output, checkpoint_every, check } => {
+        Command::Run { scene, output, checkpoint_every, check, existing } => {
             let s = read_scene(&scene)?;
+            let opts = RunOptions {
+                quiet: cli.quiet,
+                output_dir: output,
+                checkpoint_every_steps: checkpoint_every,
+                existing: existing.policy(),
+                check_only: check,
+            };
+            let r = run_scene(&s, &opts, None)?;
             if check {
-                eprintln!("{}: valid", scene.display());
+                use sped::core::memory::{estimated_bytes, human_bytes, peak_bytes};
+                let estimate = estimated_bytes(s.file.dimension, r.particles as f64, s.tree_gravity());
+                let peak = peak_bytes().map_or("unknown".to_string(), |b| human_bytes(b as f64));
+                eprintln!(
+                    "{}: valid: {} particles built, peak memory {peak} (estimated {} for the run); output into {}",
+                    scene.display(),
+                    r.particles,
+                    human_bytes(estimate),
+                    r.output_dir.display()
+                );
                 return Ok(());
             }
-            let opts = RunOptions { quiet: cli.quiet, output_dir: output, checkpoint_every_steps: checkpoint_every };
-            let r = run_scene(&s, &opts, None)?;
             println!("{}", r.json("run"));
         }
-        Command::Collide { v, theta, particles, settle, output, checkpoint_every } => {
-            let p = collide_params(v, theta, particles, settle, cli.quiet, &output, checkpoint_every);
-            collide(&p, &output, None)?;
+        Command::Collide { v, theta, particles, settle, output, checkpoint_every, existing } => {
+            let mut p = collide_params(v, theta, particles, settle, cli.quiet, &output, checkpoint_every);
+            let (dir, draw) = collide_preflight(&mut p, &output, existing.policy(), false)?;
+            if dir != output {
+                eprintln!("sped: writing into {}", dir.display());
+                p = collide_params(v, theta, particles, settle, cli.quiet, &dir, checkpoint_every);
+            }
+            collide(&p, &dir, draw, None)?;
         }
         Command::Sweep { grid, particles, index, csv, report } => {
             if report {
@@ -194,13 +309,21 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 "full" => Grid::full(),
                 other => return Err(CliError::Usage(format!("--grid {other}: expected small or full"))),
             };
+            if let Some(i) = index.filter(|&i| i >= g.len()) {
+                return Err(CliError::Usage(format!(
+                    "--index {i}: the {grid} grid has {} cases (--index 0 to {})",
+                    g.len(),
+                    g.len() - 1
+                )));
+            }
+            check_memory(3, 2.0 * particles as f64, true, &format!("--particles {particles} (per body, two bodies)"))?;
             // The results file's folder before the first case (its header
             // is checked by `sweep::run`, also before the first case).
             if csv.is_dir() {
                 return Err(CliError::Io(format!("--csv {}: is a folder, not a file", csv.display())));
             }
             let folder = csv.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-            writable_dir(folder, "--csv")?;
+            writable_dir(folder, "--csv", true)?;
             let start = std::time::Instant::now();
             let n = sweep::run(&csv, &g, particles, index, |v, th| -> Result<String, CliError> {
                 let mut p = CollisionParams::new(particles, v, th);
@@ -225,8 +348,12 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             let o = AnalyzeOptions { linking, target_mass, write, ..Default::default() };
             println!("{}", analyze(&snapshot, &o)?);
         }
-        Command::Resume { checkpoint } => {
+        Command::Resume { checkpoint, output } => {
             let ck = Checkpoint::read(&checkpoint)?;
+            // The run wrote its checkpoint into its output folder: go on there.
+            let folder = checkpoint.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let redirected = output.is_some();
+            let output = output.unwrap_or_else(|| folder.to_path_buf());
             let user: serde_json::Value = serde_json::from_slice(ck.user_data()).map_err(|e| {
                 CliError::Simulation(SpedError::Checkpoint {
                     path: checkpoint.display().to_string(),
@@ -241,15 +368,16 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                     let s = Scene::parse(&text("scene")).map_err(|e| CliError::Usage(format!("stored scene: {e}")))?;
                     let opts = RunOptions {
                         quiet: cli.quiet,
-                        output_dir: Some(PathBuf::from(text("output_dir"))),
+                        output_dir: Some(output),
                         checkpoint_every_steps: None,
+                        existing: if redirected { Existing::Refuse } else { Existing::Replace },
+                        check_only: false,
                     };
                     let r = run_scene(&s, &opts, Some(&ck))?;
                     println!("{}", r.json("run"));
                 }
                 Some("collide") => {
-                    let output = PathBuf::from(text("output"));
-                    let p = collide_params(
+                    let mut p = collide_params(
                         num("v"),
                         num("theta"),
                         num("particles") as usize,
@@ -258,7 +386,8 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                         &output,
                         user.get("checkpoint_every").and_then(|v| v.as_u64()),
                     );
-                    collide(&p, &output, Some(&ck))?;
+                    let (dir, draw) = collide_preflight(&mut p, &output, Existing::Refuse, !redirected)?;
+                    collide(&p, &dir, draw, Some(&ck))?;
                 }
                 other => {
                     return Err(CliError::Simulation(SpedError::Checkpoint {

@@ -2,10 +2,10 @@
 //! here, to a simulation compiled for them.
 
 use crate::error::CliError;
-use crate::scene_file::{IntegratorName, KernelName, Scene};
+use crate::scene_file::{IntegratorName, KernelName, Scene, SceneRheology};
 use serde_json::json;
 use sped::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// How to run.
 #[derive(Clone, Debug, Default)]
@@ -16,6 +16,194 @@ pub struct RunOptions {
     pub output_dir: Option<PathBuf>,
     /// Steps between checkpoints (overrides the scene's).
     pub checkpoint_every_steps: Option<u64>,
+    /// What to do when the output folder holds another run's output.
+    pub existing: Existing,
+    /// Check everything (scene, memory, outputs) and build the scene's
+    /// first state, then stop before the first step (`sped run --check`).
+    pub check_only: bool,
+}
+
+/// What to do when the output folder already holds another run's output
+/// (snapshots, their index, a checkpoint): a run never overwrites one
+/// silently.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Existing {
+    /// Refuse before the first step (exit 3, naming the folder).
+    #[default]
+    Refuse,
+    /// Remove the earlier run's files first (`--force`): no stale frame
+    /// stays beside the new series. Other files in the folder are kept.
+    Replace,
+    /// Write into a fresh numbered folder beside it (`--output-new`:
+    /// `DIR-2`, `DIR-3`, …).
+    NewFolder,
+}
+
+/// The files of an earlier run in `dir`: what `sped run` writes there
+/// (`snapshot_NNNNN.{vtu,csv,h5}`, `snapshot.pvd`, `snapshot.xmf`,
+/// `checkpoint.sped`) and `sped collide` (`checkpoint.sped`, its pictures
+/// are checked by name). Empty when the folder does not exist.
+pub fn run_files(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
+    let mut out: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| {
+            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+            let frame = name.strip_prefix("snapshot_").and_then(|r| r.split_once('.')).is_some_and(|(n, ext)| {
+                n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()) && ["vtu", "csv", "h5"].contains(&ext)
+            });
+            frame || ["snapshot.pvd", "snapshot.xmf", "checkpoint.sped"].contains(&name)
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// Where a run into `dir` writes, given `existing`: `dir` itself, or with
+/// [`Existing::NewFolder`] and an earlier run there, the first of `DIR-2`,
+/// `DIR-3`, … that holds no run. With [`Existing::Refuse`] a folder with an
+/// earlier run is an error (exit 3) naming it and its files.
+pub fn output_folder(dir: &Path, existing: Existing, flag: &str) -> Result<PathBuf, CliError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::Io(format!("{flag} {}: is a file, not a folder", dir.display())));
+    }
+    let files = run_files(dir);
+    if files.is_empty() {
+        return Ok(dir.to_path_buf());
+    }
+    match existing {
+        Existing::Refuse => {
+            let names: Vec<String> = files
+                .iter()
+                .take(3)
+                .map(|p| p.file_name().unwrap_or_default().to_string_lossy().into_owned())
+                .collect();
+            let more = if files.len() > 3 { format!(" and {} more", files.len() - 3) } else { String::new() };
+            Err(CliError::Io(format!(
+                "{flag} {}: holds another run's output ({}{more}); nothing was changed. Use --force to replace \
+                 it, --output-new for a fresh folder beside it, or another --output",
+                dir.display(),
+                names.join(", ")
+            )))
+        }
+        Existing::Replace => Ok(dir.to_path_buf()),
+        Existing::NewFolder => {
+            let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "output".into());
+            (2..10_000)
+                .map(|k| dir.with_file_name(format!("{name}-{k}")))
+                .find(|d| !d.exists() || (d.is_dir() && run_files(d).is_empty()))
+                .ok_or_else(|| CliError::Io(format!("{flag} {}: no free numbered folder beside it", dir.display())))
+        }
+    }
+}
+
+/// Check that `dir` can be written: create it (and write, then remove, a
+/// probe file) or, with `create` false (`--check`), probe the nearest folder
+/// that exists above it. Exit 3 naming `flag` and the folder.
+pub fn writable_dir(dir: &Path, flag: &str, create: bool) -> Result<(), CliError> {
+    let fail = |e: std::io::Error| CliError::Io(format!("{flag} {}: {e}", dir.display()));
+    let target = if create {
+        std::fs::create_dir_all(dir).map_err(fail)?;
+        dir.to_path_buf()
+    } else {
+        let mut d = dir.to_path_buf();
+        while !d.exists() {
+            match d.parent() {
+                Some(p) if !p.as_os_str().is_empty() => d = p.to_path_buf(),
+                _ => {
+                    d = PathBuf::from(".");
+                    break;
+                }
+            }
+        }
+        if !d.is_dir() {
+            return Err(CliError::Io(format!("{flag} {}: {} is a file, not a folder", dir.display(), d.display())));
+        }
+        d
+    };
+    let probe = target.join(format!(".sped-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)
+}
+
+/// Compare the memory `particles` particles need in a `dimension`-D scene
+/// ([`sped::core::memory::estimated_bytes`]) with what the machine has: a
+/// scene that cannot fit is refused before anything is allocated (exit 2),
+/// the message naming `what` set the count (a spacing, `--particles`).
+pub fn check_memory(dimension: u32, particles: f64, tree_gravity: bool, what: &str) -> Result<(), CliError> {
+    use sped::core::memory::{available_bytes, estimated_bytes, human_bytes};
+    let need = estimated_bytes(dimension, particles, tree_gravity);
+    if particles > u32::MAX as f64 {
+        return Err(CliError::Usage(format!(
+            "{what}: ≈ {particles:.3e} particles, more than one run can index ({}); ≈ {} of memory",
+            u32::MAX,
+            human_bytes(need)
+        )));
+    }
+    if let Some(have) = available_bytes() {
+        if need > have as f64 {
+            return Err(CliError::Usage(format!(
+                "{what}: ≈ {particles:.3e} particles need ≈ {} of memory; this machine has {} available",
+                human_bytes(need),
+                human_bytes(have as f64)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Everything checked before a scene is built: the memory its particles
+/// need (from the count its shapes give, before any is placed), and the
+/// output folder (writable; another run's output refused, replaced or
+/// sidestepped as `options.existing` says). Returns the folder the run
+/// writes into, `None` when it writes nothing. Changes nothing on disk.
+pub fn preflight(
+    scene: &Scene,
+    options: &RunOptions,
+    checkpoint: Option<&Checkpoint>,
+) -> Result<Option<PathBuf>, CliError> {
+    let counts = scene.particle_counts();
+    let total: f64 = match checkpoint {
+        Some(ck) => ck.header.particles as f64,
+        None => counts.iter().sum(),
+    };
+    let biggest = (0..counts.len()).max_by(|&a, &b| counts[a].total_cmp(&counts[b])).unwrap_or(0);
+    let what = match checkpoint {
+        Some(ck) => format!("checkpoint {}", ck.source()),
+        None => format!("bodies[{biggest}].spacing = {}", scene.file.bodies[biggest].spacing),
+    };
+    check_memory(scene.file.dimension, total, scene.tree_gravity(), &what)?;
+    let out = &scene.file.output;
+    let dir = options.output_dir.clone().unwrap_or_else(|| PathBuf::from(&out.dir));
+    let flag = if options.output_dir.is_some() { "--output" } else { "output.dir" };
+    let writes = out.every.is_some()
+        || options.checkpoint_every_steps.is_some()
+        || out.checkpoint_every_steps.is_some()
+        || out.checkpoint_every_seconds.is_some();
+    if !writes {
+        return Ok(None);
+    }
+    let dir = output_folder(&dir, options.existing, flag)?;
+    writable_dir(&dir, flag, false)?;
+    Ok(Some(dir))
+}
+
+/// Make the output folder of a run that has been built (so a scene that
+/// fails to build leaves no folder behind): create it, probe it, and for
+/// `--force` remove the earlier run's files. A resumed run that goes on in
+/// its own folder passes [`Existing::Replace`] and removes nothing: its
+/// series is continued.
+fn prepare_output(dir: &Path, options: &RunOptions, resuming: bool) -> Result<(), CliError> {
+    let flag = if options.output_dir.is_some() { "--output" } else { "output.dir" };
+    writable_dir(dir, flag, true)?;
+    if !resuming && options.existing == Existing::Replace {
+        for f in run_files(dir) {
+            std::fs::remove_file(&f).map_err(|e| CliError::Io(format!("{flag}: removing {}: {e}", f.display())))?;
+        }
+    }
+    Ok(())
 }
 
 /// What a run did.
@@ -42,6 +230,9 @@ pub struct RunReport {
     /// [`Simulation::state_digest`] at the end: equal digests, identical
     /// runs (e.g. an interrupted and resumed run against a straight one).
     pub state_digest: u64,
+    /// Bytes the run holds per particle (store, work arrays, neighbour
+    /// records), see [`Simulation::bytes_per_particle`].
+    pub bytes_per_particle: f64,
 }
 
 impl RunReport {
@@ -60,10 +251,12 @@ impl RunReport {
 
 /// What a checkpoint of `sped run` stores beside the state: the scene
 /// file's text and the output folder, so `sped resume` needs nothing else.
-pub fn run_user_data(scene: &Scene, output_dir: &std::path::Path) -> Vec<u8> {
-    json!({"command": "run", "scene": scene.text, "output_dir": output_dir.display().to_string()})
-        .to_string()
-        .into_bytes()
+///
+/// The folder is stored absolute for the record; `sped resume` writes into
+/// the folder the checkpoint is in (where the run wrote it), or `--output`.
+pub fn run_user_data(scene: &Scene, output_dir: &Path) -> Vec<u8> {
+    let dir = std::path::absolute(output_dir).unwrap_or_else(|_| output_dir.to_path_buf());
+    json!({"command": "run", "scene": scene.text, "output_dir": dir.display().to_string()}).to_string().into_bytes()
 }
 
 /// Run `scene`, or continue it from `checkpoint`.
@@ -103,94 +296,89 @@ fn go<D: Dimension, K: Kernel, I: Integrator + Default>(
 ) -> Result<RunReport, CliError> {
     let file = &scene.file;
     let out = &file.output;
-    let dir = options.output_dir.clone().unwrap_or_else(|| PathBuf::from(&out.dir));
+    let writes_into = preflight(scene, options, checkpoint)?;
     let gravity = scene.gravity::<K>()?;
     let particles = if checkpoint.is_some() { Particles::new() } else { scene.particles::<D>()? };
-    let mut builder = SimulationBuilder::new(D::default(), K::default(), scene.materials.clone(), particles)
+    let builder = SimulationBuilder::new(D::default(), K::default(), scene.materials.clone(), particles)
         .config(scene.config)
         .time_step(scene.control)
         .gravity(gravity)
-        .integrator(I::default());
-    if let Some(g) = file.run.energy_guard {
-        builder = builder.energy_guard(g);
-    }
+        .integrator(I::default())
+        .energy_guard(scene.energy_guard());
     let mut sim = match checkpoint {
         None => builder.build()?,
         Some(ck) => builder.resume(ck)?,
     };
+    let dir = match writes_into {
+        Some(d) => {
+            if !options.check_only {
+                prepare_output(&d, options, checkpoint.is_some())?;
+            }
+            d
+        }
+        None => options.output_dir.clone().unwrap_or_else(|| PathBuf::from(&out.dir)),
+    };
+    let every = match (options.checkpoint_every_steps.or(out.checkpoint_every_steps), out.checkpoint_every_seconds) {
+        (Some(n), _) => Some(CheckpointEvery::Steps(n.max(1))),
+        (None, Some(s)) => Some(CheckpointEvery::WallSeconds(s)),
+        (None, None) => None,
+    };
+    let ck_path = dir.join("checkpoint.sped");
+    let report =
+        |sim: &Simulation<D, K, AnyEos, SceneRheology, AnyGravity, I>, reason, energy_error, momentum_error| {
+            RunReport {
+                particles: sim.particles().len(),
+                steps: sim.step_count(),
+                time: sim.time(),
+                wall_s: sim.wall_seconds(),
+                reason,
+                energy_error,
+                momentum_error,
+                output_dir: dir.clone(),
+                checkpoint: every.map(|_| ck_path.clone()),
+                state_digest: sim.state_digest(),
+                bytes_per_particle: sim.bytes_per_particle(),
+            }
+        };
+    if options.check_only {
+        return Ok(report(&sim, "checked", 0.0, 0.0));
+    }
     let end = file.run.end_time;
     if !options.quiet {
         sim.observe(Schedule::Steps(50), Progress::new("sped run", end));
     }
     if let Some(every) = out.every {
-        if !(every.is_finite() && every > 0.0) {
-            return Err(CliError::Scene(crate::scene_file::SceneError::Value {
-                key: "output.every".into(),
-                value: every.to_string(),
-                expected: "a finite time > 0 s".into(),
-            }));
-        }
-        let formats =
-            Formats { csv: out.formats.iter().any(|f| f == "csv"), vtu: out.formats.iter().any(|f| f == "vtu") };
-        let hdf5 = out.formats.iter().any(|f| f == "hdf5");
-        if hdf5 && !cfg!(feature = "hdf5") {
-            return Err(CliError::Usage(
-                "output.formats: this build of sped has no HDF5 support (rebuild with `--features hdf5`)".into(),
-            ));
-        }
-        if let Some(f) = out.formats.iter().find(|f| !["csv", "vtu", "hdf5"].contains(&f.as_str())) {
-            return Err(CliError::Scene(crate::scene_file::SceneError::Value {
-                key: "output.formats".into(),
-                value: format!("{f:?}"),
-                expected: "any of \"vtu\", \"csv\", \"hdf5\"".into(),
-            }));
-        }
-        let mut snapshots = Snapshots::new(&dir, "snapshot", formats);
-        if let Some(fields) = &out.fields {
-            let names: Vec<&str> = fields.iter().map(String::as_str).collect();
-            let set = FieldSet::only::<DamageState>(&names).map_err(|e| {
-                CliError::Scene(crate::scene_file::SceneError::Value {
-                    key: "output.fields".into(),
-                    value: format!("{fields:?}"),
-                    expected: e.to_string(),
-                })
-            })?;
-            snapshots = snapshots.with_fields(set);
-        }
+        let (formats, _hdf5) = scene.formats();
+        let fields = match &out.fields {
+            Some(f) => {
+                let names: Vec<&str> = f.iter().map(String::as_str).collect();
+                // (Checked when the scene was parsed.)
+                Some(FieldSet::only::<DamageState>(&names).map_err(|e| CliError::Usage(e.to_string()))?)
+            }
+            None => None,
+        };
         #[cfg(feature = "hdf5")]
-        if hdf5 {
+        if _hdf5 {
             let mut h5 = sped::core::Hdf5Snapshots::new(&dir, "snapshot");
             if checkpoint.is_some() {
                 h5 = h5.continue_series(sim.time());
             }
-            if let Some(fields) = &out.fields {
-                let names: Vec<&str> = fields.iter().map(String::as_str).collect();
-                if let Ok(set) = FieldSet::only::<DamageState>(&names) {
-                    h5 = h5.with_fields(set);
-                }
+            if let Some(set) = fields.clone() {
+                h5 = h5.with_fields(set);
             }
             sim.observe(Schedule::Time(every), h5);
         }
         if formats.csv || formats.vtu {
+            let mut snapshots = Snapshots::new(&dir, "snapshot", formats);
+            if let Some(set) = fields {
+                snapshots = snapshots.with_fields(set);
+            }
             if checkpoint.is_some() {
                 snapshots = snapshots.continue_series(sim.time());
             }
             sim.observe(Schedule::Time(every), snapshots);
         }
     }
-    let every = match (options.checkpoint_every_steps.or(out.checkpoint_every_steps), out.checkpoint_every_seconds) {
-        (Some(n), _) => Some(CheckpointEvery::Steps(n.max(1))),
-        (None, Some(s)) if s.is_finite() && s > 0.0 => Some(CheckpointEvery::WallSeconds(s)),
-        (None, Some(s)) => {
-            return Err(CliError::Scene(crate::scene_file::SceneError::Value {
-                key: "output.checkpoint_every_seconds".into(),
-                value: s.to_string(),
-                expected: "> 0".into(),
-            }));
-        }
-        (None, None) => None,
-    };
-    let ck_path = dir.join("checkpoint.sped");
     if let Some(every) = every {
         sim.checkpoint_every(&ck_path, every, run_user_data(scene, &dir));
     }
@@ -200,22 +388,16 @@ fn go<D: Dimension, K: Kernel, I: Integrator + Default>(
     let summary = sim.run(Some(end), budget, |_, _| false)?;
     let c1 = sim.conserved();
     let scale = c0.kinetic_energy + c0.internal_energy.abs() + c0.potential_energy.abs();
-    Ok(RunReport {
-        particles: sim.particles().len(),
-        steps: sim.step_count(),
-        time: sim.time(),
-        wall_s: sim.wall_seconds(),
-        reason: match summary.reason {
-            StopReason::EndTime => "end_time",
-            StopReason::MaxSteps => "max_steps",
-            _ => "condition",
-        },
-        energy_error: (c1.total_energy() - c0.total_energy()).abs() / scale.max(f64::MIN_POSITIVE),
+    let reason = match summary.reason {
+        StopReason::EndTime => "end_time",
+        StopReason::MaxSteps => "max_steps",
+        _ => "condition",
+    };
+    Ok(report(
+        &sim,
+        reason,
+        (c1.total_energy() - c0.total_energy()).abs() / scale.max(f64::MIN_POSITIVE),
         // Σ m|v| at the start, or at the end for a body that starts at rest.
-        momentum_error: (c1.momentum - c0.momentum).length()
-            / c0.momentum_scale.max(c1.momentum_scale).max(f64::MIN_POSITIVE),
-        output_dir: dir,
-        checkpoint: every.map(|_| ck_path),
-        state_digest: sim.state_digest(),
-    })
+        (c1.momentum - c0.momentum).length() / c0.momentum_scale.max(c1.momentum_scale).max(f64::MIN_POSITIVE),
+    ))
 }

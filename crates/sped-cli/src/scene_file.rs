@@ -8,7 +8,7 @@
 //! [run]
 //! end_time = 2.0e-3                # s
 //! max_steps = 100000               # optional
-//! energy_guard = 0.5               # optional: stop if E moves by more than this × its scale
+//! energy_guard = 0.5               # optional (default 1): stop if E moves by more than this × its scale
 //!
 //! [sph]                            # all optional
 //! density = "continuity"           # continuity | summation
@@ -592,7 +592,49 @@ impl Scene {
         }
         let config = config(&file)?;
         let control = control(&file.time_step)?;
+        check_output(&file.output)?;
         Ok(Self { text: text.to_string(), file, materials, config, control })
+    }
+
+    /// The energy guard's limit: the scene's `run.energy_guard`, else
+    /// [`DEFAULT_ENERGY_GUARD`].
+    pub fn energy_guard(&self) -> f64 {
+        self.file.run.energy_guard.unwrap_or(DEFAULT_ENERGY_GUARD)
+    }
+
+    /// The particles each body will have, counted from its shape and spacing
+    /// without placing them (before anything is allocated): a box's lattice
+    /// count exactly, a ball's volume over `spacing^D` (its packing places one
+    /// particle per `spacing^D`). Floats, so that a spacing far too fine for
+    /// its body still gives a number to report.
+    pub fn particle_counts(&self) -> Vec<f64> {
+        let d = self.file.dimension as usize;
+        self.file
+            .bodies
+            .iter()
+            .map(|b| match b.shape {
+                ShapeSection::Box { min, max } => {
+                    (0..d).map(|a| ((max[a] - min[a]) / b.spacing - 0.5 - 1e-9).ceil().max(0.0)).product()
+                }
+                ShapeSection::Sphere { radius, .. } => {
+                    let r = radius / b.spacing;
+                    if d == 3 { 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) } else { std::f64::consts::PI * r * r }
+                }
+            })
+            .collect()
+    }
+
+    /// Whether the scene's gravity is a Barnes–Hut tree (it holds memory
+    /// per particle, see [`sped::core::memory::bytes_per_particle`]).
+    pub fn tree_gravity(&self) -> bool {
+        matches!(self.file.gravity, GravitySection::Tree { .. })
+    }
+
+    /// Snapshot formats named in `output.formats`.
+    pub fn formats(&self) -> (Formats, bool) {
+        let f = &self.file.output.formats;
+        let has = |n: &str| f.iter().any(|x| x == n);
+        (Formats { csv: has("csv"), vtu: has("vtu") }, has("hdf5"))
     }
 
     /// The gravity model.
@@ -650,6 +692,14 @@ impl Scene {
             };
             let v = DVec3::from_array(b.velocity);
             let omega = DVec3::from_array(b.angular_velocity);
+            // Finite inputs can still give an infinite rim speed.
+            if let Some(x) = points.iter().find(|x| !(v + omega.cross(**x - centre)).is_finite()) {
+                return Err(bad(
+                    format!("{key}.angular_velocity"),
+                    format!("{:?}", b.angular_velocity),
+                    format!("a spin whose speed is finite (at {x:?} it is not)"),
+                ));
+            }
             let kind = if b.boundary { ParticleKind::Boundary } else { ParticleKind::Free };
             let mut n = 0;
             let init = |p: &mut ParticleInit<DamageState>| {
@@ -682,6 +732,46 @@ impl Scene {
         }
         Ok(particles)
     }
+}
+
+/// The energy guard of a scene file that sets none: the run stops when the
+/// total energy has moved by more than its own scale (`E_kin + |E_int| +
+/// |E_grav|` at the start). A closed system conserves it to 1e-4 or better
+/// (docs/verification.md); boundary particles that push do work, and a
+/// scene whose drive feeds in more than that sets `run.energy_guard`
+/// itself.
+pub const DEFAULT_ENERGY_GUARD: f64 = 1.0;
+
+/// `[output]`: every value checked at parse time, so `--check` sees it.
+fn check_output(out: &OutputSection) -> Result<(), SceneError> {
+    if let Some(every) = out.every {
+        if !(every.is_finite() && every > 0.0) {
+            return Err(bad("output.every", every, "a finite time > 0 s"));
+        }
+    }
+    if let Some(f) = out.formats.iter().find(|f| !["csv", "vtu", "hdf5"].contains(&f.as_str())) {
+        return Err(bad("output.formats", format!("{f:?}"), "any of \"vtu\", \"csv\", \"hdf5\""));
+    }
+    if out.formats.iter().any(|f| f == "hdf5") && !cfg!(feature = "hdf5") {
+        return Err(bad("output.formats", "\"hdf5\"", "a format this build writes (rebuild with `--features hdf5`)"));
+    }
+    if let Some(fields) = &out.fields {
+        let names: Vec<&str> = fields.iter().map(String::as_str).collect();
+        FieldSet::only::<DamageState>(&names)
+            .map_err(|e| bad("output.fields", format!("{fields:?}"), e.to_string()))?;
+    }
+    if let Some(s) = out.checkpoint_every_seconds {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(bad("output.checkpoint_every_seconds", s, "a finite time > 0 s"));
+        }
+    }
+    if out.checkpoint_every_steps == Some(0) {
+        return Err(bad("output.checkpoint_every_steps", 0, "at least 1"));
+    }
+    if out.dir.trim().is_empty() {
+        return Err(bad("output.dir", "\"\"", "a folder name"));
+    }
+    Ok(())
 }
 
 fn finite_positive(key: &str, v: f64) -> Result<f64, SceneError> {
@@ -762,6 +852,18 @@ fn material(k: usize, m: &MaterialSection) -> Result<Material<AnyEos, SceneRheol
         FractureSection::BenzAsphaug { weibull_k, weibull_m, .. } => {
             let fkey = format!("{key}.fracture");
             Weibull::new(*weibull_k, *weibull_m).map_err(|e| param(&fkey, e))?;
+            // The crack growth speed and the strain of a flaw need both
+            // moduli: name the keys the user wrote, not the model's inputs.
+            if !(eos.bulk_modulus() > 0.0) {
+                return Err(bad(
+                    &fkey,
+                    "\"benz_asphaug\"",
+                    "an equation of state with a bulk modulus (linear or tillotson; an ideal gas has none)",
+                ));
+            }
+            if !(m.shear_modulus > 0.0) {
+                return Err(bad(format!("{key}.shear_modulus"), m.shear_modulus, "> 0 for a material that fractures"));
+            }
             AnyFracture::BenzAsphaug(
                 BenzAsphaug::new(eos.bulk_modulus(), m.shear_modulus, eos.reference_density(), *weibull_m)
                     .map_err(|e| param(&fkey, e))?,

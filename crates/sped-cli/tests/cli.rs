@@ -225,3 +225,260 @@ fn unwritable_outputs_exit_3_before_the_run() {
     assert_eq!(std::fs::read_to_string(&foreign).unwrap(), "time,x\n0,1\n");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A hash of every file under `dir` (names and contents): equal before and
+/// after, nothing there changed.
+fn folder_hash(dir: &Path) -> u64 {
+    use std::hash::{Hash, Hasher};
+    fn walk(d: &Path, base: &Path, out: &mut Vec<(String, Vec<u8>)>) {
+        let Ok(entries) = std::fs::read_dir(d) else { return };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, base, out);
+            } else {
+                out.push((p.strip_prefix(base).unwrap().display().to_string(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(dir, dir, &mut files);
+    files.sort();
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    files.hash(&mut h);
+    h.finish()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The rock bar scene with a given spacing for its bar, as `dir/name`.
+fn rock_bar_with(dir: &Path, name: &str, spacing: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scene("rock_bar.toml")).unwrap();
+    write(dir, name, &text.replacen("spacing = 0.1", &format!("spacing = {spacing}"), 1))
+}
+
+/// Pre-flight (issue 17): a scene whose spacing asks for more memory than
+/// the machine has, or more particles than a run can index, is refused
+/// before any particle is placed (exit 2, naming the key); `--check` does
+/// the same and writes nothing; `--output` on a file or under one is exit 3
+/// before the run (it was exit 1 after it); a valid `--check` reports the
+/// particles and the memory, creating nothing.
+#[test]
+fn run_preflight_refuses_before_the_first_step() {
+    let dir = tmp("preflight");
+    // 4.3e11 particles (more than a run indexes) and 4.3e8 (terabytes).
+    let huge = rock_bar_with(&dir, "huge.toml", "1e-4");
+    let big = rock_bar_with(&dir, "big.toml", "1e-3");
+    let file = write(&dir, "a_file", "keep me");
+    let before = folder_hash(&dir);
+    for (args, code, says) in [
+        (vec!["run".into(), huge.display().to_string()], 2, "bodies[0].spacing"),
+        (vec!["run".into(), "--check".into(), huge.display().to_string()], 2, "bodies[0].spacing"),
+        (vec!["run".into(), big.display().to_string()], 2, "memory"),
+        (
+            vec![
+                "run".into(),
+                scene("rock_bar.toml").display().to_string(),
+                "--output".into(),
+                file.display().to_string(),
+            ],
+            3,
+            "--output",
+        ),
+        (
+            vec![
+                "run".into(),
+                scene("rock_bar.toml").display().to_string(),
+                "--output".into(),
+                file.join("sub").display().to_string(),
+            ],
+            3,
+            "--output",
+        ),
+        (vec!["collide".into(), "--particles".into(), "100000000".into()], 2, "--particles"),
+        (vec!["sweep".into(), "--index".into(), "20".into()], 2, "--index"),
+    ] {
+        let start = std::time::Instant::now();
+        let o = sped().arg("-q").args(&args).current_dir(&dir).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: expected `{says}` in {err}");
+        assert!(o.stdout.is_empty(), "{args:?}: a result line");
+        // Refused at once, not after placing 10^11 particles.
+        assert!(start.elapsed().as_secs() < 20, "{args:?} took {:?}", start.elapsed());
+    }
+    assert_eq!(folder_hash(&dir), before, "a refused run changed the folder");
+    assert!(!dir.join("output").exists());
+
+    let out = dir.join("checked");
+    let o = sped().args(["run", "--check"]).arg(scene("rock_bar.toml")).arg("--output").arg(&out).output().unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("648 particles") && err.contains("estimated"), "{err}");
+    assert!(!out.exists(), "--check created the output folder");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// No silent overwrite (issue 17): a second run into a folder with a run's
+/// output is refused (exit 3, the folder named, nothing changed);
+/// `--output-new` writes into `DIR-2` and leaves `DIR` as it was; `--force`
+/// replaces the earlier run's files (a stale frame beyond the new series is
+/// gone) and keeps the user's own.
+#[test]
+fn runs_never_overwrite_a_run_silently() {
+    let dir = tmp("overwrite");
+    let out = dir.join("bar");
+    let first = sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&out).output().unwrap();
+    assert!(first.status.success(), "{}", stderr(&first));
+    write(&out, "notes.txt", "mine");
+    write(&out, "snapshot_00099.vtu", "a stale frame");
+    let before = folder_hash(&out);
+
+    let o = sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&out.display().to_string()) && stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+    assert_eq!(folder_hash(&out), before);
+
+    let o = sped()
+        .args(["-q", "run"])
+        .arg(scene("rock_bar.toml"))
+        .arg("--output")
+        .arg(&out)
+        .arg("--output-new")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let fresh = dir.join("bar-2");
+    assert_eq!(json(&o)["output"], fresh.display().to_string());
+    assert!(fresh.join("snapshot.pvd").exists());
+    assert_eq!(folder_hash(&out), before);
+
+    let o = sped()
+        .args(["-q", "run"])
+        .arg(scene("rock_bar.toml"))
+        .arg("--output")
+        .arg(&out)
+        .arg("--force")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.join("snapshot_00099.vtu").exists(), "a stale frame stayed beside the new series");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(json(&o)["state_digest"], json(&first)["state_digest"]);
+
+    // The collision: its picture of the same case is not overwritten either.
+    let c = dir.join("collide");
+    std::fs::create_dir_all(&c).unwrap();
+    write(&c, "remnant_v200_theta15.svg", "an earlier picture");
+    let before = folder_hash(&c);
+    let o = sped().args(["-q", "collide", "--particles", "50", "--settle", "1", "--output"]).arg(&c).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert_eq!(folder_hash(&c), before);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `sped resume` writes where the run wrote (the checkpoint's folder),
+/// whatever folder it is started from; `--output` redirects it, and a
+/// redirect into another run's folder is refused like any run (issue 17).
+#[test]
+fn resume_writes_where_the_run_wrote() {
+    let dir = tmp("resume-where");
+    let run = dir.join("run");
+    let o = sped()
+        .args(["-q", "run"])
+        .arg(scene("rock_bar.toml"))
+        .args(["--output", "run", "--checkpoint-every", "100"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let elsewhere = tmp("resume-cwd");
+    let o = sped().args(["-q", "resume"]).arg(run.join("checkpoint.sped")).current_dir(&elsewhere).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&o)["output"], run.display().to_string());
+    assert_eq!(std::fs::read_dir(&elsewhere).unwrap().count(), 0, "the resume wrote into the folder it ran from");
+
+    let moved = dir.join("moved");
+    let o =
+        sped().args(["-q", "resume"]).arg(run.join("checkpoint.sped")).arg("--output").arg(&moved).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(moved.join("checkpoint.sped").exists());
+    let before = folder_hash(&run);
+    let o =
+        sped().args(["-q", "resume"]).arg(moved.join("checkpoint.sped")).arg("--output").arg(&run).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert_eq!(folder_hash(&run), before);
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&elsewhere);
+}
+
+/// Drawing never costs the result (issue 17): without a font
+/// (`SPED_FONT=none`) `sped collide` warns before the run, prints its JSON
+/// line and exits 0, and draws nothing.
+#[test]
+fn collide_without_a_font_keeps_its_result() {
+    let dir = tmp("nofont");
+    let o = sped()
+        .args(["-q", "collide", "--particles", "50", "--settle", "1", "--output"])
+        .arg(&dir)
+        .env("SPED_FONT", "none")
+        .output()
+        .unwrap();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.find("no TrueType font").unwrap() < err.find("M_lr/M_target").unwrap(), "warned after the run: {err}");
+    let j = json(&o);
+    assert_eq!(j["case"], "planetesimal_collision");
+    assert!(std::fs::read_dir(&dir).unwrap().count() == 0, "something was drawn");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every exit code of `sped --help` for one input of its class: 0 a
+/// finished run, 1 a simulation error, 2 bad arguments or a bad scene,
+/// 3 a file that cannot be read or written, 4 a checkpoint that is damaged
+/// or foreign; the message names what was wrong.
+#[test]
+fn exit_codes_as_documented() {
+    let dir = tmp("exit-codes");
+    let bar = std::fs::read_to_string(scene("rock_bar.toml")).unwrap();
+    let blowup = write(&dir, "blowup.toml", &bar.replace("[sph]", "[time_step]\nfixed_dt = 2.0e-4\n\n[sph]"));
+    let empty = write(&dir, "empty.toml", &bar.replace("spacing = 0.1", "spacing = 5.0"));
+    let foreign = write(&dir, "foreign.sped", "SPEDCKPT but not really");
+    let o =
+        sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(dir.join("ok")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ck = dir.join("ok/checkpoint.sped");
+    let cases: Vec<(Vec<String>, i32, &str)> = vec![
+        (
+            vec!["run".into(), blowup.display().to_string(), "--output".into(), dir.join("b").display().to_string()],
+            1,
+            "energy",
+        ),
+        (vec!["run".into(), "--partcles".into(), "1".into()], 2, "--partcles"),
+        (vec!["collide".into(), "--v".into(), "abc".into()], 2, "--v"),
+        (vec!["run".into(), empty.display().to_string()], 2, "bodies[0].spacing"),
+        (vec!["run".into(), dir.join("none.toml").display().to_string()], 3, "none.toml"),
+        (vec!["resume".into(), dir.join("none.sped").display().to_string()], 3, "reading"),
+        (vec!["resume".into(), foreign.display().to_string()], 4, "foreign.sped"),
+        (vec!["analyze".into(), dir.join("none.csv").display().to_string()], 3, "none.csv"),
+    ];
+    for (args, code, says) in cases {
+        let o = sped().arg("-q").args(&args).current_dir(&dir).output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: expected `{says}` in {err}");
+    }
+    // A damaged checkpoint: exit 4, naming the file.
+    let mut bytes = std::fs::read(&ck).unwrap();
+    let n = bytes.len();
+    bytes[n / 3] ^= 0x10;
+    let damaged = dir.join("damaged.sped");
+    std::fs::write(&damaged, &bytes).unwrap();
+    let o = sped().args(["-q", "resume"]).arg(&damaged).output().unwrap();
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(stderr(&o).contains("damaged.sped"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

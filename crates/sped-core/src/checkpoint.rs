@@ -118,19 +118,25 @@ pub struct Checkpoint {
     pub(crate) stage_times: StageTimes,
     pub(crate) neighbour_rebuilds: u64,
     user: Vec<u8>,
+    /// The file it was read from (`<memory>` for [`Checkpoint::from_bytes`]),
+    /// named by the errors of a resume that does not fit it.
+    pub(crate) source: String,
 }
 
 impl Checkpoint {
     /// Read and verify a checkpoint file.
     pub fn read(path: impl AsRef<Path>) -> Result<Self, SpedError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|source| SpedError::Io { path: path.display().to_string(), source })?;
-        Self::from_bytes(&bytes).map_err(|e| match e {
+        let bytes =
+            std::fs::read(path).map_err(|source| SpedError::Read { path: path.display().to_string(), source })?;
+        let mut ck = Self::from_bytes(&bytes).map_err(|e| match e {
             SpedError::Checkpoint { message, .. } => {
                 SpedError::Checkpoint { path: path.display().to_string(), message }
             }
             other => other,
-        })
+        })?;
+        ck.source = path.display().to_string();
+        Ok(ck)
     }
 
     /// Verify and decode a checkpoint held in memory.
@@ -187,7 +193,13 @@ impl Checkpoint {
         if d.remaining() != 0 {
             return Err(d.error("trailing bytes"));
         }
-        Ok(Self { header, state, wall_seconds, stage_times, neighbour_rebuilds, user })
+        Ok(Self { header, state, wall_seconds, stage_times, neighbour_rebuilds, user, source: "<memory>".into() })
+    }
+
+    /// The file the checkpoint was read from (`<memory>` when it came from
+    /// [`Checkpoint::from_bytes`]).
+    pub fn source(&self) -> &str {
+        &self.source
     }
 
     /// The user block stored with the checkpoint (empty if none).

@@ -109,4 +109,13 @@ pub enum SpedError {
         #[source]
         source: std::io::Error,
     },
+    /// An I/O error while reading an input (a checkpoint).
+    #[error("reading {path}: {source}")]
+    Read {
+        /// File path.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
 }

@@ -24,6 +24,7 @@ pub mod error;
 #[cfg(feature = "hdf5")]
 pub mod hdf5_output;
 pub mod material;
+pub mod memory;
 pub mod neighbours;
 pub mod observer;
 pub mod particles;

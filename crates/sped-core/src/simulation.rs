@@ -169,6 +169,11 @@ where
         self.config.validate()?;
         self.validate_run_options()?;
         let mut particles = self.particles;
+        if particles.is_empty() {
+            return Err(SpedError::Configuration(
+                "the scene holds no particles: add a body (a shape larger than its particle spacing)".into(),
+            ));
+        }
         particles.validate()?;
         if self.materials.is_empty() {
             return Err(SpedError::Configuration("a scene needs at least one material".into()));
@@ -256,7 +261,7 @@ where
         let h = &checkpoint.header;
         let mismatch = |what: &str, got: String, want: String| {
             Err(SpedError::Checkpoint {
-                path: String::new(),
+                path: checkpoint.source.clone(),
                 message: format!("the checkpoint was written with {what} {got}; this simulation has {want}"),
             })
         };
@@ -290,8 +295,10 @@ where
         let names = self.materials.iter().map(|m| m.name.clone()).collect();
         let mut system =
             SphSystem::new(Particles::new(), self.materials, Vec::new(), self.config, self.gravity, N::default());
-        let bad =
-            |e: sped_math::bytes::DecodeError| SpedError::Checkpoint { path: String::new(), message: e.to_string() };
+        let bad = |e: sped_math::bytes::DecodeError| SpedError::Checkpoint {
+            path: checkpoint.source.clone(),
+            message: e.to_string(),
+        };
         let mut d = sped_math::bytes::Decoder::new(&checkpoint.state);
         system.restore_state(&mut d, n).map_err(bad)?;
         let initial = decode_conserved(&mut d).map_err(bad)?;
@@ -319,7 +326,7 @@ where
         }
         if start != n {
             return Err(SpedError::Checkpoint {
-                path: String::new(),
+                path: checkpoint.source.clone(),
                 message: format!("particle {start} has material {} out of order or out of range", material[start]),
             });
         }
@@ -724,6 +731,9 @@ where
             }
         }
         let start = Instant::now();
+        // Wall time so far, kept current each step: a checkpoint written
+        // mid-run stores the time its stage times were measured in.
+        let wall_before = self.wall_seconds;
         let first_step = self.system.step;
         self.notify(end, |_| true, false)?;
         let reason = loop {
@@ -739,6 +749,7 @@ where
             }
             let t0 = self.system.time;
             self.step_until(end.unwrap_or(f64::INFINITY))?;
+            self.wall_seconds = wall_before + start.elapsed().as_secs_f64();
             let (step, t1) = (self.system.step, self.system.time);
             self.notify(end, |s| s.due(step, t0, t1), false)?;
             if self.checkpointing.as_ref().is_some_and(|c| c.due(step, t0, t1)) {
@@ -759,7 +770,7 @@ where
         };
         self.notify(end, |_| false, true)?;
         let wall = start.elapsed().as_secs_f64();
-        self.wall_seconds += wall;
+        self.wall_seconds = wall_before + wall;
         self.write_scheduled_checkpoint()?;
         Ok(RunSummary { steps: self.system.step - first_step, time: self.system.time, wall_seconds: wall, reason })
     }

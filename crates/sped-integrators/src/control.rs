@@ -83,9 +83,11 @@ impl StepLimits {
     }
 }
 
-/// The time step fell below its floor.
+/// The time step fell below its floor, or nothing limits it (every limit
+/// infinite: no free particle moves, feels a force or carries a signal
+/// speed, and `max_dt` is infinite).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("time step {dt:e} s fell below the floor {floor:e} s, set by the {criterion} criterion at particle {particle}")]
+#[error("{}", describe(self))]
 #[non_exhaustive]
 pub struct TimeStepError {
     /// The step that would have been taken.
@@ -96,6 +98,16 @@ pub struct TimeStepError {
     pub criterion: Criterion,
     /// The particle that set it (`usize::MAX` if none).
     pub particle: usize,
+}
+
+fn describe(e: &TimeStepError) -> String {
+    if e.dt == f64::INFINITY {
+        return "no criterion limits the time step (no free particle has a signal speed, a force or a changing \
+                field): set a finite max_dt or a fixed_dt"
+            .into();
+    }
+    let at = if e.particle == usize::MAX { String::new() } else { format!(" at particle {}", e.particle) };
+    format!("time step {:e} s fell below the floor {:e} s, set by the {} criterion{at}", e.dt, e.floor, e.criterion)
 }
 
 /// Picks each step from the system's limits:
@@ -284,6 +296,18 @@ impl Criterion {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A scene where nothing limits the step (no free particle moving or
+    /// loaded, `max_dt` infinite) is told so, not that an infinite step
+    /// "fell below the floor" at particle `usize::MAX`.
+    #[test]
+    fn an_unlimited_step_is_named_as_such() {
+        let mut c = TimeStepControl { max_dt: f64::INFINITY, ..Default::default() };
+        let e = c.next(&StepLimits::default()).unwrap_err();
+        assert!(e.to_string().contains("no criterion limits the time step"), "{e}");
+        let e = TimeStepError { dt: 1e-40, floor: 1e-30, criterion: Criterion::Growth, particle: usize::MAX };
+        assert!(!e.to_string().contains("particle"), "{e}");
+    }
 
     fn limits(c: f64, f: f64, r: f64) -> StepLimits {
         StepLimits {
