@@ -31,6 +31,8 @@ use std::marker::PhantomData;
 use std::ops::Range;
 
 mod passes;
+#[cfg(test)]
+mod reference;
 mod state_codec;
 
 /// Minimum particles per rayon task: below this, splitting costs more than
