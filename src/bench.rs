@@ -27,15 +27,20 @@ fn block_particles<S: RheologyState>(side: usize, mut state: impl FnMut(usize) -
     let mut particles = Particles::new();
     let mut s: u64 = 1;
     let mut k = 0;
-    scene::add_body::<D3, _>(&mut particles, &pts, DX, 2700.0, h, 0, ParticleKind::Free, |p| {
-        let mut r = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        p.velocity = DVec3::new(r(), r(), r());
-        p.rheology_state = state(k);
-        k += 1;
-    });
+    Body::points(&pts)
+        .spacing(DX)
+        .density(2700.0)
+        .smoothing_length(h)
+        .add_with::<D3, _>(&mut particles, |p| {
+            let mut r = || {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            p.velocity = DVec3::new(r(), r(), r());
+            p.rheology_state = state(k);
+            k += 1;
+        })
+        .expect("the bench block is valid");
     particles
 }
 

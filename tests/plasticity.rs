@@ -44,10 +44,15 @@ fn random_history<I: Integrator, E: EquationOfState, Y: YieldCriterion, F: Fract
     let pts = scene::lattice::<D3>(DVec3::ZERO, DVec3::splat(0.4), dx, |_| true);
     let mut particles = Particles::new();
     let mut k = 0;
-    scene::add_body::<D3, _>(&mut particles, &pts, dx, rho, 1.3 * dx, 0, ParticleKind::Boundary, |p| {
-        p.rheology_state = flaws(k);
-        k += 1;
-    });
+    Body::points(&pts)
+        .spacing(dx)
+        .density(rho)
+        .kind(ParticleKind::Boundary)
+        .add_with::<D3, _>(&mut particles, |p| {
+            p.rheology_state = flaws(k);
+            k += 1;
+        })
+        .unwrap();
     let mut control = TimeStepControl::default();
     control.fixed_dt = Some(1e-6);
     let mut sim = SimulationBuilder::new(D3, CubicSpline, vec![Material::new("m", eos, solid)], particles)

@@ -51,9 +51,13 @@ fn rotate_points(points: &[DVec3], dx: f64) -> f64 {
     let omega = 0.1;
     let shear = 1.0;
     let mut particles = Particles::new();
-    scene::add_body::<D3, _>(&mut particles, points, dx, 1.0, 1.3 * dx, 0, ParticleKind::Free, |q| {
-        q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
-    });
+    Body::points(points)
+        .spacing(dx)
+        .density(1.0)
+        .add_with::<D3, _>(&mut particles, |q| {
+            q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
+        })
+        .unwrap();
     let materials = vec![Material::new(
         "elastic",
         LinearElastic::from_sound_speed(1.0, 1.0).unwrap(),

@@ -90,11 +90,11 @@ pub fn run(p: ConservationParams) -> Result<ConservationResult, SpedError> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(p.seed);
     let points = scene::lattice::<D3>(DVec3::ZERO, DVec3::splat(p.side), dx, |_| true);
     let mut particles = Particles::new();
-    scene::add_body::<D3, _>(&mut particles, &points, dx, rho0, h, 0, ParticleKind::Free, |q| {
+    Body::points(&points).spacing(dx).density(rho0).smoothing_length(h).add_with::<D3, _>(&mut particles, |q| {
         let r = q.position - DVec3::splat(0.5 * p.side);
         q.velocity = DVec3::new(uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)) * p.velocity
             + DVec3::new(-p.spin * r.y, p.spin * r.x, 0.0);
-    });
+    })?;
     let n = particles.len();
     let eos = LinearElastic::new(rho0, 26.7e9)?;
     let materials = vec![Material::new("rock", eos, HookeElastic::new(p.shear_modulus)?)];

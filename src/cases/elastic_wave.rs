@@ -153,7 +153,7 @@ pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(
     let sigma = pulse_width_cells * dx;
     let points = scene::lattice::<D3>(DVec3::ZERO, DVec3::new(length, width, width), dx, |_| true);
     let mut particles = Particles::new();
-    scene::add_body::<D3, _>(&mut particles, &points, dx, DENSITY, h, 0, ParticleKind::Free, |p| {
+    Body::points(&points).spacing(dx).density(DENSITY).smoothing_length(h).add_with::<D3, _>(&mut particles, |p| {
         let g = (-((p.position.x - x0) / sigma).powi(2)).exp();
         let v = amplitude * g;
         // Simple right-moving wave: ε_xx = −v/c.
@@ -180,7 +180,7 @@ pub fn run_with<K: sped::kernels::Kernel, I: Integrator + Default>(
             }
         }
         p.mass = DENSITY * dx * dx * dx;
-    });
+    })?;
     let n = particles.len();
     let eos = LinearElastic::new(DENSITY, BULK)?;
     let materials = vec![Material::new("basalt", eos, HookeElastic::new(SHEAR)?)];

@@ -216,15 +216,9 @@ pub fn hydrostatic(p: HydrostaticParams) -> Result<HydrostaticResult, SpedError>
     let rho0 = eos.reference_density();
     let mut particles = Particles::new();
     let h = 1.3 * p.dx;
-    scene::add_hydrostatic_sphere(
+    Body::sphere(DVec3::ZERO, p.radius).spacing(p.dx).smoothing_length(h).add_hydrostatic(
         &mut particles,
         &eos,
-        DVec3::ZERO,
-        p.radius,
-        p.dx,
-        h,
-        0.0,
-        0,
         GRAVITATIONAL_CONSTANT,
         |_| {},
     )?;
@@ -329,7 +323,7 @@ pub fn kepler(p: KeplerParams) -> Result<KeplerResult, SpedError> {
     let mut particles = Particles::new();
     for (side, body) in [(-1.0, 0u32), (1.0, 1u32)] {
         let centre = DVec3::new(side * 0.5 * a, 0.0, 0.0);
-        scene::add_hydrostatic_sphere(&mut particles, &eos, centre, radius, p.dx, 1.3 * p.dx, 0.0, body, g, |q| {
+        Body::sphere(centre, radius).spacing(p.dx).material(body).add_hydrostatic(&mut particles, &eos, g, |q| {
             q.velocity = DVec3::new(0.0, -side * v, 0.0);
         })?;
     }

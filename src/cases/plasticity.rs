@@ -167,7 +167,7 @@ pub fn cycle<I: Integrator>(integrator: I, params: CycleParams) -> Result<CycleR
     let dx = 1e-3;
     let pts = scene::lattice::<D1>(DVec3::ZERO, DVec3::new(n as f64 * dx, 0.0, 0.0), dx, |_| true);
     let mut particles = Particles::new();
-    scene::add_body::<D1, _>(&mut particles, &pts, dx, m.density, 1.3 * dx, 0, ParticleKind::Boundary, |_| {});
+    Body::points(&pts).spacing(dx).density(m.density).kind(ParticleKind::Boundary).add::<D1, _>(&mut particles)?;
     let config = SphConfig { viscosity: None, kernel_correction: KernelCorrection::Full, ..Default::default() };
     let ey = m.yield_strain();
     // The leg's rate is chosen so that a leg of k steps takes k·dt.
@@ -357,9 +357,9 @@ pub fn flyer_plate<I: Integrator>(integrator: I, params: PlateParams) -> Result<
     let pts = scene::lattice::<D1>(DVec3::new(-l, 0.0, 0.0), DVec3::new(l, 0.0, 0.0), dx, |_| true);
     let half = 0.5 * params.impact_speed;
     let mut particles = Particles::new();
-    scene::add_body::<D1, _>(&mut particles, &pts, dx, m.density, h, 0, ParticleKind::Free, |p| {
+    Body::points(&pts).spacing(dx).density(m.density).smoothing_length(h).add_with::<D1, _>(&mut particles, |p| {
         p.velocity.x = if p.position.x < 0.0 { half } else { -half };
-    });
+    })?;
     let initial_x: Vec<f64> = pts.iter().map(|x| x.x).collect();
     let cl = m.longitudinal_speed();
     let dt = params.courant * h / cl;

@@ -155,9 +155,9 @@ pub fn run(params: RingParams) -> Result<RingResult, SpedError> {
             (r_in..=r_out).contains(&r)
         });
         counts[k] = pts.len();
-        scene::add_body::<D2, _>(&mut particles, &pts, dx, 1.0, h, 0, ParticleKind::Free, |q| {
+        Body::points(&pts).spacing(dx).density(1.0).smoothing_length(h).add_with::<D2, _>(&mut particles, |q| {
             q.velocity = DVec3::new(-sign * v0, 0.0, 0.0);
-        });
+        })?;
     }
     let n0 = counts[0] as u64;
     let ring_of = move |id: u64| usize::from(id >= n0);

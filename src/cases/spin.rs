@@ -59,9 +59,9 @@ pub fn run(p: SpinParams) -> Result<SpinResult, SpedError> {
     let omega = 2.0 * std::f64::consts::PI / 100.0;
     let pts = scene::hcp_ball(DVec3::ZERO, 1.0, p.dx);
     let mut particles = Particles::new();
-    scene::add_body::<D3, _>(&mut particles, &pts, p.dx, 1.0, 1.3 * p.dx, 0, ParticleKind::Free, |q| {
+    Body::points(&pts).spacing(p.dx).density(1.0).add_with::<D3, _>(&mut particles, |q| {
         q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
-    });
+    })?;
     let materials =
         vec![Material::new("elastic", LinearElastic::from_sound_speed(1.0, 1.0)?, HookeElastic::new(p.shear)?)];
     let config = SphConfig { kernel_correction: p.kernel_correction, ..Default::default() };
@@ -190,7 +190,7 @@ pub fn run_damaged(p: DamagedSpinParams) -> Result<SpinResult, SpedError> {
     let rho = eos.reference_density();
     let omega = p.spin * (4.0 / 3.0 * std::f64::consts::PI * g * rho).sqrt();
     let mut particles: Particles<DamageState> = Particles::new();
-    scene::add_hydrostatic_sphere(&mut particles, &eos, DVec3::ZERO, radius, p.dx, 1.3 * p.dx, 0.0, 0, g, |q| {
+    Body::sphere(DVec3::ZERO, radius).spacing(p.dx).add_hydrostatic(&mut particles, &eos, g, |q| {
         q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
         // Fully damaged with its one flaw active: a bare `damage_cbrt = 1`
         // without flaws is capped back to intact rock at the first kick.

@@ -135,11 +135,11 @@ pub fn hypervelocity_impact(steps: u64) -> Result<Outcome, SpedError> {
     let dx = 0.5;
     let mut p = Particles::new();
     let target = scene::lattice::<D3>(DVec3::new(-4.0, -4.0, -4.0), DVec3::new(4.0, 4.0, 0.0), dx, |_| true);
-    scene::add_body::<D3, _>(&mut p, &target, dx, 2700.0, 1.3 * dx, 0, ParticleKind::Free, |_| {});
+    Body::points(&target).spacing(dx).density(2700.0).add::<D3, _>(&mut p)?;
     let proj = scene::lattice::<D3>(DVec3::new(-1.0, -1.0, 0.25), DVec3::new(1.0, 1.0, 2.25), dx, |_| true);
-    scene::add_body::<D3, _>(&mut p, &proj, dx, 2700.0, 1.3 * dx, 0, ParticleKind::Free, |q| {
+    Body::points(&proj).spacing(dx).density(2700.0).add_with::<D3, _>(&mut p, |q| {
         q.velocity = DVec3::new(0.0, 0.0, -1e4);
-    });
+    })?;
     let mut sim =
         SimulationBuilder::new(D3, CubicSpline, vec![Material::new("basalt", eos, HookeElastic::new(22.7e9)?)], p)
             .config(config())
@@ -156,18 +156,7 @@ pub fn hypervelocity_impact(steps: u64) -> Result<Outcome, SpedError> {
 pub fn rubble_pile(steps: u64) -> Result<Outcome, SpedError> {
     let eos = Tillotson::new(TillotsonParameters::BASALT)?;
     let mut p = Particles::new();
-    scene::add_hydrostatic_sphere(
-        &mut p,
-        &eos,
-        DVec3::ZERO,
-        50e3,
-        12e3,
-        1.3 * 12e3,
-        0.0,
-        0,
-        GRAVITATIONAL_CONSTANT,
-        |_| {},
-    )?;
+    Body::sphere(DVec3::ZERO, 50e3).spacing(12e3).add_hydrostatic(&mut p, &eos, GRAVITATIONAL_CONSTANT, |_| {})?;
     let rock = Solid::new(HookeElastic::new(22.7e9)?, Friction::new(40f64.to_radians().tan())?, NoFracture);
     let gravity = BarnesHut::new::<CubicSpline>(0.5)?;
     let mut sim = SimulationBuilder::new(D3, CubicSpline, vec![Material::new("rubble", eos, rock)], p)

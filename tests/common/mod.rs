@@ -8,13 +8,17 @@ pub fn random_block(n_side: usize) -> (Vec<Material<LinearElastic, HookeElastic>
     let pts = scene::lattice::<D3>(DVec3::ZERO, DVec3::splat(n_side as f64 * dx), dx, |_| true);
     let mut particles = Particles::new();
     let mut s: u64 = 99;
-    scene::add_body::<D3, _>(&mut particles, &pts, dx, 2700.0, 1.3 * dx, 0, ParticleKind::Free, |p| {
-        let mut r = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        p.velocity = DVec3::new(r(), r(), r()) * 10.0;
-    });
+    Body::points(&pts)
+        .spacing(dx)
+        .density(2700.0)
+        .add_with::<D3, _>(&mut particles, |p| {
+            let mut r = || {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            };
+            p.velocity = DVec3::new(r(), r(), r()) * 10.0;
+        })
+        .unwrap();
     let materials =
         vec![Material::new("basalt", LinearElastic::new(2700.0, 26.7e9).unwrap(), HookeElastic::new(22.7e9).unwrap())];
     (materials, particles)
@@ -50,11 +54,15 @@ pub fn stretched_rock_scene(
     let mut particles = Particles::new();
     if with_particles {
         let mut k = 0;
-        scene::add_body::<D3, _>(&mut particles, &pts, dx, 2700.0, 1.3 * dx, 0, ParticleKind::Free, |p| {
-            p.velocity = (p.position - centre) * rate;
-            p.rheology_state = flaws[k];
-            k += 1;
-        });
+        Body::points(&pts)
+            .spacing(dx)
+            .density(2700.0)
+            .add_with::<D3, _>(&mut particles, |p| {
+                p.velocity = (p.position - centre) * rate;
+                p.rheology_state = flaws[k];
+                k += 1;
+            })
+            .unwrap();
     }
     let rock = Solid::new(
         HookeElastic::new(22.7e9).unwrap(),

@@ -711,23 +711,18 @@ impl Scene {
                 }
                 n += 1;
             };
+            let body = |shape: Body| shape.spacing(dx).smoothing_length(h).material(m as u32).kind(kind);
             if b.hydrostatic {
                 let ShapeSection::Sphere { centre, radius } = b.shape else { unreachable!("checked in parse") };
-                scene::add_hydrostatic_sphere(
-                    &mut particles,
-                    eos,
-                    DVec3::from_array(centre),
-                    radius,
-                    dx,
-                    h,
-                    b.energy,
-                    m as u32,
-                    g,
-                    init,
-                )
-                .map_err(|e| param(&key, e))?;
+                body(Body::sphere(DVec3::from_array(centre), radius))
+                    .energy(b.energy)
+                    .add_hydrostatic(&mut particles, eos, g, init)
+                    .map_err(|e| param(&key, e))?;
             } else {
-                scene::add_body::<D, _>(&mut particles, &points, dx, rho, h, m as u32, kind, init);
+                body(Body::points(&points))
+                    .density(rho)
+                    .add_with::<D, _>(&mut particles, init)
+                    .map_err(|e| param(&key, e))?;
             }
         }
         Ok(particles)

@@ -47,6 +47,6 @@ pub use material::Material;
 pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch};
 pub use observer::{Observation, Observer, Progress, Schedule, StepInfo};
 pub use particles::{ParticleInit, ParticleKind, Particles};
-pub use simulation::{RunSummary, Simulation, SimulationBuilder, StopReason};
+pub use simulation::{Built, RunSummary, Simulation, SimulationBuilder, StopReason};
 pub use snapshot::{FieldSet, Formats, SnapshotTable, Snapshots};
 pub use system::SphSystem;

@@ -39,31 +39,9 @@ pub fn lattice<D: Dimension>(lo: DVec3, hi: DVec3, dx: f64, inside: impl Fn(DVec
     out
 }
 
-/// Append a body: one particle per point, mass `ρ dx^d`, the given
-/// smoothing length, material and kind; `init` may then set velocity,
-/// stress or energy per particle.
-pub fn add_body<D: Dimension, S: RheologyState>(
-    particles: &mut Particles<S>,
-    points: &[DVec3],
-    dx: f64,
-    density: f64,
-    smoothing_length: f64,
-    material: u32,
-    kind: ParticleKind,
-    mut init: impl FnMut(&mut ParticleInit<S>),
-) {
-    let mass = density * D::pow(dx);
-    for &x in points {
-        let mut p = ParticleInit::new(x, mass, density, smoothing_length, material);
-        p.kind = kind;
-        init(&mut p);
-        particles.push(p);
-    }
-}
-
 /// Points of a hexagonal close packing inside the ball of `radius` about
 /// `centre`, with one point per volume `dx³` (nearest-neighbour distance
-/// `2^{1/6} dx`), so [`add_body`] with the same `dx` gives each particle
+/// `2^{1/6} dx`), so a [`Body`] of the same `dx` gives each particle
 /// mass `ρ dx³` and the body its mass `ρ V`. The lattice has a point at the
 /// centre; its close-packed layers are normal to z.
 pub fn hcp_ball(centre: DVec3, radius: f64, dx: f64) -> Vec<DVec3> {
@@ -125,51 +103,340 @@ pub fn density_at_pressure<E: EquationOfState>(eos: &E, pressure: f64, energy: f
     Ok(0.5 * (lo + hi))
 }
 
-/// Append a uniform sphere in hydrostatic equilibrium under its own gravity
-/// (Newtonian, constant `gravitational_constant`): the [`hcp_ball`]
-/// points, each particle's density chosen so that `eos` gives the pressure
-/// of [`uniform_sphere_pressure`] at its radius (energy `energy`), zero
-/// deviatoric stress, so the pressure alone carries the load. The particle
-/// mass is `ρ0 dx³`: the compression is tiny for rock (δρ/ρ0 ≈ 1e-4 at the
-/// centre of a 50 km basalt body), so the mean density is ρ0 to that order.
-/// Such a body must be run with the continuity equation for the density
-/// ([`crate::DensityMode::Continuity`]): the summation density's error at
-/// the surface (~10 %) is a thousand times the compression it must hold.
-/// `init` may then set velocity or state per particle.
-pub fn add_hydrostatic_sphere<S: RheologyState, E: EquationOfState>(
-    particles: &mut Particles<S>,
-    eos: &E,
-    centre: DVec3,
-    radius: f64,
-    dx: f64,
-    smoothing_length: f64,
+/// The region a [`Body`] fills.
+#[derive(Clone, Debug)]
+enum Shape {
+    Sphere { centre: DVec3, radius: f64 },
+    Block { lo: DVec3, hi: DVec3 },
+    Points(Vec<DVec3>),
+}
+
+/// How a body's smoothing length is set.
+#[derive(Clone, Copy, Debug)]
+enum Smoothing {
+    Factor(f64),
+    Length(f64),
+}
+
+/// A body to add to a scene: a shape filled with particles of one spacing,
+/// their material, density, kind and initial motion, built step by step and
+/// placed with [`Body::add`] (or [`Body::add_hydrostatic`] for a
+/// self-gravitating sphere in equilibrium).
+///
+/// ```
+/// use sped_core::scene::Body;
+/// use sped_core::Particles;
+/// use sped_math::{D3, DVec3};
+/// let mut particles = Particles::<()>::new();
+/// let ball = Body::sphere(DVec3::ZERO, 1.0).spacing(0.1).density(2700.0).velocity(DVec3::X * 5.0);
+/// let added = ball.add::<D3, _>(&mut particles)?;
+/// assert_eq!(added.len(), particles.len());
+/// assert!(particles.velocity.iter().all(|v| *v == DVec3::X * 5.0));
+/// # Ok::<(), sped_math::ParameterError>(())
+/// ```
+///
+/// Each particle gets the mass `ρ dx^d` (so the body has the mass `ρ V` of
+/// its shape), the smoothing length `1.3 dx` unless set, material 0 and
+/// [`ParticleKind::Free`] unless set, and the velocity `v + ω × (x − c)`
+/// about the shape's centre `c` (a point set's centroid).
+#[derive(Clone, Debug)]
+#[must_use]
+pub struct Body {
+    shape: Shape,
+    spacing: f64,
+    smoothing: Smoothing,
+    density: f64,
     energy: f64,
     material: u32,
-    gravitational_constant: f64,
-    mut init: impl FnMut(&mut ParticleInit<S>),
-) -> Result<usize, ParameterError> {
-    sped_math::error::require_positive("add_hydrostatic_sphere", "radius", radius)?;
-    sped_math::error::require_positive("add_hydrostatic_sphere", "dx", dx)?;
-    sped_math::error::require_positive("add_hydrostatic_sphere", "smoothing_length", smoothing_length)?;
-    let rho0 = eos.reference_density();
-    let points = hcp_ball(centre, radius, dx);
-    let mass = rho0 * dx * dx * dx;
-    for &x in &points {
-        let r = (x - centre).length();
-        let pressure = uniform_sphere_pressure(rho0, radius, r, gravitational_constant);
-        let rho = density_at_pressure(eos, pressure, energy)?;
-        let mut p = ParticleInit::new(x, mass, rho, smoothing_length, material);
-        p.energy = energy;
-        init(&mut p);
-        particles.push(p);
+    kind: ParticleKind,
+    velocity: DVec3,
+    angular_velocity: DVec3,
+}
+
+impl Body {
+    fn new(shape: Shape) -> Self {
+        Self {
+            shape,
+            spacing: f64::NAN,
+            smoothing: Smoothing::Factor(1.3),
+            density: f64::NAN,
+            energy: 0.0,
+            material: 0,
+            kind: ParticleKind::Free,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+        }
     }
-    Ok(points.len())
+
+    /// A ball: a hexagonal close packing in 3D ([`hcp_ball`]), the square
+    /// lattice inside the disc in 2D.
+    pub fn sphere(centre: DVec3, radius: f64) -> Self {
+        Self::new(Shape::Sphere { centre, radius })
+    }
+
+    /// An axis-aligned block `[lo, hi)` filled by the cell-centred
+    /// [`lattice`].
+    pub fn block(lo: DVec3, hi: DVec3) -> Self {
+        Self::new(Shape::Block { lo, hi })
+    }
+
+    /// Given points (e.g. a [`lattice`] with its own `inside` test), each
+    /// the centre of a cell of the body's spacing.
+    pub fn points(points: &[DVec3]) -> Self {
+        Self::new(Shape::Points(points.to_vec()))
+    }
+
+    /// The particle spacing `dx` (required).
+    pub fn spacing(mut self, dx: f64) -> Self {
+        self.spacing = dx;
+        self
+    }
+
+    /// The smoothing length as a multiple of the spacing (1.3).
+    pub fn smoothing_factor(mut self, factor: f64) -> Self {
+        self.smoothing = Smoothing::Factor(factor);
+        self
+    }
+
+    /// The smoothing length itself, instead of a multiple of the spacing.
+    pub fn smoothing_length(mut self, h: f64) -> Self {
+        self.smoothing = Smoothing::Length(h);
+        self
+    }
+
+    /// The density (required by [`Body::add`]; a hydrostatic sphere takes
+    /// its own from the EOS).
+    pub fn density(mut self, density: f64) -> Self {
+        self.density = density;
+        self
+    }
+
+    /// The specific internal energy (0).
+    pub fn energy(mut self, energy: f64) -> Self {
+        self.energy = energy;
+        self
+    }
+
+    /// The material index (0).
+    pub fn material(mut self, material: u32) -> Self {
+        self.material = material;
+        self
+    }
+
+    /// Free particles or boundary particles (which move with their
+    /// velocity and transmit stress).
+    pub fn kind(mut self, kind: ParticleKind) -> Self {
+        self.kind = kind;
+        self
+    }
+
+    /// The velocity of the whole body.
+    pub fn velocity(mut self, velocity: DVec3) -> Self {
+        self.velocity = velocity;
+        self
+    }
+
+    /// A rigid spin about the shape's centre (rad/s).
+    pub fn spin(mut self, angular_velocity: DVec3) -> Self {
+        self.angular_velocity = angular_velocity;
+        self
+    }
+
+    fn smoothing_length_value(&self) -> f64 {
+        match self.smoothing {
+            Smoothing::Factor(f) => f * self.spacing,
+            Smoothing::Length(h) => h,
+        }
+    }
+
+    fn check(&self, need_density: bool) -> Result<(), ParameterError> {
+        use sped_math::error::require_positive;
+        require_positive("Body", "spacing", self.spacing)?;
+        require_positive("Body", "smoothing_length", self.smoothing_length_value())?;
+        if need_density {
+            require_positive("Body", "density", self.density)?;
+        }
+        for (name, v) in [("velocity", self.velocity), ("spin", self.angular_velocity)] {
+            if !v.is_finite() {
+                return Err(ParameterError::new("Body", name, v.max_element(), "finite components"));
+            }
+        }
+        if !self.energy.is_finite() {
+            return Err(ParameterError::new("Body", "energy", self.energy, "finite"));
+        }
+        match &self.shape {
+            Shape::Sphere { centre, radius } => {
+                require_positive("Body", "radius", *radius)?;
+                if !centre.is_finite() {
+                    return Err(ParameterError::new("Body", "centre", centre.max_element(), "finite components"));
+                }
+            }
+            Shape::Block { lo, hi } => {
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return Err(ParameterError::new("Body", "block", f64::NAN, "finite corners"));
+                }
+            }
+            Shape::Points(_) => {}
+        }
+        Ok(())
+    }
+
+    /// The shape's points for a `D`-dimensional scene, and its centre.
+    fn place<D: Dimension>(&self) -> (Vec<DVec3>, DVec3) {
+        let dx = self.spacing;
+        match &self.shape {
+            Shape::Sphere { centre, radius } => {
+                let (c, r) = (*centre, *radius);
+                let pts = if D::DIM == 3 {
+                    hcp_ball(c, r, dx)
+                } else {
+                    lattice::<D>(c - DVec3::splat(r), c + DVec3::splat(r), dx, |x| (x - c).length_squared() <= r * r)
+                };
+                (pts, c)
+            }
+            Shape::Block { lo, hi } => (lattice::<D>(*lo, *hi, dx, |_| true), 0.5 * (*lo + *hi)),
+            Shape::Points(pts) => {
+                let c = pts.iter().copied().sum::<DVec3>() / pts.len().max(1) as f64;
+                (pts.clone(), c)
+            }
+        }
+    }
+
+    /// Append the body's particles; returns their indices. An error names
+    /// the parameter: a spacing, density or smoothing length that is not
+    /// finite and positive, a non-finite velocity, spin or energy, or a
+    /// shape that holds no particle at this spacing.
+    pub fn add<D: Dimension, S: RheologyState>(
+        &self,
+        particles: &mut Particles<S>,
+    ) -> Result<std::ops::Range<usize>, ParameterError> {
+        self.add_with::<D, S>(particles, |_| {})
+    }
+
+    /// [`Body::add`], then `init` on each particle before it is stored (to
+    /// set a stress, an energy, a velocity field or a rheology state per
+    /// particle).
+    pub fn add_with<D: Dimension, S: RheologyState>(
+        &self,
+        particles: &mut Particles<S>,
+        mut init: impl FnMut(&mut ParticleInit<S>),
+    ) -> Result<std::ops::Range<usize>, ParameterError> {
+        self.check(true)?;
+        let (points, centre) = self.place::<D>();
+        let mass = self.density * D::pow(self.spacing);
+        self.fill(particles, &points, centre, |_| (mass, self.density), &mut init)
+    }
+
+    fn fill<S: RheologyState>(
+        &self,
+        particles: &mut Particles<S>,
+        points: &[DVec3],
+        centre: DVec3,
+        mut mass_and_density: impl FnMut(usize) -> (f64, f64),
+        init: &mut impl FnMut(&mut ParticleInit<S>),
+    ) -> Result<std::ops::Range<usize>, ParameterError> {
+        if points.is_empty() {
+            return Err(ParameterError::new("Body", "spacing", self.spacing, "a spacing smaller than the body"));
+        }
+        let start = particles.len();
+        let h = self.smoothing_length_value();
+        for (k, &x) in points.iter().enumerate() {
+            let v = self.velocity + self.angular_velocity.cross(x - centre);
+            if !v.is_finite() {
+                return Err(ParameterError::new("Body", "spin", self.angular_velocity.max_element(), "a finite speed"));
+            }
+            let (mass, rho) = mass_and_density(k);
+            let mut p = ParticleInit::new(x, mass, rho, h, self.material);
+            p.kind = self.kind;
+            p.velocity = v;
+            p.energy = self.energy;
+            init(&mut p);
+            particles.push(p);
+        }
+        Ok(start..particles.len())
+    }
+
+    /// A uniform sphere in hydrostatic equilibrium under its own gravity
+    /// (Newtonian, constant `gravitational_constant`; 3D): the [`hcp_ball`]
+    /// points, each particle's density chosen so that `eos` gives the
+    /// pressure of [`uniform_sphere_pressure`] at its radius (at the body's
+    /// energy), zero deviatoric stress, so the pressure alone carries the
+    /// load. The particle mass is `ρ0 dx³`: the compression is tiny for rock
+    /// (δρ/ρ0 ≈ 1e-4 at the centre of a 50 km basalt body), so the mean
+    /// density is ρ0 to that order. Such a body must be run with the
+    /// continuity equation for the density ([`crate::DensityMode::Continuity`]):
+    /// the summation density's error at the surface (~10 %) is a thousand
+    /// times the compression it must hold. The body's density is not used.
+    pub fn add_hydrostatic<S: RheologyState, E: EquationOfState>(
+        &self,
+        particles: &mut Particles<S>,
+        eos: &E,
+        gravitational_constant: f64,
+        mut init: impl FnMut(&mut ParticleInit<S>),
+    ) -> Result<std::ops::Range<usize>, ParameterError> {
+        self.check(false)?;
+        let Shape::Sphere { centre, radius } = self.shape else {
+            return Err(ParameterError::new("Body", "shape", f64::NAN, "a sphere for a hydrostatic body"));
+        };
+        let rho0 = eos.reference_density();
+        let points = hcp_ball(centre, radius, self.spacing);
+        let mut densities = Vec::with_capacity(points.len());
+        for &x in &points {
+            let pressure = uniform_sphere_pressure(rho0, radius, (x - centre).length(), gravitational_constant);
+            densities.push(density_at_pressure(eos, pressure, self.energy)?);
+        }
+        // The mass is ρ0 dx³ whatever the compression.
+        let dx = self.spacing;
+        let mass = rho0 * dx * dx * dx;
+        self.fill(particles, &points, centre, |k| (mass, densities[k]), &mut init)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use sped_math::{D2, D3};
+
+    /// A body places the shape's points with mass `ρ dx^d`, `h = 1.3 dx`
+    /// unless set, and the velocity `v + ω × (x − c)` about the shape's
+    /// centre; `init` comes last.
+    #[test]
+    fn bodies_place_their_shape() {
+        let mut p = Particles::<()>::new();
+        let (lo, hi) = (DVec3::ZERO, DVec3::new(1.0, 0.5, 0.0));
+        let r = Body::block(lo, hi).spacing(0.1).density(1000.0).material(1).add::<D2, _>(&mut p).unwrap();
+        assert_eq!(r, 0..50);
+        assert_eq!(p.position, lattice::<D2>(lo, hi, 0.1, |_| true));
+        assert!(p.mass.iter().all(|&m| m == 1000.0 * (0.1 * 0.1)) && p.material.iter().all(|&m| m == 1));
+        assert!(p.smoothing_length.iter().all(|&h| h == 1.3 * 0.1));
+        let (c, omega, v) = (DVec3::new(5.0, 0.0, 0.0), DVec3::new(0.0, 0.0, 2.0), DVec3::X);
+        let ball = Body::sphere(c, 1.0).spacing(0.25).density(2.0).velocity(v).spin(omega).smoothing_length(0.4);
+        let r = ball.kind(ParticleKind::Boundary).add_with::<D3, _>(&mut p, |q| q.energy = 7.0).unwrap();
+        assert_eq!(p.position[r.clone()], hcp_ball(c, 1.0, 0.25)[..]);
+        for i in r {
+            assert_eq!(p.velocity[i], v + omega.cross(p.position[i] - c));
+            assert_eq!((p.energy[i], p.smoothing_length[i], p.kind[i]), (7.0, 0.4, ParticleKind::Boundary));
+        }
+    }
+
+    /// Every missing or bad parameter is named, before anything is added.
+    #[test]
+    fn bodies_name_what_is_wrong() {
+        let mut p = Particles::<()>::new();
+        let named = |r: Result<std::ops::Range<usize>, ParameterError>| r.unwrap_err().name;
+        let block = Body::block(DVec3::ZERO, DVec3::ONE);
+        assert_eq!(named(block.clone().density(1.0).add::<D3, _>(&mut p)), "spacing");
+        assert_eq!(named(block.clone().spacing(0.1).add::<D3, _>(&mut p)), "density");
+        assert_eq!(named(block.clone().spacing(0.1).density(f64::NAN).add::<D3, _>(&mut p)), "density");
+        assert_eq!(named(block.clone().spacing(5.0).density(1.0).add::<D3, _>(&mut p)), "spacing");
+        assert_eq!(
+            named(block.clone().spacing(0.1).density(1.0).velocity(DVec3::NAN).add::<D3, _>(&mut p)),
+            "velocity"
+        );
+        let eos = sped_eos::LinearElastic::new(2700.0, 26.7e9).unwrap();
+        assert_eq!(named(block.spacing(0.1).add_hydrostatic(&mut p, &eos, 6.674e-11, |_| {})), "shape");
+        assert!(p.is_empty());
+    }
 
     #[test]
     fn lattice_fills_box_exactly() {

@@ -17,11 +17,14 @@ use sped_rheology::{Rheology, RheologyState};
 use std::marker::PhantomData;
 use std::time::Instant;
 
+/// What [`SimulationBuilder::build`] and [`SimulationBuilder::resume`] return.
+pub type Built<D, K, E, R, G, I, N> = Result<Simulation<D, K, E, R, G, I, N>, SpedError>;
+
 /// Builds a [`Simulation`]; every model is a type parameter, so the step
 /// loop is compiled for exactly the physics of the scene.
 ///
 /// ```
-/// use sped_core::{Checkpoint, Material, ParticleKind, Particles, SimulationBuilder, scene};
+/// use sped_core::{Checkpoint, Material, Particles, SimulationBuilder, scene::Body};
 /// use sped_eos::LinearElastic;
 /// use sped_kernels::CubicSpline;
 /// use sped_math::{D2, DVec3};
@@ -32,10 +35,10 @@ use std::time::Instant;
 ///     let dx = 0.1;
 ///     let mut particles = Particles::new();
 ///     if with_particles {
-///         let points = scene::lattice::<D2>(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0), dx, |_| true);
-///         scene::add_body::<D2, _>(&mut particles, &points, dx, 1000.0, 1.3 * dx, 0, ParticleKind::Free, |p| {
-///             p.velocity = DVec3::new(-(p.position.y - 0.5), p.position.x - 0.5, 0.0);
-///         });
+///         Body::block(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0)).spacing(dx).density(1000.0).add_with::<D2, _>(
+///             &mut particles,
+///             |p| p.velocity = DVec3::new(-(p.position.y - 0.5), p.position.x - 0.5, 0.0),
+///         )?;
 ///     }
 ///     let materials = vec![Material::new("rubber", LinearElastic::new(1000.0, 1e6)?, HookeElastic::new(5e5)?)];
 ///     Ok(SimulationBuilder::new(D2, CubicSpline, materials, particles))
@@ -164,7 +167,7 @@ where
 
     /// Validate, sort the particles by material and Z-order, and evaluate
     /// the initial derivatives.
-    pub fn build(mut self) -> Result<Simulation<D, K, E, R, G, I, N>, SpedError> {
+    pub fn build(mut self) -> Built<D, K, E, R, G, I, N> {
         self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
         self.config.validate()?;
         self.validate_run_options()?;
@@ -240,10 +243,7 @@ where
     /// of the state); the energy guard and the observers are the caller's.
     /// No derivative is evaluated: the stored ones are those the next step
     /// starts from.
-    pub fn resume(
-        mut self,
-        checkpoint: &crate::checkpoint::Checkpoint,
-    ) -> Result<Simulation<D, K, E, R, G, I, N>, SpedError> {
+    pub fn resume(mut self, checkpoint: &crate::checkpoint::Checkpoint) -> Built<D, K, E, R, G, I, N> {
         self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
         use crate::checkpoint::decode_conserved;
         self.config.validate()?;

@@ -12,7 +12,6 @@
 //! below ≈ 43 m/s).
 
 use crate::prelude::*;
-use sped_core::scene;
 use sped_math::ParameterError;
 use sped_rheology::{BenzAsphaug, Collins, DamageState, Weibull, deal_flaws};
 
@@ -196,7 +195,12 @@ impl CollisionBuilder {
         let mut bodies = Vec::new();
         for (k, radius) in [(0u32, self.target_radius), (1u32, self.impactor_radius)] {
             let mut p: Particles<DamageState> = Particles::new();
-            let n = scene::add_hydrostatic_sphere(&mut p, &eos, DVec3::ZERO, radius, dx, h, 0.0, k, g, |_| {})?;
+            let n = Body::sphere(DVec3::ZERO, radius)
+                .spacing(dx)
+                .smoothing_length(h)
+                .material(k)
+                .add_hydrostatic(&mut p, &eos, g, |_| {})?
+                .len();
             let flaws = deal_flaws(Weibull::BASALT, n as f64 * dx.powi(3), n, self.seed + k as u64)?;
             let mass: f64 = p.mass.iter().sum();
             bodies.push((p, flaws, mass));

@@ -13,10 +13,12 @@
 //! let eos = LinearElastic::new(1000.0, 1e6).unwrap();
 //! let hooke = HookeElastic::new(5e5).unwrap();
 //! let mut particles = Particles::new();
-//! let points = scene::lattice::<D2>(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0), dx, |_| true);
-//! scene::add_body::<D2, _>(&mut particles, &points, dx, 1000.0, h, 0, ParticleKind::Free, |p| {
-//!     p.velocity = DVec3::new(-0.1 * (p.position.x - 0.5), 0.0, 0.0);
-//! });
+//! Body::block(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0))
+//!     .spacing(dx)
+//!     .smoothing_length(h)
+//!     .density(1000.0)
+//!     .add_with::<D2, _>(&mut particles, |p| p.velocity = DVec3::new(-0.1 * (p.position.x - 0.5), 0.0, 0.0))
+//!     .unwrap();
 //! let materials = vec![Material::new("rubber", eos, hooke)];
 //! let mut sim = SimulationBuilder::new(D2, CubicSpline, materials, particles).build().unwrap();
 //! let summary = sim.run_steps(20).unwrap();
@@ -37,6 +39,7 @@ pub use sped_rheology as rheology;
 
 /// The common names.
 pub mod prelude {
+    pub use sped_core::scene::Body;
     pub use sped_core::{
         ArtificialStress, ArtificialViscosity, CellList, Checkpoint, CheckpointEvery, Conserved, DensityMode, FieldSet,
         Formats, KdTree, KernelCorrection, Material, NeighbourSearch, Observation, Observer, ParticleInit,

@@ -579,21 +579,16 @@ impl<K: Kernel, D: Dimension, I: Integrator + Default> TotalLagrangianSolid<K, D
         p.matmul(&f.transposed()).symmetric() * (1.0 / det)
     }
 
-    /// The fields a snapshot shows: displacement, velocity, Cauchy stress,
-    /// strain-energy density, hourglass-energy density, fixed flag.
-    fn point_fields(&self) -> (Vec<DVec3>, Vec<SymTensor>, Vec<f64>, Vec<f64>, Vec<f64>) {
-        let displacement = self.position.iter().zip(&self.reference).map(|(x, x0)| *x - *x0).collect();
-        let stress = (0..self.len()).map(|i| self.cauchy_stress(i)).collect();
-        let strain = self.particle_energy.iter().zip(&self.volume).map(|(e, v)| e.0 / v).collect();
-        let hourglass = self.particle_energy.iter().zip(&self.volume).map(|(e, v)| e.1 / v).collect();
-        let fixed = self.fixed.iter().map(|&f| f64::from(u8::from(f))).collect();
-        (displacement, stress, strain, hourglass, fixed)
-    }
-
     /// Writes the current state as VTU (ParaView) or, for a path ending in
-    /// `.csv`, as CSV, atomically (temporary file, then rename).
+    /// `.csv`, as CSV, atomically (temporary file, then rename). The fields:
+    /// displacement, velocity, Cauchy stress, strain-energy density,
+    /// hourglass-energy density, fixed flag.
     pub fn write_snapshot(&self, path: &std::path::Path) -> std::io::Result<()> {
-        let (displacement, stress, strain, hourglass, fixed) = self.point_fields();
+        let displacement: Vec<DVec3> = self.position.iter().zip(&self.reference).map(|(x, x0)| *x - *x0).collect();
+        let stress: Vec<SymTensor> = (0..self.len()).map(|i| self.cauchy_stress(i)).collect();
+        let strain: Vec<f64> = self.particle_energy.iter().zip(&self.volume).map(|(e, v)| e.0 / v).collect();
+        let hourglass: Vec<f64> = self.particle_energy.iter().zip(&self.volume).map(|(e, v)| e.1 / v).collect();
+        let fixed: Vec<f64> = self.fixed.iter().map(|&f| f64::from(u8::from(f))).collect();
         let data = PointData {
             scalars: vec![
                 ("strain_energy_density", &strain),
