@@ -12,7 +12,7 @@
 use clap::{Parser, ValueEnum};
 use sped::prelude::{KernelCorrection, UpdatePolicy};
 use sped_validation::cases::collision::{self, CollisionIntegrator, CollisionParams};
-use sped_validation::cli::{impact_angle, non_negative, positive};
+use sped_validation::cli::{impact_angle, impact_speed, non_negative, positive};
 use sped_validation::output;
 use sped_validation::summary::print;
 
@@ -33,8 +33,8 @@ enum CorrectionArg {
 #[derive(Parser, Debug)]
 #[command(about = "Two equal 50 km basalt planetesimals collide (Sugiura et al. 2018)", allow_negative_numbers = true)]
 struct Args {
-    /// Impact speed (m/s).
-    #[arg(long, default_value_t = 200.0, value_parser = positive)]
+    /// Impact speed (m/s, > 0, at most 1e5).
+    #[arg(long, default_value_t = 200.0, value_parser = impact_speed)]
     v: f64,
     /// Impact angle (degrees, 0 = head-on).
     #[arg(long, default_value_t = 15.0, value_parser = impact_angle)]

@@ -17,6 +17,16 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
+/// An impact speed in m/s: finite, `> 0` and at most 100 km/s (faster
+/// than any impact in the solar system; at 1e300 m/s the placement of the
+/// bodies by back-integration cannot even start).
+pub fn impact_speed(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 && x <= 1e5 => Ok(x),
+        _ => Err(format!("`{s}` is not an impact speed in m/s above 0 and at most 1e5")),
+    }
+}
+
 /// An impact angle in degrees: finite, `0 ≤ θ < 90` (0 head-on, 90 a
 /// graze that never touches).
 pub fn impact_angle(s: &str) -> Result<f64, String> {
@@ -44,6 +54,10 @@ mod tests {
         assert_eq!(impact_angle("45"), Ok(45.0));
         for bad in ["90", "-5", "nan", "100"] {
             assert!(impact_angle(bad).is_err(), "{bad}");
+        }
+        assert_eq!(impact_speed("200"), Ok(200.0));
+        for bad in ["0", "-200", "1e300", "1.5e5", "inf"] {
+            assert!(impact_speed(bad).is_err(), "{bad}");
         }
     }
 }

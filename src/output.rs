@@ -17,6 +17,9 @@ pub fn png_font() -> bool {
             return false;
         }
         let mut candidates: Vec<PathBuf> = std::env::var_os("SPED_FONT").map(PathBuf::from).into_iter().collect();
+        if let Some(f) = candidates.first().filter(|f| std::fs::metadata(f).is_err()) {
+            eprintln!("sped: warning: SPED_FONT = {} cannot be read; looking for a system font", f.display());
+        }
         candidates.extend(
             [
                 "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",

@@ -174,8 +174,14 @@ pub struct CollisionResult {
     /// `max |E(t) − E(0)| / |E(0)|` over the recorded samples.
     pub energy_error: f64,
     /// The smallest step after contact over the smallest step before it
-    /// (the intact bodies'): how far fragmentation drove the step down.
+    /// (the intact bodies'): how far fragmentation drove the step down
+    /// (NaN when this sitting took no step before contact: a run resumed
+    /// after it).
     pub step_ratio: f64,
+    /// The step this sitting started from: 0, or the checkpoint's step for
+    /// a resumed run, whose step ratio, criteria counts and energy history
+    /// cover the resumed part only.
+    pub first_step: u64,
     /// Steps after contact limited by each criterion.
     pub criteria_after_contact: std::collections::BTreeMap<String, u64>,
     /// Mass change.
@@ -184,6 +190,8 @@ pub struct CollisionResult {
     pub stage_times: sped::core::StageTimes,
     /// Seconds in the remnant analysis (settle checks and the final one).
     pub analysis_s: f64,
+    /// Of those, the final analysis after the run (outside `wall_s`).
+    pub final_analysis_s: f64,
     /// Positions of the remnant's particles relative to its centre of mass.
     pub remnant_positions: Vec<DVec3>,
     /// Their damage.
@@ -319,6 +327,7 @@ fn drive<I: Integrator>(
         sim.checkpoint_every(path.clone(), *every, user.clone());
     }
     let mut settled = false;
+    let first_step = sim.step_count();
     let mut analysis_s = 0.0;
     let (linking, fraction) = (p.linking, p.settle_fraction);
     let (mut dt_before, mut dt_after) = (f64::INFINITY, f64::INFINITY);
@@ -378,7 +387,8 @@ fn drive<I: Integrator>(
     let fraction = m_lr / target_mass;
     let class = classify(&rel, &mass, &calipers, fraction, &ShapeRules::default());
     let spin = remnant_rotation(ps, &members);
-    analysis_s += t_analysis.elapsed().as_secs_f64();
+    let final_analysis_s = t_analysis.elapsed().as_secs_f64();
+    analysis_s += final_analysis_s;
     Ok(CollisionResult {
         particles: n,
         mass_fraction: fraction,
@@ -402,11 +412,13 @@ fn drive<I: Integrator>(
             / l0,
         energy,
         energy_error,
-        step_ratio: dt_after / dt_before,
+        step_ratio: if dt_before.is_finite() { dt_after / dt_before } else { f64::NAN },
+        first_step,
         criteria_after_contact: criteria,
         mass_error: (c1.mass - c0.mass).abs() / c0.mass,
         stage_times: sim.stage_times(),
         analysis_s,
+        final_analysis_s,
         remnant_positions: rel,
         remnant_damage: members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
     })
@@ -417,6 +429,8 @@ impl CollisionResult {
     pub fn describe(&self, v: f64, theta: f64) -> String {
         let r = self;
         let st = r.stage_times;
+        // The run's wall time and the analysis after it: shares of all.
+        let total = r.wall_s + r.final_analysis_s;
         let per = r.wall_s / (r.steps.max(1) as f64 * r.particles as f64) * 1e6;
         let threads = rayon::current_num_threads();
         format!(
@@ -443,12 +457,12 @@ impl CollisionResult {
             r.steps,
             r.wall_s,
             per * threads as f64,
-            100.0 * st.neighbours / r.wall_s,
-            100.0 * st.pass1 / r.wall_s,
-            100.0 * st.pass2 / r.wall_s,
-            100.0 * st.gravity / r.wall_s,
-            100.0 * st.checks / r.wall_s,
-            100.0 * r.analysis_s / r.wall_s,
+            100.0 * st.neighbours / total,
+            100.0 * st.pass1 / total,
+            100.0 * st.pass2 / total,
+            100.0 * st.gravity / total,
+            100.0 * st.checks / total,
+            100.0 * r.analysis_s / total,
             r.energy_error,
             r.orbital_angular_momentum_error,
             r.tree_angular_momentum_error,
@@ -461,6 +475,8 @@ impl CollisionResult {
     pub fn headline(&self, v: f64, theta: f64, per_body: usize) -> crate::summary::Headline {
         let r = self;
         let st = r.stage_times;
+        // The run's wall time and the analysis after it: shares of all.
+        let total = r.wall_s + r.final_analysis_s;
         let threads = rayon::current_num_threads();
         let per = r.wall_s / (r.steps.max(1) as f64 * r.particles as f64) * 1e6;
         let mut h = crate::summary::Headline {
@@ -494,8 +510,8 @@ impl CollisionResult {
         e.insert("us_per_particle_step_per_thread".into(), (per * threads as f64).into());
         e.insert(
             "time_shares".into(),
-            serde_json::json!({"neighbours": st.neighbours / r.wall_s, "pass1": st.pass1 / r.wall_s, "pass2": st.pass2 / r.wall_s,
-                "gravity": st.gravity / r.wall_s, "checks": st.checks / r.wall_s, "analysis": r.analysis_s / r.wall_s}),
+            serde_json::json!({"neighbours": st.neighbours / total, "pass1": st.pass1 / total, "pass2": st.pass2 / total,
+                "gravity": st.gravity / total, "checks": st.checks / total, "analysis": r.analysis_s / total}),
         );
         e.insert("angular_momentum_error".into(), r.angular_momentum_error.into());
         e.insert("orbital_angular_momentum_error".into(), r.orbital_angular_momentum_error.into());
@@ -503,6 +519,10 @@ impl CollisionResult {
         e.insert("sph_angular_momentum_error".into(), r.sph_angular_momentum_error.into());
         e.insert("energy_error".into(), r.energy_error.into());
         e.insert("step_ratio".into(), r.step_ratio.into());
+        e.insert(
+            "resumed_at_step".into(),
+            if r.first_step > 0 { r.first_step.into() } else { serde_json::Value::Null },
+        );
         e.insert("criteria_after_contact".into(), serde_json::json!(r.criteria_after_contact));
         h
     }

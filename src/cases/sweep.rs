@@ -109,6 +109,13 @@ where
     E: From<std::io::Error>,
 {
     check_header(csv)?;
+    // Appendable before the first case, not after it.
+    if csv.exists() {
+        OpenOptions::new()
+            .append(true)
+            .open(csv)
+            .map_err(|e| std::io::Error::new(e.kind(), format!("{}: cannot be appended to ({e})", csv.display())))?;
+    }
     let finished = done(csv);
     let mut count = 0;
     for i in 0..grid.len() {
@@ -120,7 +127,13 @@ where
             continue;
         }
         let line = run(v, th)?;
-        append(csv, &line)?;
+        // A failed append keeps the result: it is in the error.
+        append(csv, &line).map_err(|e| {
+            std::io::Error::new(
+                e.kind(),
+                format!("{}: appending the case failed ({e}); its line was:\n{HEADER}\n{line}", csv.display()),
+            )
+        })?;
         count += 1;
     }
     Ok(count)
@@ -165,8 +178,20 @@ fn class_colour(name: &str) -> RGBColor {
 /// the seed's lines v = 100 m/s, v sin θ = 30 m/s and θ = 30° (black) and
 /// this library's estimates of the first two (blue).
 pub fn report(csv: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    check_header(csv)?;
     let text = std::fs::read_to_string(csv)?;
-    let rows: Vec<Vec<String>> = text.lines().skip(1).map(|l| l.split(',').map(String::from).collect()).collect();
+    // The finished cases (speed, angle and particles parse; a line cut
+    // short by a kill does not).
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
+        .filter(|r| r.len() >= 3 && r[..3].iter().all(|x| x.parse::<f64>().is_ok_and(f64::is_finite)))
+        .collect();
+    // (Without a finished case there is no map: no extent, no step.)
+    if done(csv).is_empty() {
+        return Err("no finished case in it: run the sweep first".into());
+    }
     let num = |r: &Vec<String>, k: usize| r.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
     let mut speeds: Vec<f64> = rows.iter().map(|r| num(r, 0)).collect();
     let mut angles: Vec<f64> = rows.iter().map(|r| num(r, 1)).collect();

@@ -22,17 +22,47 @@ pub struct AnalyzeOptions {
     /// (0 for the largest remnant with its bound clumps, then by mass) and
     /// a `remnant_body` column (1 for the connected body measured).
     pub write: Option<std::path::PathBuf>,
+    /// Replace files an earlier `--write` left (else they are refused).
+    pub force: bool,
 }
 
 impl Default for AnalyzeOptions {
     fn default() -> Self {
-        Self { linking: 1.5, target_mass: None, gravitational_constant: GRAVITATIONAL_CONSTANT, write: None }
+        Self {
+            linking: 1.5,
+            target_mass: None,
+            gravitational_constant: GRAVITATIONAL_CONSTANT,
+            write: None,
+            force: false,
+        }
     }
 }
 
 /// Find the largest remnant of the snapshot at `path`, measure it and
 /// classify it; the result as the JSON summary line.
 pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, CliError> {
+    // Where `--write` goes, checked before the analysis: a folder that can
+    // be written, and no earlier output replaced without `--force`.
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "snapshot".into());
+    let targets = o
+        .write
+        .as_ref()
+        .map(|dir| (dir.clone(), dir.join(format!("{stem}_clumps.csv")), dir.join(format!("{stem}_clumps.vtu"))));
+    if let Some((dir, csv, vtu)) = &targets {
+        if dir.exists() && !dir.is_dir() {
+            return Err(CliError::Io(format!("--write {}: is a file, not a folder", dir.display())));
+        }
+        if !o.force {
+            if let Some(f) = [csv, vtu].into_iter().find(|f| f.exists()) {
+                return Err(CliError::Io(format!(
+                    "--write {}: {} exists (an earlier analysis); nothing was changed. Use --force to replace it",
+                    dir.display(),
+                    f.display()
+                )));
+            }
+        }
+        crate::runner::writable_dir(dir, "--write", true)?;
+    }
     let t = SnapshotTable::read_csv(path).map_err(CliError::Io)?;
     let col = |name: &str| {
         t.column(name).ok_or_else(|| {
@@ -91,11 +121,9 @@ pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, Cli
         for &i in &members {
             body[i] = 1.0;
         }
-        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "snapshot".into());
         let extra: [(&str, &[f64]); 2] = [("clump", &clump), ("remnant_body", &body)];
         let all = sped::core::FieldSet::all();
-        let csv = dir.join(format!("{stem}_clumps.csv"));
-        let vtu = dir.join(format!("{stem}_clumps.vtu"));
+        let (_, csv, vtu) = targets.clone().unwrap_or_default();
         sped::core::snapshot::write_csv_extra(&csv, &p, t.time, &all, &extra)
             .and_then(|_| sped::core::snapshot::write_vtu_extra(&vtu, &p, t.time, &all, &extra))
             .map_err(|e| CliError::Io(format!("{}: {e}", dir.display())))?;

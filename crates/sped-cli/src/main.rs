@@ -9,7 +9,7 @@ use sped_cli::runner::{Existing, check_memory, run_files, writable_dir};
 use sped_cli::{RunOptions, Scene, run_scene};
 use sped_validation::cases::collision::{self, CollisionParams};
 use sped_validation::cases::sweep::{self, Grid};
-use sped_validation::cli::{impact_angle, positive};
+use sped_validation::cli::{impact_angle, impact_speed, positive};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -61,8 +61,8 @@ enum Command {
     /// Two equal 50 km basalt planetesimals collide (Sugiura et al. 2018).
     #[command(allow_negative_numbers = true)]
     Collide {
-        /// Impact speed (m/s, > 0).
-        #[arg(long, default_value_t = 200.0, value_parser = positive)]
+        /// Impact speed (m/s, > 0, at most 1e5).
+        #[arg(long, default_value_t = 200.0, value_parser = impact_speed)]
         v: f64,
         /// Impact angle (degrees, 0 = head-on, below 90).
         #[arg(long, default_value_t = 15.0, value_parser = impact_angle)]
@@ -117,6 +117,9 @@ enum Command {
         /// `remnant_body` columns (CSV and VTU, for ParaView).
         #[arg(long, value_name = "DIR")]
         write: Option<PathBuf>,
+        /// Replace the files of an earlier `--write` into DIR.
+        #[arg(long)]
+        force: bool,
     },
     /// Continue a run from its checkpoint, writing into the checkpoint's
     /// folder (where the run wrote it).
@@ -127,6 +130,9 @@ enum Command {
         /// the resume time; the checkpoint's folder is left as it is).
         #[arg(long, value_name = "DIR")]
         output: Option<PathBuf>,
+        /// With --output: what to do when DIR holds another run's output.
+        #[command(flatten)]
+        existing: ExistingFlags,
     },
 }
 
@@ -250,7 +256,7 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
     eprintln!("{}", r.describe(v, theta));
     let mut line = r.headline(v, theta, p.scene.target_particles).to_json();
     line["output"] = output.display().to_string().into();
-    println!("{line}");
+    emit(&line)?;
     if draw {
         if let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
             eprintln!("sped: warning: the remnant picture was not drawn: {e}");
@@ -259,8 +265,24 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
     Ok(())
 }
 
+/// Print a result line on stdout; a stdout that cannot take it (a full
+/// disk, a closed pipe) is an I/O error (exit 3), not a panic.
+fn emit(line: &serde_json::Value) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{line}")
+        .and_then(|_| out.flush())
+        .map_err(|e| CliError::Io(format!("writing the result line to standard output: {e}; the result was: {line}")))
+}
+
 fn read_scene(path: &Path) -> Result<Scene, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::Io(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::InvalidData {
+            CliError::Usage(format!("{}: not a text file (a scene file is UTF-8 TOML)", path.display()))
+        } else {
+            CliError::Io(format!("{}: {e}", path.display()))
+        }
+    })?;
     Scene::parse(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))
 }
 
@@ -289,7 +311,7 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 );
                 return Ok(());
             }
-            println!("{}", r.json("run"));
+            emit(&r.json("run"))?;
         }
         Command::Collide { v, theta, particles, settle, output, checkpoint_every, existing } => {
             let mut p = collide_params(v, theta, particles, settle, cli.quiet, &output, checkpoint_every);
@@ -302,7 +324,7 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
         }
         Command::Sweep { grid, particles, index, csv, report } => {
             if report {
-                return sweep::report(&csv).map_err(|e| CliError::Other(e.to_string()));
+                return sweep::report(&csv).map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())));
             }
             let g = match grid.as_str() {
                 "small" => Grid::small(),
@@ -337,18 +359,17 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 );
                 Ok(sweep::line(v, th, particles, &r))
             })?;
-            println!(
-                "{}",
-                serde_json::json!({"case": "sweep", "resolution": {"particles_per_body": particles, "cases": g.len()},
+            emit(
+                &serde_json::json!({"case": "sweep", "resolution": {"particles_per_body": particles, "cases": g.len()},
                     "measured": n, "reference": g.len(), "rel_err": null, "quantity": "cases run this sitting",
-                    "wall_s": start.elapsed().as_secs_f64(), "steps": 0, "csv": csv.display().to_string()})
-            );
+                    "wall_s": start.elapsed().as_secs_f64(), "steps": 0, "csv": csv.display().to_string()}),
+            )?;
         }
-        Command::Analyze { snapshot, linking, target_mass, write } => {
-            let o = AnalyzeOptions { linking, target_mass, write, ..Default::default() };
-            println!("{}", analyze(&snapshot, &o)?);
+        Command::Analyze { snapshot, linking, target_mass, write, force } => {
+            let o = AnalyzeOptions { linking, target_mass, write, force, ..Default::default() };
+            emit(&analyze(&snapshot, &o)?)?;
         }
-        Command::Resume { checkpoint, output } => {
+        Command::Resume { checkpoint, output, existing } => {
             let ck = Checkpoint::read(&checkpoint)?;
             // The run wrote its checkpoint into its output folder: go on there.
             let folder = checkpoint.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -365,18 +386,39 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             let num = |k: &str| user.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
             match user.get("command").and_then(|c| c.as_str()) {
                 Some("run") => {
-                    let s = Scene::parse(&text("scene")).map_err(|e| CliError::Usage(format!("stored scene: {e}")))?;
+                    let s = Scene::parse(&text("scene")).map_err(|e| {
+                        CliError::Simulation(SpedError::Checkpoint {
+                            path: checkpoint.display().to_string(),
+                            message: format!("the scene file stored in it is not valid: {e}"),
+                        })
+                    })?;
                     let opts = RunOptions {
                         quiet: cli.quiet,
                         output_dir: Some(output),
                         checkpoint_every_steps: None,
-                        existing: if redirected { Existing::Refuse } else { Existing::Replace },
+                        existing: if redirected { existing.policy() } else { Existing::Replace },
                         check_only: false,
                     };
                     let r = run_scene(&s, &opts, Some(&ck))?;
-                    println!("{}", r.json("run"));
+                    emit(&r.json("run"))?;
                 }
                 Some("collide") => {
+                    // The run description is checked as the flags were.
+                    let stored = [
+                        ("v", impact_speed(&num("v").to_string()).is_ok()),
+                        ("theta", impact_angle(&num("theta").to_string()).is_ok()),
+                        ("particles", num("particles") >= 50.0 && num("particles").fract() == 0.0),
+                        ("settle", positive(&num("settle").to_string()).is_ok()),
+                    ];
+                    if let Some((key, _)) = stored.iter().find(|(_, ok)| !ok) {
+                        return Err(CliError::Simulation(SpedError::Checkpoint {
+                            path: checkpoint.display().to_string(),
+                            message: format!(
+                                "its collision description has no valid `{key}` ({}): not written by `sped collide`",
+                                user.get(*key).map_or("missing".to_string(), |v| v.to_string())
+                            ),
+                        }));
+                    }
                     let mut p = collide_params(
                         num("v"),
                         num("theta"),
@@ -386,7 +428,7 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                         &output,
                         user.get("checkpoint_every").and_then(|v| v.as_u64()),
                     );
-                    let (dir, draw) = collide_preflight(&mut p, &output, Existing::Refuse, !redirected)?;
+                    let (dir, draw) = collide_preflight(&mut p, &output, existing.policy(), !redirected)?;
                     collide(&p, &dir, draw, Some(&ck))?;
                 }
                 other => {

@@ -658,71 +658,48 @@ impl Scene {
             let eos = &self.materials[m].eos;
             let rho = b.density.unwrap_or_else(|| eos.reference_density());
             let dx = b.spacing;
-            let h = b.smoothing_factor * dx;
-            let (centre, points) = match b.shape {
-                ShapeSection::Sphere { centre, radius } => {
-                    let c = DVec3::from_array(centre);
-                    let pts = if D::DIM == 3 {
-                        scene::hcp_ball(c, radius, dx)
-                    } else {
-                        scene::lattice::<D>(c - DVec3::splat(radius), c + DVec3::splat(radius), dx, |x| {
-                            (x - c).length_squared() <= radius * radius
-                        })
-                    };
-                    (c, pts)
-                }
-                ShapeSection::Box { min, max } => {
-                    let (lo, hi) = (DVec3::from_array(min), DVec3::from_array(max));
-                    (0.5 * (lo + hi), scene::lattice::<D>(lo, hi, dx, |_| true))
-                }
+            let kind = if b.boundary { ParticleKind::Boundary } else { ParticleKind::Free };
+            let shape = match b.shape {
+                ShapeSection::Sphere { centre, radius } => Body::sphere(DVec3::from_array(centre), radius),
+                ShapeSection::Box { min, max } => Body::block(DVec3::from_array(min), DVec3::from_array(max)),
             };
-            if points.is_empty() {
-                return Err(bad(format!("{key}.spacing"), dx, "a spacing smaller than the body"));
-            }
+            let body = shape
+                .spacing(dx)
+                .smoothing_factor(b.smoothing_factor)
+                .material(m as u32)
+                .kind(kind)
+                .energy(b.energy)
+                .velocity(DVec3::from_array(b.velocity))
+                .spin(DVec3::from_array(b.angular_velocity));
+            // The model's names are the file's, but for the spin.
+            let named = |e: sped::math::ParameterError| match e.name {
+                "spin" => bad(format!("{key}.angular_velocity"), format!("{:?}", b.angular_velocity), e.expected),
+                _ => param(&key, e),
+            };
+            let count = body.positions::<D>().map_err(named)?.len();
             let flaws = match self.file.materials[m].fracture {
                 FractureSection::None => None,
                 FractureSection::BenzAsphaug { weibull_k, weibull_m, seed } => {
-                    let w = Weibull::new(weibull_k, weibull_m).map_err(|e| param(&format!("{key}.fracture"), e))?;
-                    let volume = points.len() as f64 * D::pow(dx);
+                    let w =
+                        Weibull::new(weibull_k, weibull_m).map_err(|e| weibull_param(&format!("{key}.fracture"), e))?;
+                    let volume = count as f64 * D::pow(dx);
                     Some(
-                        deal_flaws(w, volume, points.len(), seed.wrapping_add(k as u64))
+                        deal_flaws(w, volume, count, seed.wrapping_add(k as u64))
                             .map_err(|e| param(&format!("{key}.fracture"), e))?,
                     )
                 }
             };
-            let v = DVec3::from_array(b.velocity);
-            let omega = DVec3::from_array(b.angular_velocity);
-            // Finite inputs can still give an infinite rim speed.
-            if let Some(x) = points.iter().find(|x| !(v + omega.cross(**x - centre)).is_finite()) {
-                return Err(bad(
-                    format!("{key}.angular_velocity"),
-                    format!("{:?}", b.angular_velocity),
-                    format!("a spin whose speed is finite (at {x:?} it is not)"),
-                ));
-            }
-            let kind = if b.boundary { ParticleKind::Boundary } else { ParticleKind::Free };
             let mut n = 0;
             let init = |p: &mut ParticleInit<DamageState>| {
-                p.velocity = v + omega.cross(p.position - centre);
-                p.energy = b.energy;
-                p.kind = kind;
                 if let Some(f) = &flaws {
                     p.rheology_state = f[n];
                 }
                 n += 1;
             };
-            let body = |shape: Body| shape.spacing(dx).smoothing_length(h).material(m as u32).kind(kind);
             if b.hydrostatic {
-                let ShapeSection::Sphere { centre, radius } = b.shape else { unreachable!("checked in parse") };
-                body(Body::sphere(DVec3::from_array(centre), radius))
-                    .energy(b.energy)
-                    .add_hydrostatic(&mut particles, eos, g, init)
-                    .map_err(|e| param(&key, e))?;
+                body.add_hydrostatic(&mut particles, eos, g, init).map_err(named)?;
             } else {
-                body(Body::points(&points))
-                    .density(rho)
-                    .add_with::<D, _>(&mut particles, init)
-                    .map_err(|e| param(&key, e))?;
+                body.density(rho).add_with::<D, _>(&mut particles, init).map_err(named)?;
             }
         }
         Ok(particles)
@@ -846,7 +823,7 @@ fn material(k: usize, m: &MaterialSection) -> Result<Material<AnyEos, SceneRheol
         FractureSection::None => AnyFracture::None,
         FractureSection::BenzAsphaug { weibull_k, weibull_m, .. } => {
             let fkey = format!("{key}.fracture");
-            Weibull::new(*weibull_k, *weibull_m).map_err(|e| param(&fkey, e))?;
+            Weibull::new(*weibull_k, *weibull_m).map_err(|e| weibull_param(&fkey, e))?;
             // The crack growth speed and the strain of a flaw need both
             // moduli: name the keys the user wrote, not the model's inputs.
             if !(eos.bulk_modulus() > 0.0) {
@@ -861,7 +838,7 @@ fn material(k: usize, m: &MaterialSection) -> Result<Material<AnyEos, SceneRheol
             }
             AnyFracture::BenzAsphaug(
                 BenzAsphaug::new(eos.bulk_modulus(), m.shear_modulus, eos.reference_density(), *weibull_m)
-                    .map_err(|e| param(&fkey, e))?,
+                    .map_err(|e| weibull_param(&fkey, e))?,
             )
         }
     };
@@ -1010,7 +987,27 @@ fn control(t: &TimeStepSection) -> Result<TimeStepControl, SceneError> {
     if let Some(dt) = t.fixed_dt {
         c.fixed_dt = Some(finite_positive("time_step.fixed_dt", dt)?);
     }
+    if c.min_dt >= c.max_dt {
+        return Err(bad(
+            "time_step.min_dt",
+            c.min_dt,
+            format!("a floor below time_step.max_dt = {} (the steps must fit between them)", c.max_dt),
+        ));
+    }
+    // (Whatever else the controller checks, under the file's keys.)
+    c.validate().map_err(|e| param("time_step", e))?;
     Ok(c)
+}
+
+/// A Weibull distribution's parameter under the scene file's key
+/// (`weibull_k`, `weibull_m`), not the model's own name (`k`, `m`).
+fn weibull_param(key: &str, e: sped::math::ParameterError) -> SceneError {
+    let name = match e.name {
+        "k" => "weibull_k",
+        "m" => "weibull_m",
+        other => other,
+    };
+    SceneError::Value { key: format!("{key}.{name}"), value: e.value.to_string(), expected: e.expected.to_string() }
 }
 
 fn gravity<K: Kernel>(g: &GravitySection) -> Result<AnyGravity, SceneError> {

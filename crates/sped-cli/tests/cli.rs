@@ -482,3 +482,106 @@ fn exit_codes_as_documented() {
     assert!(stderr(&o).contains("damaged.sped"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Run `cmd`, killing it after `secs`: a command that hangs fails the test
+/// instead of stalling it.
+fn within(mut cmd: Command, secs: u64) -> Output {
+    let mut child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() > secs {
+            child.kill().unwrap();
+            panic!("{cmd:?} did not finish within {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Outputs that fail late keep the result (issue 17): a stdout that takes
+/// nothing (`/dev/full`) is exit 3 with the result line in the message, not
+/// a panic; `sweep --report` on a CSV with no case (empty, header only,
+/// another program's) is refused at once (it spun forever); `analyze
+/// --write` does not replace an earlier analysis without `--force`.
+#[test]
+fn late_failures_keep_the_result_and_nothing_is_replaced() {
+    let dir = tmp("late");
+    if let Ok(full) = std::fs::File::create("/dev/full") {
+        let o = sped()
+            .args(["-q", "run"])
+            .arg(scene("rock_bar.toml"))
+            .arg("--output")
+            .arg(dir.join("full"))
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(stderr(&o).contains("\"case\":\"run\""), "the result is lost: {}", stderr(&o));
+    }
+    for (name, text) in
+        [("empty.csv", ""), ("header.csv", sped_validation::cases::sweep::HEADER), ("other.csv", "hi\n")]
+    {
+        let csv = write(&dir, name, text);
+        let mut cmd = sped();
+        cmd.args(["-q", "sweep", "--report", "--csv"]).arg(&csv);
+        let o = within(cmd, 20);
+        assert!(matches!(o.status.code(), Some(2..=4)), "{name}: {:?} {}", o.status, stderr(&o));
+        assert!(stderr(&o).contains(name), "{name}: {}", stderr(&o));
+    }
+    let run = dir.join("run");
+    assert!(
+        sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&run).status().unwrap().success()
+    );
+    let snapshot = run.join("snapshot_00003.csv");
+    let out = dir.join("clumps");
+    let analyze =
+        |extra: &[&str]| sped().arg("analyze").arg(&snapshot).arg("--write").arg(&out).args(extra).output().unwrap();
+    assert!(analyze(&["--linking", "1.5"]).status.success());
+    let before = folder_hash(&out);
+    let o = analyze(&["--linking", "3"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert_eq!(folder_hash(&out), before);
+    let earlier = out.join("snapshot_00003_clumps.csv");
+    std::fs::write(&earlier, "an earlier analysis").unwrap();
+    assert!(analyze(&["--linking", "3", "--force"]).status.success());
+    assert_ne!(std::fs::read_to_string(&earlier).unwrap(), "an earlier analysis");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// More inputs named as the user wrote them (issue 17): the Weibull
+/// parameters under their keys, a floor above the ceiling of the step, a
+/// ball too small for its spacing (it got one particle of 3.7 times its
+/// mass), an impact speed no placement can reach, a scene file that is not
+/// text, and a checkpoint whose run description is not a collision's.
+#[test]
+fn inputs_are_named_as_the_user_wrote_them() {
+    let dir = tmp("names");
+    let bar = std::fs::read_to_string(scene("rock_bar.toml")).unwrap();
+    for (edit, says) in [
+        (bar.replace("weibull_k = 4e35", "weibull_k = -1.0"), "materials[0].fracture.weibull_k"),
+        (bar.replace("weibull_m = 9.0", "weibull_m = 0.0"), "materials[0].fracture.weibull_m"),
+        (bar.replace("[sph]", "[time_step]\nmin_dt = 1e-3\nmax_dt = 1e-6\n\n[sph]"), "time_step.min_dt"),
+        (
+            bar.replacen(
+                "shape = { box = { min = [0.0, 0.0, 0.0], max = [0.6, 0.6, 1.2] } }",
+                "shape = { sphere = { centre = [0.3, 0.3, 0.6], radius = 0.04 } }",
+                1,
+            ),
+            "bodies[0].spacing",
+        ),
+    ] {
+        let p = write(&dir, "scene.toml", &edit);
+        let o = sped().args(["run", "--check"]).arg(&p).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{says}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "expected `{says}` in {}", stderr(&o));
+    }
+    let o = sped().args(["collide", "--v", "1e300"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--v"), "{}", stderr(&o));
+    let binary = dir.join("binary.toml");
+    std::fs::write(&binary, [0xff, 0xfe, 0x00, 0x41]).unwrap();
+    let o = sped().args(["run"]).arg(&binary).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -281,6 +281,16 @@ impl Body {
         Ok(())
     }
 
+    /// The centre spins are taken about: a ball's centre, a block's middle,
+    /// a point set's centroid.
+    fn centre(&self) -> DVec3 {
+        match &self.shape {
+            Shape::Sphere { centre, .. } => *centre,
+            Shape::Block { lo, hi } => 0.5 * (*lo + *hi),
+            Shape::Points(pts) => pts.iter().copied().sum::<DVec3>() / pts.len().max(1) as f64,
+        }
+    }
+
     /// The shape's points for a `D`-dimensional scene, and its centre.
     fn place<D: Dimension>(&self) -> (Vec<DVec3>, DVec3) {
         let dx = self.spacing;
@@ -300,6 +310,33 @@ impl Body {
                 (pts.clone(), c)
             }
         }
+    }
+
+    /// The points the body's particles will have in a `D`-dimensional
+    /// scene (to size per-particle data before [`Body::add_with`]). A
+    /// sphere or block whose particles would carry less than half or more
+    /// than twice its mass (a spacing too coarse for the shape: a ball of
+    /// radius 0.04 at spacing 0.1 gets one particle of 3.7 times its mass)
+    /// is refused, naming the spacing, as is one that holds none.
+    pub fn positions<D: Dimension>(&self) -> Result<Vec<DVec3>, ParameterError> {
+        sped_math::error::require_positive("Body", "spacing", self.spacing)?;
+        let (points, _) = self.place::<D>();
+        let volume = match self.shape {
+            Shape::Sphere { radius, .. } if D::DIM == 3 => 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+            Shape::Sphere { radius, .. } => std::f64::consts::PI * radius * radius,
+            Shape::Block { lo, hi } => (0..D::DIM).map(|a| (hi[a] - lo[a]).max(0.0)).product(),
+            Shape::Points(_) => f64::NAN,
+        };
+        let ratio = points.len() as f64 * D::pow(self.spacing) / volume;
+        if points.is_empty() || (volume.is_finite() && !(0.5..=2.0).contains(&ratio)) {
+            return Err(ParameterError::new(
+                "Body",
+                "spacing",
+                self.spacing,
+                "a spacing small enough for the shape (its particles must carry its mass to a factor 2)",
+            ));
+        }
+        Ok(points)
     }
 
     /// Append the body's particles; returns their indices. An error names
@@ -322,7 +359,8 @@ impl Body {
         mut init: impl FnMut(&mut ParticleInit<S>),
     ) -> Result<std::ops::Range<usize>, ParameterError> {
         self.check(true)?;
-        let (points, centre) = self.place::<D>();
+        let points = self.positions::<D>()?;
+        let centre = self.centre();
         let mass = self.density * D::pow(self.spacing);
         self.fill(particles, &points, centre, |_| (mass, self.density), &mut init)
     }
@@ -379,7 +417,7 @@ impl Body {
             return Err(ParameterError::new("Body", "shape", f64::NAN, "a sphere for a hydrostatic body"));
         };
         let rho0 = eos.reference_density();
-        let points = hcp_ball(centre, radius, self.spacing);
+        let points = self.positions::<sped_math::D3>()?;
         let mut densities = Vec::with_capacity(points.len());
         for &x in &points {
             let pressure = uniform_sphere_pressure(rho0, radius, (x - centre).length(), gravitational_constant);

@@ -203,7 +203,11 @@ where
         }
         let names = self.materials.iter().map(|m| m.name.clone()).collect();
         let mut system = SphSystem::new(particles, self.materials, ranges, self.config, self.gravity, N::default());
+        // (The first evaluation counts in the wall time, as its stage times
+        // count in the stage times.)
+        let start = Instant::now();
         system.derivatives(0.0)?;
+        let first_evaluation = start.elapsed().as_secs_f64();
         let initial = system.conserved();
         Ok(Simulation {
             system,
@@ -215,7 +219,7 @@ where
             last_dt: 0.0,
             last_criterion: Criterion::Fixed,
             energy_guard: self.energy_guard,
-            wall_seconds: 0.0,
+            wall_seconds: first_evaluation,
             dirty: false,
             checkpointing: None,
         })
@@ -552,7 +556,9 @@ where
         self.initial
     }
 
-    /// Total wall-clock seconds spent stepping.
+    /// Total wall-clock seconds spent evaluating and stepping (the first
+    /// evaluation at build, every run since, observers and checkpoints
+    /// included), over all sittings of a resumed run.
     pub fn wall_seconds(&self) -> f64 {
         self.wall_seconds
     }
