@@ -227,6 +227,10 @@ fn checkpoints_reject_damage_and_other_scenes() {
     assert!(Checkpoint::from_bytes(b"not a checkpoint at all, just text").is_err());
     // Another scene: a different integrator, or another Weibull modulus.
     let ck = Checkpoint::from_bytes(&bytes).unwrap();
+    // The header names the models by their stable names, not by type paths
+    // (a moved module would otherwise invalidate every checkpoint).
+    assert_eq!((ck.header.eos.as_str(), ck.header.rheology.as_str()), ("tillotson", "solid(collins, benz_asphaug)"));
+    assert_eq!((ck.header.kernel.as_str(), ck.header.integrator.as_str()), ("cubic_spline", "leapfrog"));
     let e = stretched_rock_scene(50.0, 3, false).integrator(MidpointRk2).resume(&ck).unwrap_err();
     assert!(e.to_string().contains("integrator leapfrog"), "{e}");
     let rock = Solid::new(

@@ -5,7 +5,7 @@
 //! ```text
 //! b"SPEDCKPT"  u32 version  u64 payload length  payload  u64 FNV-1a(payload)
 //! ```
-//! The payload is a header (dimension, the type names of kernel, equation of
+//! The payload is a header (dimension, the stable names of kernel, equation of
 //! state, rheology, gravity, integrator and neighbour search, a fingerprint
 //! of the materials and the SPH options, particle and material counts, time
 //! and step), then the state (see below) as one length-prefixed block, the
@@ -75,7 +75,7 @@ impl Checkpointing {
 /// File signature.
 pub const MAGIC: &[u8; 8] = b"SPEDCKPT";
 /// Format version written by this build.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]

@@ -374,8 +374,8 @@ fn header_of<
     crate::checkpoint::CheckpointHeader {
         dimension: D::DIM as u32,
         kernel: K::NAME.to_string(),
-        eos: std::any::type_name::<E>().to_string(),
-        rheology: std::any::type_name::<R>().to_string(),
+        eos: E::NAME.to_string(),
+        rheology: R::stable_name(),
         gravity: gravity.name().to_string(),
         integrator: I::NAME.to_string(),
         search: N::NAME.to_string(),

@@ -38,6 +38,7 @@ impl IdealGas {
 }
 
 impl EquationOfState for IdealGas {
+    const NAME: &'static str = "ideal_gas";
     #[inline(always)]
     fn evaluate(&self, density: f64, energy: f64) -> EosState {
         let u = energy.max(0.0);

@@ -32,6 +32,9 @@ pub struct EosState {
 
 /// An equation of state `P(ρ, u)` with its sound speed.
 pub trait EquationOfState: Clone + Debug + Send + Sync + 'static {
+    /// A stable name (checkpoint headers record it, so renaming a module
+    /// or a type does not invalidate checkpoints).
+    const NAME: &'static str;
     /// Pressure and sound speed at density `density` and specific internal
     /// energy `energy`.
     fn evaluate(&self, density: f64, energy: f64) -> EosState;
@@ -72,6 +75,7 @@ pub enum AnyEos {
 }
 
 impl EquationOfState for AnyEos {
+    const NAME: &'static str = "any_eos";
     #[inline]
     fn evaluate(&self, density: f64, energy: f64) -> EosState {
         match self {

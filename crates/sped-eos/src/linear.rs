@@ -43,6 +43,7 @@ impl LinearElastic {
 }
 
 impl EquationOfState for LinearElastic {
+    const NAME: &'static str = "linear_elastic";
     #[inline(always)]
     fn evaluate(&self, density: f64, _energy: f64) -> EosState {
         let c = self.bulk_sound_speed;

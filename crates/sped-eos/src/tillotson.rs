@@ -249,6 +249,7 @@ impl Tillotson {
 }
 
 impl EquationOfState for Tillotson {
+    const NAME: &'static str = "tillotson";
     /// The pressure of [`Tillotson::pressure_and_derivatives`]; the
     /// derivatives, unused, are compiled away.
     #[inline]

@@ -107,6 +107,7 @@ impl CrackVolume {
 }
 
 impl FractureModel for CrackVolume {
+    const NAME: &'static str = "crack_volume";
     type State = CrackState;
     const ACTIVE: bool = true;
 

@@ -16,6 +16,9 @@ use sped_math::SymTensor;
 pub struct Fluid;
 
 impl Rheology for Fluid {
+    fn stable_name() -> String {
+        "fluid".into()
+    }
     type State = ();
     const HAS_DEVIATORIC_STRESS: bool = false;
 

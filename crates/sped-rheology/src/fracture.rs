@@ -33,6 +33,8 @@ use std::fmt::Debug;
 /// A damage model: what a fracture model keeps per particle and how it
 /// evolves it.
 pub trait FractureModel: Copy + Clone + Debug + Send + Sync + 'static {
+    /// A stable name (see [`crate::Rheology::stable_name`]).
+    const NAME: &'static str;
     /// Per-particle state (`()` for none).
     type State: RheologyState;
     /// False for [`NoFracture`]: no damage code runs.
@@ -66,6 +68,7 @@ pub trait FractureModel: Copy + Clone + Debug + Send + Sync + 'static {
 pub struct NoFracture;
 
 impl FractureModel for NoFracture {
+    const NAME: &'static str = "none";
     type State = ();
     const ACTIVE: bool = false;
     #[inline(always)]
@@ -328,6 +331,7 @@ impl BenzAsphaug {
 }
 
 impl FractureModel for BenzAsphaug {
+    const NAME: &'static str = "benz_asphaug";
     type State = DamageState;
     const ACTIVE: bool = true;
 
@@ -380,6 +384,7 @@ pub enum AnyFracture {
 }
 
 impl FractureModel for AnyFracture {
+    const NAME: &'static str = "any_fracture";
     type State = DamageState;
     const ACTIVE: bool = true;
     #[inline]

@@ -59,6 +59,9 @@ impl HookeElastic {
 }
 
 impl Rheology for HookeElastic {
+    fn stable_name() -> String {
+        "hooke".into()
+    }
     type State = ();
 
     fn shear_modulus(&self) -> f64 {

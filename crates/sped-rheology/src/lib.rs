@@ -103,6 +103,10 @@ impl RheologyState for () {
 pub trait Rheology: Clone + Debug + Send + Sync + 'static {
     /// Internal variables per particle (`()` when none).
     type State: RheologyState;
+    /// A stable name (checkpoint headers record it, so renaming a module
+    /// or a type does not invalidate checkpoints); a composed model names
+    /// its parts, e.g. `solid(collins, benz_asphaug)`.
+    fn stable_name() -> String;
     /// False for models without deviatoric stress (fluids): the core then
     /// skips the stress integration.
     const HAS_DEVIATORIC_STRESS: bool = true;

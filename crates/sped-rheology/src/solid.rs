@@ -65,6 +65,9 @@ impl<Y: YieldCriterion, F: FractureModel> Solid<Y, F> {
 }
 
 impl<Y: YieldCriterion, F: FractureModel> Rheology for Solid<Y, F> {
+    fn stable_name() -> String {
+        format!("solid({}, {})", Y::NAME, F::NAME)
+    }
     type State = F::State;
 
     fn shear_modulus(&self) -> f64 {

@@ -28,6 +28,8 @@ use std::fmt::Debug;
 
 /// A yield criterion `Y(P, u, D)`.
 pub trait YieldCriterion: Copy + Clone + Debug + Send + Sync + 'static {
+    /// A stable name (see [`crate::Rheology::stable_name`]).
+    const NAME: &'static str;
     /// False for [`Unlimited`]: no limiter code runs.
     const LIMITS: bool = true;
     /// True when damage acts through the strength (the blend of intact
@@ -61,6 +63,7 @@ pub trait YieldCriterion: Copy + Clone + Debug + Send + Sync + 'static {
 pub struct Unlimited;
 
 impl YieldCriterion for Unlimited {
+    const NAME: &'static str = "unlimited";
     const LIMITS: bool = false;
     #[inline(always)]
     fn yield_stress(&self, _: f64, _: f64, _: f64) -> f64 {
@@ -135,6 +138,7 @@ fn melt_factor(energy: f64, melt_energy: f64) -> f64 {
 }
 
 impl YieldCriterion for VonMises {
+    const NAME: &'static str = "von_mises";
     #[inline(always)]
     fn yield_stress(&self, _: f64, energy: f64, _: f64) -> f64 {
         self.yield_stress * melt_factor(energy, self.melt_energy)
@@ -214,6 +218,7 @@ impl Collins {
 }
 
 impl YieldCriterion for Collins {
+    const NAME: &'static str = "collins";
     const DAMAGE_IN_STRENGTH: bool = true;
     #[inline(always)]
     fn yield_stress(&self, pressure: f64, energy: f64, damage: f64) -> f64 {
@@ -253,6 +258,7 @@ impl Friction {
 }
 
 impl YieldCriterion for Friction {
+    const NAME: &'static str = "friction";
     const DAMAGE_IN_STRENGTH: bool = true;
     #[inline(always)]
     fn yield_stress(&self, pressure: f64, _: f64, _: f64) -> f64 {
@@ -288,6 +294,7 @@ pub enum AnyYield {
 }
 
 impl YieldCriterion for AnyYield {
+    const NAME: &'static str = "any_yield";
     const LIMITS: bool = true;
     #[inline]
     fn yield_stress(&self, pressure: f64, energy: f64, damage: f64) -> f64 {
