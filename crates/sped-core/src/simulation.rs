@@ -654,13 +654,12 @@ where
         self.system.step += 1;
         self.last_dt = dt;
         self.last_criterion = crit;
-        if let Some(limit) = self.energy_guard {
-            let c = self.system.conserved_with(true);
+        if let (Some(limit), Some(energy)) = (self.energy_guard, self.system.guard_energy()) {
             let i = &self.initial;
             let scale = i.kinetic_energy + i.internal_energy.abs() + i.potential_energy.abs();
-            if (c.total_energy() - i.total_energy()).abs() > limit * scale.max(f64::MIN_POSITIVE) {
+            if (energy - i.total_energy()).abs() > limit * scale.max(f64::MIN_POSITIVE) {
                 return Err(SpedError::EnergyBlowUp {
-                    energy: c.total_energy(),
+                    energy,
                     initial: i.total_energy(),
                     limit,
                     step: self.system.step,

@@ -710,14 +710,33 @@ where
 
     /// Totals of mass, momentum, angular momentum and energy (reproducible).
     pub fn conserved(&self) -> Conserved {
-        self.conserved_with(false)
+        self.totals()
     }
 
-    /// Conserved totals; with `cached_potential`, the potential energy is
-    /// the one the gravity model found in its last evaluation (when it
-    /// keeps one), which spares a second tree walk per step in the energy
-    /// guard.
-    pub fn conserved_with(&self, cached_potential: bool) -> Conserved {
+    /// The total energy for the energy guard, every step: kinetic and
+    /// internal energy in one serial pass (no allocation, no pool
+    /// dispatch), and the gravity's potential energy as its last evaluation
+    /// left it. `None` when self-gravity has none cached (a step that
+    /// reused the field): the guard then waits for the next step rather
+    /// than pay for an evaluation of its own.
+    pub(crate) fn guard_energy(&self) -> Option<f64> {
+        let p = &self.particles;
+        let potential = match self.gravity.last_potential_energy() {
+            Some(e) => e,
+            None if !G::ACTIVE => 0.0,
+            None if self.gravity.is_self_gravity() => return None,
+            None => self.gravity.potential_energy(Sources {
+                positions: &p.position,
+                masses: &p.mass,
+                smoothing_lengths: &p.smoothing_length,
+            }),
+        };
+        let own: f64 = (0..p.len()).map(|i| p.mass[i] * (0.5 * p.velocity[i].length_squared() + p.energy[i])).sum();
+        Some(own + potential)
+    }
+
+    /// Conserved totals, the potential energy evaluated afresh.
+    fn totals(&self) -> Conserved {
         let p = &self.particles;
         let n = p.len();
         let mass = ordered_sum_index(n, |i| p.mass[i]);
@@ -729,10 +748,7 @@ where
         let momentum_scale = ordered_sum_index(n, |i| p.mass[i] * p.velocity[i].length());
         let angular_momentum_scale =
             ordered_sum_index(n, |i| p.mass[i] * (p.position[i] - com).length() * p.velocity[i].length());
-        let cached = if cached_potential { self.gravity.last_potential_energy() } else { None };
-        let potential_energy = if let Some(e) = cached {
-            e
-        } else if G::ACTIVE {
+        let potential_energy = if G::ACTIVE {
             self.gravity.potential_energy(Sources {
                 positions: &p.position,
                 masses: &p.mass,
