@@ -222,6 +222,8 @@ where
             wall_seconds: first_evaluation,
             dirty: false,
             checkpointing: None,
+            time: 0.0,
+            step: 0,
         })
     }
 }
@@ -304,6 +306,7 @@ where
             message: e.to_string(),
         };
         let mut d = sped_math::bytes::Decoder::new(&checkpoint.state);
+        let (time, step) = (d.f64().map_err(bad)?, d.u64().map_err(bad)?);
         system.restore_state(&mut d, n).map_err(bad)?;
         let initial = decode_conserved(&mut d).map_err(bad)?;
         let control = TimeStepControl::decode(&mut d).map_err(bad)?;
@@ -350,6 +353,8 @@ where
             wall_seconds: checkpoint.wall_seconds,
             dirty,
             checkpointing: None,
+            time,
+            step,
         })
     }
 }
@@ -447,14 +452,29 @@ pub struct Simulation<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = Cel
     wall_seconds: f64,
     dirty: bool,
     checkpointing: Option<crate::checkpoint::Checkpointing>,
+    /// The clock: simulated time and steps taken (the simulation alone
+    /// advances them).
+    time: f64,
+    step: u64,
+}
+
+/// An error of an evaluation, with the step it happened in (the system
+/// evaluates states; the steps are counted here).
+fn in_step(e: SpedError, at: u64) -> SpedError {
+    match e {
+        SpedError::NonFinite { particle, id, field, value, time, .. } => {
+            SpedError::NonFinite { particle, id, field, value, step: at, time }
+        }
+        other => other,
+    }
 }
 
 impl<D, K, E, R: Rheology, G, I, N> std::fmt::Debug for Simulation<D, K, E, R, G, I, N> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
             .field("particles", &self.system.particles.len())
-            .field("time", &self.system.time)
-            .field("step", &self.system.step)
+            .field("time", &self.time)
+            .field("step", &self.step)
             .finish()
     }
 }
@@ -518,12 +538,12 @@ where
 
     /// Simulated time.
     pub fn time(&self) -> f64 {
-        self.system.time
+        self.time
     }
 
     /// Steps taken.
     pub fn step_count(&self) -> u64 {
-        self.system.step
+        self.step
     }
 
     /// Derivative evaluations so far.
@@ -608,8 +628,8 @@ where
     /// both SPH passes, gravity, checks, limits) without advancing; for
     /// benchmarks and for inspecting rates.
     pub fn evaluate(&mut self) -> Result<(), SpedError> {
-        let t = self.system.time;
-        self.system.derivatives(t)
+        let t = self.time;
+        self.system.derivatives(t).map_err(|e| in_step(e, self.step))
     }
 
     /// Force the neighbour lists to be rebuilt at the next evaluation.
@@ -625,13 +645,13 @@ where
     fn step_until(&mut self, end: f64) -> Result<(), SpedError> {
         if self.dirty {
             self.system.invalidate_neighbours();
-            let t = self.system.time;
-            self.system.derivatives(t)?;
+            let t = self.time;
+            self.system.derivatives(t).map_err(|e| in_step(e, self.step))?;
             self.dirty = false;
         }
         let limits = self.system.step_limits();
-        let t = self.system.time;
-        let step = self.system.step;
+        let t = self.time;
+        let step = self.step;
         let (mut dt, mut crit, _) =
             self.control.next(&limits).map_err(|source| SpedError::TimeStep { step, time: t, source })?;
         if t + dt > end {
@@ -648,22 +668,17 @@ where
         // ~7 % of a 1 000-particle collision's wall time). Inline already
         // when called from a pool thread.
         let system = &mut self.system;
-        rayon::scope(|_| integ.step(system, t, dt))?;
+        rayon::scope(|_| integ.step(system, t, dt)).map_err(|e| in_step(e, step))?;
         self.integrator = integ;
-        self.system.time = if t + dt >= end { end } else { t + dt };
-        self.system.step += 1;
+        self.time = if t + dt >= end { end } else { t + dt };
+        self.step += 1;
         self.last_dt = dt;
         self.last_criterion = crit;
         if let (Some(limit), Some(energy)) = (self.energy_guard, self.system.guard_energy()) {
             let i = &self.initial;
             let scale = i.kinetic_energy + i.internal_energy.abs() + i.potential_energy.abs();
             if (energy - i.total_energy()).abs() > limit * scale.max(f64::MIN_POSITIVE) {
-                return Err(SpedError::EnergyBlowUp {
-                    energy,
-                    initial: i.total_energy(),
-                    limit,
-                    step: self.system.step,
-                });
+                return Err(SpedError::EnergyBlowUp { energy, initial: i.total_energy(), limit, step: self.step });
             }
         }
         Ok(())
@@ -671,8 +686,8 @@ where
 
     fn info(&self, end: Option<f64>) -> StepInfo {
         StepInfo {
-            time: self.system.time,
-            step: self.system.step,
+            time: self.time,
+            step: self.step,
             dt: self.last_dt,
             criterion: self.last_criterion,
             conserved: self.system.conserved(),
@@ -739,23 +754,23 @@ where
         // Wall time so far, kept current each step: a checkpoint written
         // mid-run stores the time its stage times were measured in.
         let wall_before = self.wall_seconds;
-        let first_step = self.system.step;
+        let first_step = self.step;
         self.notify(end, |_| true, false)?;
         let reason = loop {
             if let Some(e) = end {
-                if self.system.time >= e {
+                if self.time >= e {
                     break StopReason::EndTime;
                 }
             }
             if let Some(m) = max_steps {
-                if self.system.step - first_step >= m {
+                if self.step - first_step >= m {
                     break StopReason::MaxSteps;
                 }
             }
-            let t0 = self.system.time;
+            let t0 = self.time;
             self.step_until(end.unwrap_or(f64::INFINITY))?;
             self.wall_seconds = wall_before + start.elapsed().as_secs_f64();
-            let (step, t1) = (self.system.step, self.system.time);
+            let (step, t1) = (self.step, self.time);
             self.notify(end, |s| s.due(step, t0, t1), false)?;
             if self.checkpointing.as_ref().is_some_and(|c| c.due(step, t0, t1)) {
                 self.write_scheduled_checkpoint()?;
@@ -777,13 +792,16 @@ where
         let wall = start.elapsed().as_secs_f64();
         self.wall_seconds = wall_before + wall;
         self.write_scheduled_checkpoint()?;
-        Ok(RunSummary { steps: self.system.step - first_step, time: self.system.time, wall_seconds: wall, reason })
+        Ok(RunSummary { steps: self.step - first_step, time: self.time, wall_seconds: wall, reason })
     }
 
     /// The state block of a checkpoint: everything the next step depends on.
     fn encode_state(&self) -> Vec<u8> {
         use sped_math::bytes::Encoder;
         let mut e = Encoder::new();
+        // The clock first, then the system (the layout of format 3).
+        e.f64(self.time);
+        e.u64(self.step);
         self.system.encode_state(&mut e);
         crate::checkpoint::encode_conserved(&mut e, &self.initial);
         self.control.encode(&mut e);
@@ -800,8 +818,14 @@ where
     /// (e.g. the scene file the run came from); see [`crate::checkpoint`].
     pub fn checkpoint_bytes(&self, user_data: &[u8]) -> Vec<u8> {
         let p = &self.system;
-        let header =
-            header_of::<D, K, E, R, G, I, N>(&p.materials, &p.config, &p.gravity, p.particles.len(), p.time, p.step);
+        let header = header_of::<D, K, E, R, G, I, N>(
+            &p.materials,
+            &p.config,
+            &p.gravity,
+            p.particles.len(),
+            self.time,
+            self.step,
+        );
         crate::checkpoint::assemble(
             &header,
             &self.encode_state(),

@@ -247,8 +247,9 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     saved: Saved<R::State>,
     lists: ListState,
     limits: StepLimits,
-    pub(crate) time: f64,
-    pub(crate) step: u64,
+    /// The time of the state last evaluated (a predicted state's within a
+    /// step), for the errors that name it; the clock is the simulation's.
+    evaluation_time: f64,
     pub(crate) evaluations: u64,
     _marker: PhantomData<(D, K)>,
 }
@@ -300,8 +301,7 @@ where
             saved: Saved::default(),
             lists: ListState::default(),
             limits: StepLimits::default(),
-            time: 0.0,
-            step: 0,
+            evaluation_time: 0.0,
             evaluations: 0,
             _marker: PhantomData,
         }
@@ -588,7 +588,8 @@ where
         } else {
             ("rheology_state", f64::NAN)
         };
-        SpedError::NonFinite { particle: i, id: p.id[i], field, value, step: self.step, time: self.time }
+        // (The step is the simulation's: it sets it on the way out.)
+        SpedError::NonFinite { particle: i, id: p.id[i], field, value, step: 0, time: self.evaluation_time }
     }
 
     /// The time-step limits and the finite-state check in one pass.
@@ -799,7 +800,7 @@ where
     type Error = SpedError;
 
     fn derivatives(&mut self, time: f64) -> Result<(), SpedError> {
-        self.time = time;
+        self.evaluation_time = time;
         self.evaluations += 1;
         if let SmoothingMode::FollowDensity { eta } = self.config.smoothing {
             let p = &mut self.particles;

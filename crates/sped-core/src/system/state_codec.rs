@@ -8,15 +8,14 @@ use sped_math::bytes::{DecodeError, Decoder, Encoder};
 use sped_rheology::{Rheology, RheologyState};
 
 impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
-    /// Append everything a resumed run needs to continue bit for bit: the
+    /// Append everything a resumed run needs to continue bit for bit (after
+    /// the simulation's clock, which it writes first): the
     /// particles, the derivatives of the last evaluation (the integrators
     /// start each step from them, and they were taken at the predicted
     /// state, so they cannot be recomputed from the stored one), the
     /// step limits, the counters and the gravity model's carried state.
     pub(crate) fn encode_state(&self, out: &mut Encoder) {
         use crate::checkpoint::{encode_particles, encode_step_limit, encode_sym};
-        out.f64(self.time);
-        out.u64(self.step);
         out.u64(self.evaluations);
         out.vec3(self.gravity_torque);
         out.vec3(self.gravity_angular_impulse);
@@ -58,8 +57,6 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
     /// are rebuilt at the next evaluation.
     pub(crate) fn restore_state(&mut self, input: &mut Decoder<'_>, n: usize) -> Result<(), DecodeError> {
         use crate::checkpoint::{decode_particles, decode_step_limit, decode_sym};
-        self.time = input.f64()?;
-        self.step = input.u64()?;
         self.evaluations = input.u64()?;
         self.gravity_torque = input.vec3()?;
         self.gravity_angular_impulse = input.vec3()?;
