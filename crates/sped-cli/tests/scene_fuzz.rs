@@ -262,3 +262,19 @@ fn random_scene_files_end_in_a_run_or_a_typed_error() {
     eprintln!("{ran} of 400 random scenes ran their 3 steps; {} were valid", CASE.load(Ordering::Relaxed));
     assert!(ran >= 10, "only {ran} of 400 random scenes ran");
 }
+
+/// Scenes the random search found that once failed, kept as fixed cases:
+/// a material of shear modulus 1e300 under a fixed step throws particles to
+/// 1e300 m, where the cell list's grid size overflowed (a panic in debug
+/// builds, a wrapped and wrong grid in release ones).
+#[test]
+fn scenes_the_search_found() {
+    let stiff = "dimension = 2\nkernel = \"cubic_spline\"\nintegrator = \"midpoint_rk2\"\n[run]\nend_time = 1e-6\nmax_steps = 3\n\n\
+        [sph]\ndensity = \"continuity\"\nviscosity = { alpha = 0e0, beta = 0e0 }\nkernel_correction = \"auto\"\n\n\
+        [time_step]\nfixed_dt = 1e-9\n\n[[materials]]\nname = \"rock\"\neos = { model = \"linear\", density = 1e2, bulk_modulus = 1e5 }\n\
+        shear_modulus = 1e300\n\n[[materials]]\nname = \"fluid\"\neos = { model = \"linear\", density = 1000.0, bulk_modulus = 2.2e9 }\n\
+        shear_modulus = 0.0\n\n[[bodies]]\nmaterial = \"rock\"\n\
+        shape = { sphere = { centre = [-5e-1, -5e-1, -8.819612164205126e-2], radius = 2e-1 } }\nspacing = 1e-1\n\
+        angular_velocity = [-1e0, -1e0, -1e0]\nhydrostatic = false\nboundary = false\n\n[output]\nformats = [\"vtu\"]\n";
+    one_scene(stiff).unwrap();
+}

@@ -118,7 +118,14 @@ impl NeighbourSearch for CellList {
             }
         }
         // Keep the grid no larger than ~4 cells per particle (sparse clouds).
-        while cells.iter().product::<usize>() > 4 * n + 64 {
+        // A cloud spread over a vast extent (a blown-up state, far
+        // fragments) has per-axis counts near `usize::MAX`: their product is
+        // taken saturating, never wrapping to a small number.
+        let limit = 4 * n + 64;
+        for c in cells.iter_mut() {
+            *c = (*c).min(limit);
+        }
+        while cells.iter().fold(1usize, |a, &c| a.saturating_mul(c)) > limit {
             for c in cells.iter_mut().take(D::DIM) {
                 *c = (*c / 2).max(1);
             }

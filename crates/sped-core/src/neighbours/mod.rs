@@ -196,6 +196,18 @@ mod tests {
         }
     }
 
+    /// A cloud spread over a vast extent (a state blown up by a stiff
+    /// material and a fixed step, found by the scene-file fuzz test: the
+    /// cell counts per axis saturate and their product overflowed) is
+    /// searched correctly.
+    #[test]
+    fn vast_extents_do_not_overflow_the_grid() {
+        let mut pos = lattice(3, 1.0, 0.2);
+        pos.extend([DVec3::splat(1e300), DVec3::new(-1e300, 1e299, 0.0), DVec3::new(1e300 + 0.5e284, 1e300, 1e300)]);
+        check::<CellList>(&pos, 1.5, &Periodicity::NONE);
+        check::<KdTree>(&pos, 1.5, &Periodicity::NONE);
+    }
+
     #[test]
     fn two_dimensional_lattice() {
         let pos: Vec<DVec3> = (0..400).map(|k| DVec3::new((k % 20) as f64 * 0.1, (k / 20) as f64 * 0.1, 0.0)).collect();
