@@ -5,7 +5,7 @@
 //! whose exit code is one of the documented ones.
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use sped_cli::error::{EXIT_CHECKPOINT, EXIT_IO, EXIT_SIMULATION, EXIT_USAGE};
 use sped_cli::runner::Existing;
 use sped_cli::{RunOptions, Scene, run_scene};
@@ -251,16 +251,25 @@ fn one_scene(text: &str) -> Result<(), TestCaseError> {
 
 /// 400 random scene files (a panic fails the case and proptest shrinks the
 /// file); at least a few of them must be valid throughout and run, or the
-/// generator has drifted into testing only the parser.
+/// generator has drifted into testing only the parser. The draw is the same
+/// every run, so CI is reproducible; `SPED_FUZZ=random` draws afresh (and
+/// `SPED_FUZZ_CASES=N` sets the count) to search further. A file found that
+/// way joins [`scenes_the_search_found`].
 #[test]
 fn random_scene_files_end_in_a_run_or_a_typed_error() {
-    let mut runner = TestRunner::new(Config { cases: 400, failure_persistence: None, ..Config::default() });
+    let cases: u32 = std::env::var("SPED_FUZZ_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(400);
+    let config = Config { cases, failure_persistence: None, ..Config::default() };
+    let mut runner = if std::env::var("SPED_FUZZ").is_ok_and(|v| v == "random") {
+        TestRunner::new(config)
+    } else {
+        TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha))
+    };
     if let Err(e) = runner.run(&sections(), |text| one_scene(&text)) {
         panic!("{e}");
     }
     let ran = RAN.load(Ordering::Relaxed);
-    eprintln!("{ran} of 400 random scenes ran their 3 steps; {} were valid", CASE.load(Ordering::Relaxed));
-    assert!(ran >= 10, "only {ran} of 400 random scenes ran");
+    eprintln!("{ran} of {cases} random scenes ran their 3 steps; {} were valid", CASE.load(Ordering::Relaxed));
+    assert!(ran >= cases as usize / 40, "only {ran} of {cases} random scenes ran");
 }
 
 /// Scenes the random search found that once failed, kept as fixed cases:
