@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use sped::prelude::*;
 use sped_cli::analyze::{AnalyzeOptions, analyze};
 use sped_cli::error::{CliError, EXIT_OK};
-use sped_cli::runner::{Existing, check_memory, run_files, writable_dir};
+use sped_cli::runner::{Existing, check_memory, output_folder, writable_dir};
 use sped_cli::{RunOptions, Scene, run_scene};
 use sped_validation::cases::collision::{self, CollisionParams};
 use sped_validation::cases::sweep::{self, Grid};
@@ -182,8 +182,9 @@ fn collide_params(
     p
 }
 
-/// The files a collision writes into its folder: the checkpoint (when it
-/// writes one) and the remnant picture of its case.
+/// The files of an earlier collision in `output` that this one would
+/// write: the remnant picture of its case, and the checkpoint when it
+/// writes one.
 fn collision_files(p: &CollisionParams, output: &Path) -> Vec<PathBuf> {
     let (v, theta) = (p.scene.speed, p.scene.angle_deg);
     let svg = output.join(format!("remnant_v{v}_theta{theta}.svg"));
@@ -191,6 +192,7 @@ fn collision_files(p: &CollisionParams, output: &Path) -> Vec<PathBuf> {
     if p.checkpoint.is_some() {
         files.push(output.join("checkpoint.sped"));
     }
+    files.retain(|f| f.exists());
     files
 }
 
@@ -207,35 +209,9 @@ fn collide_preflight(
 ) -> Result<(PathBuf, bool), CliError> {
     let per_body = p.scene.target_particles;
     check_memory(3, 2.0 * per_body as f64, true, &format!("--particles {per_body} (per body, two bodies)"))?;
-    if output.exists() && !output.is_dir() {
-        return Err(CliError::Io(format!("--output {}: is a file, not a folder", output.display())));
-    }
-    let mut dir = output.to_path_buf();
-    let taken: Vec<PathBuf> = collision_files(p, output).into_iter().filter(|f| f.exists()).collect();
-    if !taken.is_empty() && !resuming {
-        match existing {
-            Existing::Refuse => {
-                let names: Vec<String> =
-                    taken.iter().map(|f| f.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
-                return Err(CliError::Io(format!(
-                    "--output {}: holds this case's output from another run ({}); nothing was changed. Use --force \
-                     to replace it, --output-new for a fresh folder beside it, or another --output",
-                    output.display(),
-                    names.join(", ")
-                )));
-            }
-            Existing::NewFolder => {
-                let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or("output".into());
-                dir = (2..10_000)
-                    .map(|k| output.with_file_name(format!("{name}-{k}")))
-                    .find(|d| collision_files(p, d).iter().all(|f| !f.exists()) && run_files(d).is_empty())
-                    .ok_or_else(|| {
-                        CliError::Io(format!("--output {}: no free numbered folder beside it", output.display()))
-                    })?;
-            }
-            _ => {}
-        }
-    }
+    // (A resumed collision goes on writing its own files.)
+    let existing = if resuming { Existing::Replace } else { existing };
+    let dir = output_folder(output, existing, "--output", |d| collision_files(p, d))?;
     writable_dir(&dir, "--output", true)?;
     if let Some((path, _, _)) = &mut p.checkpoint {
         *path = dir.join("checkpoint.sped");

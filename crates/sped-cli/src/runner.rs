@@ -63,13 +63,19 @@ pub fn run_files(dir: &Path) -> Vec<PathBuf> {
 
 /// Where a run into `dir` writes, given `existing`: `dir` itself, or with
 /// [`Existing::NewFolder`] and an earlier run there, the first of `DIR-2`,
-/// `DIR-3`, … that holds no run. With [`Existing::Refuse`] a folder with an
-/// earlier run is an error (exit 3) naming it and its files.
-pub fn output_folder(dir: &Path, existing: Existing, flag: &str) -> Result<PathBuf, CliError> {
+/// `DIR-3`, … that holds none. With [`Existing::Refuse`] a folder with an
+/// earlier run is an error (exit 3) naming it and its files. `taken` lists
+/// the files of an earlier run in a folder ([`run_files`] for a scene run).
+pub fn output_folder(
+    dir: &Path,
+    existing: Existing,
+    flag: &str,
+    taken: impl Fn(&Path) -> Vec<PathBuf>,
+) -> Result<PathBuf, CliError> {
     if dir.exists() && !dir.is_dir() {
         return Err(CliError::Io(format!("{flag} {}: is a file, not a folder", dir.display())));
     }
-    let files = run_files(dir);
+    let files = taken(dir);
     if files.is_empty() {
         return Ok(dir.to_path_buf());
     }
@@ -93,7 +99,7 @@ pub fn output_folder(dir: &Path, existing: Existing, flag: &str) -> Result<PathB
             let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "output".into());
             (2..10_000)
                 .map(|k| dir.with_file_name(format!("{name}-{k}")))
-                .find(|d| !d.exists() || (d.is_dir() && run_files(d).is_empty()))
+                .find(|d| !d.exists() || (d.is_dir() && taken(d).is_empty()))
                 .ok_or_else(|| CliError::Io(format!("{flag} {}: no free numbered folder beside it", dir.display())))
         }
     }
@@ -185,7 +191,7 @@ pub fn preflight(
     if !writes {
         return Ok(None);
     }
-    let dir = output_folder(&dir, options.existing, flag)?;
+    let dir = output_folder(&dir, options.existing, flag, run_files)?;
     writable_dir(&dir, flag, false)?;
     Ok(Some(dir))
 }

@@ -608,20 +608,31 @@ impl Scene {
     /// particle per `spacing^D`). Floats, so that a spacing far too fine for
     /// its body still gives a number to report.
     pub fn particle_counts(&self) -> Vec<f64> {
-        let d = self.file.dimension as usize;
-        self.file
-            .bodies
-            .iter()
-            .map(|b| match b.shape {
-                ShapeSection::Box { min, max } => {
-                    (0..d).map(|a| ((max[a] - min[a]) / b.spacing - 0.5 - 1e-9).ceil().max(0.0)).product()
-                }
-                ShapeSection::Sphere { radius, .. } => {
-                    let r = radius / b.spacing;
-                    if d == 3 { 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) } else { std::f64::consts::PI * r * r }
-                }
+        (0..self.file.bodies.len())
+            .map(|k| {
+                let body = self.body(k);
+                if self.file.dimension == 3 { body.estimated_count::<D3>() } else { body.estimated_count::<D2>() }
             })
             .collect()
+    }
+
+    /// `bodies[k]` as a [`Body`] (its density is set where it is placed:
+    /// a hydrostatic body takes its own).
+    fn body(&self, k: usize) -> Body {
+        let b = &self.file.bodies[k];
+        let m = self.file.materials.iter().position(|m| m.name == b.material).unwrap_or(0);
+        let shape = match b.shape {
+            ShapeSection::Sphere { centre, radius } => Body::sphere(DVec3::from_array(centre), radius),
+            ShapeSection::Box { min, max } => Body::block(DVec3::from_array(min), DVec3::from_array(max)),
+        };
+        shape
+            .spacing(b.spacing)
+            .smoothing_factor(b.smoothing_factor)
+            .material(m as u32)
+            .kind(if b.boundary { ParticleKind::Boundary } else { ParticleKind::Free })
+            .energy(b.energy)
+            .velocity(DVec3::from_array(b.velocity))
+            .spin(DVec3::from_array(b.angular_velocity))
     }
 
     /// Whether the scene's gravity is a Barnes–Hut tree (it holds memory
@@ -658,19 +669,7 @@ impl Scene {
             let eos = &self.materials[m].eos;
             let rho = b.density.unwrap_or_else(|| eos.reference_density());
             let dx = b.spacing;
-            let kind = if b.boundary { ParticleKind::Boundary } else { ParticleKind::Free };
-            let shape = match b.shape {
-                ShapeSection::Sphere { centre, radius } => Body::sphere(DVec3::from_array(centre), radius),
-                ShapeSection::Box { min, max } => Body::block(DVec3::from_array(min), DVec3::from_array(max)),
-            };
-            let body = shape
-                .spacing(dx)
-                .smoothing_factor(b.smoothing_factor)
-                .material(m as u32)
-                .kind(kind)
-                .energy(b.energy)
-                .velocity(DVec3::from_array(b.velocity))
-                .spin(DVec3::from_array(b.angular_velocity));
+            let body = self.body(k);
             // The model's names are the file's, but for the spin.
             let named = |e: sped::math::ParameterError| match e.name {
                 "spin" => bad(format!("{key}.angular_velocity"), format!("{:?}", b.angular_velocity), e.expected),

@@ -330,40 +330,29 @@ fn run_preflight_refuses_before_the_first_step() {
 fn runs_never_overwrite_a_run_silently() {
     let dir = tmp("overwrite");
     let out = dir.join("bar");
-    let first = sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&out).output().unwrap();
+    let run = |extra: &[&str]| {
+        sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&out).args(extra).output().unwrap()
+    };
+    let first = run(&[]);
     assert!(first.status.success(), "{}", stderr(&first));
     write(&out, "notes.txt", "mine");
     write(&out, "snapshot_00099.vtu", "a stale frame");
     let before = folder_hash(&out);
 
-    let o = sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&out).output().unwrap();
+    let o = run(&[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains(&out.display().to_string()) && stderr(&o).contains("--force"), "{}", stderr(&o));
     assert!(o.stdout.is_empty());
     assert_eq!(folder_hash(&out), before);
 
-    let o = sped()
-        .args(["-q", "run"])
-        .arg(scene("rock_bar.toml"))
-        .arg("--output")
-        .arg(&out)
-        .arg("--output-new")
-        .output()
-        .unwrap();
+    let o = run(&["--output-new"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let fresh = dir.join("bar-2");
     assert_eq!(json(&o)["output"], fresh.display().to_string());
     assert!(fresh.join("snapshot.pvd").exists());
     assert_eq!(folder_hash(&out), before);
 
-    let o = sped()
-        .args(["-q", "run"])
-        .arg(scene("rock_bar.toml"))
-        .arg("--output")
-        .arg(&out)
-        .arg("--force")
-        .output()
-        .unwrap();
+    let o = run(&["--force"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!out.join("snapshot_00099.vtu").exists(), "a stale frame stayed beside the new series");
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");

@@ -47,6 +47,15 @@ fn maybe(s: impl Strategy<Value = String>) -> impl Strategy<Value = Option<Strin
     proptest::option::weighted(0.5, s)
 }
 
+/// `key = value` lines for the keys that were drawn.
+fn optional_keys<const N: usize>(s: &mut String, keys: [(&str, Option<String>); N]) {
+    for (k, x) in keys {
+        if let Some(x) = x {
+            writeln!(s, "{k} = {x}").unwrap();
+        }
+    }
+}
+
 fn vec3(lo: f64, hi: f64) -> impl Strategy<Value = String> {
     (float(lo, hi), float(lo, hi), float(lo, hi)).prop_map(|(a, b, c)| format!("[{a}, {b}, {c}]"))
 }
@@ -80,13 +89,10 @@ fn body() -> impl Strategy<Value = String> {
     )
         .prop_map(|(shape, spacing, h, rho, u, v, w, hydrostatic, boundary, material)| {
             let mut s = format!("[[bodies]]\nmaterial = \"{material}\"\nshape = {shape}\nspacing = {spacing}\n");
-            for (k, x) in
-                [("smoothing_factor", h), ("density", rho), ("energy", u), ("velocity", v), ("angular_velocity", w)]
-            {
-                if let Some(x) = x {
-                    writeln!(s, "{k} = {x}").unwrap();
-                }
-            }
+            optional_keys(
+                &mut s,
+                [("smoothing_factor", h), ("density", rho), ("energy", u), ("velocity", v), ("angular_velocity", w)],
+            );
             writeln!(s, "hydrostatic = {hydrostatic}\nboundary = {boundary}").unwrap();
             s
         })
@@ -152,25 +158,13 @@ fn sections() -> impl Strategy<Value = String> {
             let mut s = format!(
                 "[sph]\ndensity = \"{density}\"\nviscosity = {{ alpha = {alpha}, beta = {beta} }}\nkernel_correction = \"{correction}\"\n"
             );
-            if let Some(a) = stress {
-                writeln!(s, "artificial_stress = {a}").unwrap();
-            }
-            if let Some(x) = xsph {
-                writeln!(s, "xsph = {x}").unwrap();
-            }
-            if let Some(x) = skin {
-                writeln!(s, "neighbour_skin = {x}").unwrap();
-            }
+            optional_keys(&mut s, [("artificial_stress", stress), ("xsph", xsph), ("neighbour_skin", skin)]);
             s
         });
     let time_step = (maybe(float(0.05, 1.0)), maybe(float(1e-9, 1e-3)), maybe(float(1e-12, 1e-6))).prop_map(
         |(courant, fixed, min)| {
             let mut s = String::from("[time_step]\n");
-            for (k, x) in [("courant", courant), ("fixed_dt", fixed), ("min_dt", min)] {
-                if let Some(x) = x {
-                    writeln!(s, "{k} = {x}").unwrap();
-                }
-            }
+            optional_keys(&mut s, [("courant", courant), ("fixed_dt", fixed), ("min_dt", min)]);
             s
         },
     );
@@ -197,15 +191,7 @@ fn sections() -> impl Strategy<Value = String> {
     )
         .prop_map(|(every, formats, fields, ck)| {
             let mut s = format!("[output]\nformats = {formats}\n");
-            if let Some(e) = every {
-                writeln!(s, "every = {e}").unwrap();
-            }
-            if let Some(f) = fields {
-                writeln!(s, "fields = {f}").unwrap();
-            }
-            if let Some(c) = ck {
-                writeln!(s, "checkpoint_every_steps = {c}").unwrap();
-            }
+            optional_keys(&mut s, [("every", every), ("fields", fields), ("checkpoint_every_steps", ck)]);
             s
         });
     (head, sph, time_step, gravity, materials(), proptest::collection::vec(body(), 1..=2), output).prop_map(

@@ -5,6 +5,14 @@ use sped_eos::EquationOfState;
 use sped_math::{DVec3, Dimension, ParameterError};
 use sped_rheology::RheologyState;
 
+/// Rows of a lattice of spacing `dx` across `width`: the centres
+/// `lo + (i + ½) dx < hi`, with a round-off allowance of 1e-9 spacings so
+/// that an integer width keeps its last row (a float: a count beyond any
+/// machine is still a number).
+fn rows(width: f64, dx: f64) -> f64 {
+    (width / dx - 0.5 - 1e-9).ceil().max(0.0)
+}
+
 /// Cell-centred points of a square (2D) or cubic (3D) lattice of spacing
 /// `dx` inside the box `[lo, hi)` that satisfy `inside`. Unused axes are 0.
 /// A box an integer number of spacings wide is filled exactly: the first
@@ -12,11 +20,7 @@ use sped_rheology::RheologyState;
 /// rows whose centres lie in the box are kept (never a point outside it),
 /// and a box narrower than `dx/2` holds none.
 pub fn lattice<D: Dimension>(lo: DVec3, hi: DVec3, dx: f64, inside: impl Fn(DVec3) -> bool) -> Vec<DVec3> {
-    // Centres `lo + (i + ½) dx < hi` (with a round-off allowance of 1e-9
-    // spacings, so that an integer width keeps its last row).
-    let count = |k: usize| -> usize {
-        if k < D::DIM { ((hi[k] - lo[k]) / dx - 0.5 - 1e-9).ceil().max(0.0) as usize } else { 1 }
-    };
+    let count = |k: usize| -> usize { if k < D::DIM { rows(hi[k] - lo[k], dx) as usize } else { 1 } };
     let (nx, ny, nz) = (count(0), count(1), count(2));
     let mut out = Vec::with_capacity(nx * ny * nz);
     for k in 0..nz {
@@ -309,6 +313,23 @@ impl Body {
                 let c = pts.iter().copied().sum::<DVec3>() / pts.len().max(1) as f64;
                 (pts.clone(), c)
             }
+        }
+    }
+
+    /// How many particles the body will have in a `D`-dimensional scene,
+    /// worked out without placing them (before anything is allocated, for
+    /// the memory a scene needs): a block's lattice count exactly, a ball's
+    /// volume over `dx^D` (its packing places one particle per `dx^D`, to
+    /// the surface's error).
+    pub fn estimated_count<D: Dimension>(&self) -> f64 {
+        let dx = self.spacing;
+        match &self.shape {
+            Shape::Sphere { radius, .. } => {
+                let r = radius / dx;
+                if D::DIM == 3 { 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) } else { std::f64::consts::PI * r * r }
+            }
+            Shape::Block { lo, hi } => (0..D::DIM).map(|a| rows(hi[a] - lo[a], dx)).product(),
+            Shape::Points(p) => p.len() as f64,
         }
     }
 

@@ -111,6 +111,8 @@ struct Rates {
     /// approaching neighbour (so that the test covers both terms).
     artificial: bool,
     viscous: bool,
+    /// The support weight of its moment matrix (1: full support).
+    support: f64,
 }
 
 /// Kernel value and gradient factor (∇W = f x_ij) from the shape function:
@@ -180,6 +182,7 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
         density_rate: f64,
         stress_rate: SymTensor,
         signal_longitudinal: f64,
+        support: f64,
     }
     let mut own = Vec::with_capacity(n);
     for i in 0..n {
@@ -207,15 +210,12 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
         // moment matrix is not inverted); in the consistent form the
         // deviatoric stress acts through w M⁻¹ alone where w < 1.
         let (mut l, mut deviatoric_l, mut full_support) = (IDENTITY3, Tensor3::ZERO, false);
-        if correct {
-            let m = moment.symmetric();
-            let w = correction_weight::<D>(&m);
-            if w > 0.0 {
-                if let Some(inv) = moment.inverse_block(dim) {
-                    full_support = w >= 1.0;
-                    l = if full_support { inv } else { inv.scaled(w).add(&IDENTITY3.scaled(1.0 - w)) };
-                    deviatoric_l = if full_support { Tensor3::ZERO } else { inv.scaled(w) };
-                }
+        let w = correction_weight::<D>(&moment.symmetric());
+        if correct && w > 0.0 {
+            if let Some(inv) = moment.inverse_block(dim) {
+                full_support = w >= 1.0;
+                l = if full_support { inv } else { inv.scaled(w).add(&IDENTITY3.scaled(1.0 - w)) };
+                deviatoric_l = if full_support { Tensor3::ZERO } else { inv.scaled(w) };
             }
         }
         let grad = if correct { plain.matmul(&l) } else { plain };
@@ -264,6 +264,7 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
             density_rate: if summation { 0.0 } else { -rho * grad.trace() },
             stress_rate: resp.stress_rate,
             signal_longitudinal: mat.speeds(eos.sound_speed, rho, eos.pressure, p.energy[i], &()).1,
+            support: w,
         });
     }
 
@@ -276,6 +277,7 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
                 density_rate: o.density_rate,
                 stress_rate: o.stress_rate,
                 artificial: o.artificial != SymTensor::ZERO,
+                support: o.support,
                 ..Default::default()
             };
             let mut mu_max = 0.0f64;
@@ -329,14 +331,6 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
         .collect()
 }
 
-/// The largest difference over the field's own scale (its largest
-/// magnitude over all particles: pair sums cancel, so a particle's own
-/// value is no scale for its round-off).
-fn worst<T>(got: &[T], want: &[T], norm: impl Fn(&T, &T) -> (f64, f64)) -> f64 {
-    let scale = got.iter().zip(want).map(|(g, w)| norm(g, w).1).fold(0.0, f64::max);
-    got.iter().zip(want).map(|(g, w)| norm(g, w).0).fold(0.0, f64::max) / scale.max(f64::MIN_POSITIVE)
-}
-
 fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
     // The continuity equation, summation density, and x periodic over the
     // lattice's width (pairs across the seam by the minimum image).
@@ -386,54 +380,33 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
                     periodic.any(),
                     viscosity.is_some()
                 );
-                let vec = |a: &DVec3, b: &DVec3| ((*a - *b).length(), b.length());
-                let num = |a: &f64, b: &f64| ((a - b).abs(), b.abs());
-                let sym = |a: &SymTensor, b: &SymTensor| ((*a - *b).norm(), b.norm());
-                let w = |f: fn(&Rates) -> f64| want.iter().map(f).collect::<Vec<_>>();
+                // Each field's largest difference over its own scale (its
+                // largest magnitude over all particles: pair sums cancel, so
+                // a particle's own value is no scale for its round-off).
+                let worst = |diff: &dyn Fn(usize) -> (f64, f64)| {
+                    let (d, scale) =
+                        (0..want.len()).map(diff).fold((0.0f64, 0.0f64), |(d, s), (a, b)| (d.max(a), s.max(b)));
+                    d / scale.max(f64::MIN_POSITIVE)
+                };
+                let (p1, p2, r) = (&system.pass1, &system.pass2, &want);
                 let errors = [
                     (
                         "acceleration",
-                        worst(&system.acceleration, &want.iter().map(|r| r.acceleration).collect::<Vec<_>>(), vec),
+                        worst(&|i| ((system.acceleration[i] - r[i].acceleration).length(), r[i].acceleration.length())),
                     ),
-                    (
-                        "energy rate",
-                        worst(
-                            &system.pass2.iter().map(|r| r.energy_rate).collect::<Vec<_>>(),
-                            &w(|r| r.energy_rate),
-                            num,
-                        ),
-                    ),
+                    ("energy rate", worst(&|i| ((p2[i].energy_rate - r[i].energy_rate).abs(), r[i].energy_rate.abs()))),
                     (
                         "density rate",
-                        worst(
-                            &system.pass1.iter().map(|r| r.density_rate).collect::<Vec<_>>(),
-                            &w(|r| r.density_rate),
-                            num,
-                        ),
+                        worst(&|i| ((p1[i].density_rate - r[i].density_rate).abs(), r[i].density_rate.abs())),
                     ),
                     (
                         "stress rate",
-                        worst(
-                            &system.pass1.iter().map(|r| r.stress_rate).collect::<Vec<_>>(),
-                            &want.iter().map(|r| r.stress_rate).collect::<Vec<_>>(),
-                            sym,
-                        ),
+                        worst(&|i| ((p1[i].stress_rate - r[i].stress_rate).norm(), r[i].stress_rate.norm())),
                     ),
-                    (
-                        "XSPH",
-                        worst(
-                            &system.pass2.iter().map(|r| r.xsph).collect::<Vec<_>>(),
-                            &want.iter().map(|r| r.xsph).collect::<Vec<_>>(),
-                            vec,
-                        ),
-                    ),
+                    ("XSPH", worst(&|i| ((p2[i].xsph - r[i].xsph).length(), r[i].xsph.length()))),
                     (
                         "signal speed",
-                        worst(
-                            &system.pass2.iter().map(|r| r.signal_speed).collect::<Vec<_>>(),
-                            &w(|r| r.signal_speed),
-                            num,
-                        ),
+                        worst(&|i| ((p2[i].signal_speed - r[i].signal_speed).abs(), r[i].signal_speed.abs())),
                     ),
                 ];
                 for (field, e) in errors {
@@ -451,23 +424,13 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
                     );
                     assert!(want.iter().any(|r| r.xsph != DVec3::ZERO));
                 }
-                // The fragment is sparse enough that its correction is partial or off.
-                let n = start.len();
-                let quality: Vec<f64> = (n - 4..n)
-                    .map(|i| {
-                        let mut m = SymTensor::ZERO;
-                        for j in 0..n {
-                            let x = periodic.minimum_image(start.position[i] - start.position[j], periodic.lengths());
-                            let h = 0.5 * (start.smoothing_length[i] + start.smoothing_length[j]);
-                            if j != i && x.length() < K::SUPPORT * h {
-                                let (_, f) = kernel::<K>(D::DIM, x.length(), h);
-                                m += SymTensor::outer(x) * (-f * start.mass[j] / start.density[j]);
-                            }
-                        }
-                        correction_weight::<D>(&m)
-                    })
-                    .collect();
-                assert!(quality.iter().any(|&q| q < 1.0), "{case}: the fragment has full support {quality:?}");
+                // The fragment is sparse enough that its correction is partial
+                // or off (with the continuity equation: summation gives its
+                // few particles a low density, large volumes, full support).
+                let quality: Vec<f64> = want[want.len() - 4..].iter().map(|r| r.support).collect();
+                if density == DensityMode::Continuity {
+                    assert!(quality.iter().any(|&q| q < 1.0), "{case}: the fragment has full support {quality:?}");
+                }
             }
         }
     }
