@@ -1,5 +1,7 @@
 //! Options of the SPH discretisation.
 
+use crate::terms::PairTerm;
+pub use crate::terms::{ArtificialStress, ArtificialViscosity};
 use sped_math::{DVec3, ParameterError, error::require_non_negative};
 
 /// How density is obtained.
@@ -112,48 +114,6 @@ pub enum KernelCorrection {
     Quadratic,
 }
 
-/// Monaghan (1992) artificial viscosity
-/// `Π_ij = (−α c̄ μ_ij + β μ_ij²)/ρ̄` for approaching pairs,
-/// `μ_ij = h̄ v_ij·x_ij / (|x_ij|² + ε h̄²)`.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct ArtificialViscosity {
-    /// Linear coefficient α.
-    pub alpha: f64,
-    /// Quadratic coefficient β.
-    pub beta: f64,
-    /// Regulariser ε (0.01).
-    pub epsilon: f64,
-}
-
-impl Default for ArtificialViscosity {
-    fn default() -> Self {
-        Self { alpha: 1.0, beta: 2.0, epsilon: 0.01 }
-    }
-}
-
-/// Artificial stress against the tensile instability (Monaghan 2000; Gray,
-/// Monaghan & Swift 2001). Each particle's tensile principal stresses give
-/// `R^{a'a'} = −ε σ^{a'a'}/ρ²` (zero in compression), rotated back to the
-/// lab frame; the pair term `f_ij^n (R_i + R_j)` with
-/// `f_ij = W(r_ij)/W(Δp)` is added to the momentum equation.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct ArtificialStress {
-    /// ε (0.2–0.3).
-    pub epsilon: f64,
-    /// Exponent n (4).
-    pub exponent: i32,
-    /// Initial particle spacing over smoothing length, `Δp/h`.
-    pub spacing_over_h: f64,
-}
-
-impl ArtificialStress {
-    /// Gray et al. (2001) values: ε = 0.3, n = 4, for a lattice with
-    /// `Δp = spacing_over_h · h`.
-    pub fn gray(spacing_over_h: f64) -> Self {
-        Self { epsilon: 0.3, exponent: 4, spacing_over_h }
-    }
-}
-
 /// Periodic boundaries: for each axis, `Some((lo, hi))` makes `[lo, hi)` a
 /// period.
 #[derive(Copy, Clone, Debug, PartialEq, Default)]
@@ -237,11 +197,13 @@ pub struct SphConfig {
     pub density: DensityMode,
     /// Constant or density-following smoothing length.
     pub smoothing: SmoothingMode,
-    /// Artificial viscosity (`None`: off).
+    /// Artificial viscosity (`None`: off), one of the standard terms
+    /// ([`crate::terms::StandardTerms`]; a builder given its own terms reads
+    /// neither this nor the next two).
     pub viscosity: Option<ArtificialViscosity>,
     /// Artificial stress (`None`: off).
     pub artificial_stress: Option<ArtificialStress>,
-    /// XSPH velocity smoothing factor ε (Monaghan 1989; `None`: off).
+    /// XSPH velocity smoothing factor ε ([`crate::terms::Xsph`]; `None`: off).
     pub xsph: Option<f64>,
     /// Kernel-gradient normalisation (off by default: the seed's equations).
     pub kernel_correction: KernelCorrection,
@@ -299,21 +261,8 @@ impl SphConfig {
         if let SmoothingMode::FollowDensity { eta } = self.smoothing {
             sped_math::error::require_positive(M, "smoothing.eta", eta)?;
         }
-        if let Some(v) = self.viscosity {
-            require_non_negative(M, "viscosity.alpha", v.alpha)?;
-            require_non_negative(M, "viscosity.beta", v.beta)?;
-            sped_math::error::require_positive(M, "viscosity.epsilon", v.epsilon)?;
-        }
-        if let Some(a) = self.artificial_stress {
-            require_non_negative(M, "artificial_stress.epsilon", a.epsilon)?;
-            sped_math::error::require_positive(M, "artificial_stress.spacing_over_h", a.spacing_over_h)?;
-            if a.exponent < 1 {
-                return Err(ParameterError::new(M, "artificial_stress.exponent", a.exponent as f64, ">= 1"));
-            }
-        }
-        if let Some(e) = self.xsph {
-            require_non_negative(M, "xsph", e)?;
-        }
+        // (The standard terms' parameters, checked by the terms.)
+        crate::terms::standard_terms(self).validate()?;
         require_non_negative(M, "neighbour_skin", self.neighbour_skin)?;
         require_non_negative(M, "stress_change_floor", self.stress_change_floor)?;
         require_non_negative(M, "density_floor", self.density_floor)?;

@@ -33,6 +33,7 @@ pub mod scene;
 mod simulation;
 pub mod snapshot;
 mod system;
+pub mod terms;
 pub mod total_lagrangian;
 
 pub use checkpoint::{Checkpoint, CheckpointEvery, CheckpointHeader};

@@ -8,6 +8,7 @@ use crate::neighbours::{CellList, NeighbourSearch};
 use crate::observer::{Observation, Observer, Schedule, StepInfo};
 use crate::particles::{Particles, material_morton_order};
 use crate::system::SphSystem;
+use crate::terms::{PairTerm, StandardTerms};
 use sped_eos::EquationOfState;
 use sped_gravity::{Gravity, NoGravity};
 use sped_integrators::{Criterion, Integrator, Leapfrog, System, TimeStepControl};
@@ -18,7 +19,7 @@ use std::marker::PhantomData;
 use std::time::Instant;
 
 /// What [`SimulationBuilder::build`] and [`SimulationBuilder::resume`] return.
-pub type Built<D, K, E, R, G, I, N> = Result<Simulation<D, K, E, R, G, I, N>, SpedError>;
+pub type Built<D, K, E, R, G, I, N, T = StandardTerms> = Result<Simulation<D, K, E, R, G, I, N, T>, SpedError>;
 
 /// Builds a [`Simulation`]; every model is a type parameter, so the step
 /// loop is compiled for exactly the physics of the scene.
@@ -56,7 +57,7 @@ pub type Built<D, K, E, R, G, I, N> = Result<Simulation<D, K, E, R, G, I, N>, Sp
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Debug)]
-pub struct SimulationBuilder<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = CellList> {
+pub struct SimulationBuilder<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = CellList, T = StandardTerms> {
     particles: Particles<R::State>,
     materials: Vec<Material<E, R>>,
     config: SphConfig,
@@ -64,7 +65,17 @@ pub struct SimulationBuilder<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, 
     integrator: I,
     control: TimeStepControl,
     energy_guard: Option<f64>,
+    terms: TermsChoice<T>,
     _marker: PhantomData<(D, K, N)>,
+}
+
+/// Where the builder's terms come from.
+#[derive(Debug)]
+enum TermsChoice<T> {
+    /// The standard terms, as the configuration switches them.
+    Standard(fn(&SphConfig) -> T),
+    /// The caller's ([`SimulationBuilder::terms`]).
+    Given(T),
 }
 
 impl<D: Dimension, K: Kernel, E: EquationOfState, R: Rheology> SimulationBuilder<D, K, E, R> {
@@ -79,12 +90,13 @@ impl<D: Dimension, K: Kernel, E: EquationOfState, R: Rheology> SimulationBuilder
             integrator: Leapfrog,
             control: TimeStepControl::default(),
             energy_guard: None,
+            terms: TermsChoice::Standard(crate::terms::standard_terms),
             _marker: PhantomData,
         }
     }
 }
 
-impl<D, K, E, R, G, I, N> SimulationBuilder<D, K, E, R, G, I, N>
+impl<D, K, E, R, G, I, N, T> SimulationBuilder<D, K, E, R, G, I, N, T>
 where
     D: Dimension,
     K: Kernel,
@@ -93,6 +105,7 @@ where
     G: Gravity,
     I: Integrator,
     N: NeighbourSearch,
+    T: PairTerm,
 {
     /// SPH options.
     pub fn config(mut self, config: SphConfig) -> Self {
@@ -115,7 +128,7 @@ where
     }
 
     /// Gravity model.
-    pub fn gravity<G2: Gravity>(self, gravity: G2) -> SimulationBuilder<D, K, E, R, G2, I, N> {
+    pub fn gravity<G2: Gravity>(self, gravity: G2) -> SimulationBuilder<D, K, E, R, G2, I, N, T> {
         SimulationBuilder {
             particles: self.particles,
             materials: self.materials,
@@ -124,12 +137,13 @@ where
             integrator: self.integrator,
             control: self.control,
             energy_guard: self.energy_guard,
+            terms: self.terms,
             _marker: PhantomData,
         }
     }
 
     /// Integrator.
-    pub fn integrator<I2: Integrator>(self, integrator: I2) -> SimulationBuilder<D, K, E, R, G, I2, N> {
+    pub fn integrator<I2: Integrator>(self, integrator: I2) -> SimulationBuilder<D, K, E, R, G, I2, N, T> {
         SimulationBuilder {
             particles: self.particles,
             materials: self.materials,
@@ -138,12 +152,13 @@ where
             integrator,
             control: self.control,
             energy_guard: self.energy_guard,
+            terms: self.terms,
             _marker: PhantomData,
         }
     }
 
     /// Neighbour search (default [`CellList`]).
-    pub fn search<N2: NeighbourSearch>(self) -> SimulationBuilder<D, K, E, R, G, I, N2> {
+    pub fn search<N2: NeighbourSearch>(self) -> SimulationBuilder<D, K, E, R, G, I, N2, T> {
         SimulationBuilder {
             particles: self.particles,
             materials: self.materials,
@@ -152,8 +167,66 @@ where
             integrator: self.integrator,
             control: self.control,
             energy_guard: self.energy_guard,
+            terms: self.terms,
             _marker: PhantomData,
         }
+    }
+
+    /// The terms of the right-hand side beside the stress divergence
+    /// ([`crate::terms`]), chosen at compile time: `()` for none, a term, a
+    /// tuple of terms, `Option<T>` for one switched at run time. Without
+    /// this call the builder uses [`StandardTerms`], switched by
+    /// [`SphConfig`]'s `viscosity`, `artificial_stress` and `xsph`; with it
+    /// those three are set to `None` in the simulation's configuration (the
+    /// given terms are what runs).
+    ///
+    /// ```
+    /// use sped_core::{Material, Particles, SimulationBuilder, scene::Body};
+    /// use sped_core::terms::{ArtificialViscosity, Balsara};
+    /// use sped_eos::LinearElastic;
+    /// use sped_kernels::CubicSpline;
+    /// use sped_math::{D2, DVec3};
+    /// use sped_rheology::HookeElastic;
+    ///
+    /// let mut particles = Particles::new();
+    /// Body::block(DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0)).spacing(0.1).density(1000.0).add::<D2, ()>(&mut particles)?;
+    /// let materials = vec![Material::new("rubber", LinearElastic::new(1000.0, 1e6)?, HookeElastic::new(5e5)?)];
+    /// // Viscosity behind Balsara's switch, and nothing else.
+    /// let mut sim = SimulationBuilder::new(D2, CubicSpline, materials, particles)
+    ///     .terms(Balsara(ArtificialViscosity::default()))
+    ///     .build()?;
+    /// sim.run_steps(5)?;
+    /// assert!(sim.config().artificial_stress.is_none() && sim.config().viscosity.is_none());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn terms<T2: PairTerm>(self, terms: T2) -> SimulationBuilder<D, K, E, R, G, I, N, T2> {
+        SimulationBuilder {
+            particles: self.particles,
+            materials: self.materials,
+            config: self.config,
+            gravity: self.gravity,
+            integrator: self.integrator,
+            control: self.control,
+            energy_guard: self.energy_guard,
+            terms: TermsChoice::Given(terms),
+            _marker: PhantomData,
+        }
+    }
+
+    /// The terms to run (and, for the checkpoint's fingerprint, their
+    /// parameters where the configuration does not hold them), with the
+    /// configuration made to say what runs.
+    fn take_terms(choice: TermsChoice<T>, config: &mut SphConfig) -> Result<(T, String), SpedError> {
+        let (terms, fingerprint) = match choice {
+            TermsChoice::Standard(from_config) => (from_config(config), String::new()),
+            TermsChoice::Given(terms) => {
+                (config.viscosity, config.artificial_stress, config.xsph) = (None, None, None);
+                let fingerprint = format!("{terms:?}");
+                (terms, fingerprint)
+            }
+        };
+        terms.validate()?;
+        Ok((terms, fingerprint))
     }
 
     /// The time-step control and the energy guard's limit.
@@ -167,10 +240,11 @@ where
 
     /// Validate, sort the particles by material and Z-order, and evaluate
     /// the initial derivatives.
-    pub fn build(mut self) -> Built<D, K, E, R, G, I, N> {
+    pub fn build(mut self) -> Built<D, K, E, R, G, I, N, T> {
         self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
-        self.config.validate()?;
         self.validate_run_options()?;
+        let (terms, terms_fingerprint) = Self::take_terms(self.terms, &mut self.config)?;
+        self.config.validate()?;
         let mut particles = self.particles;
         if particles.is_empty() {
             return Err(SpedError::Configuration(
@@ -202,7 +276,8 @@ where
             start = end;
         }
         let names = self.materials.iter().map(|m| m.name.clone()).collect();
-        let mut system = SphSystem::new(particles, self.materials, ranges, self.config, self.gravity, N::default());
+        let mut system =
+            SphSystem::new(particles, self.materials, ranges, self.config, self.gravity, N::default(), terms);
         // (The first evaluation counts in the wall time, as its stage times
         // count in the stage times.)
         let start = Instant::now();
@@ -224,11 +299,12 @@ where
             checkpointing: None,
             time: 0.0,
             step: 0,
+            terms_fingerprint,
         })
     }
 }
 
-impl<D, K, E, R, G, I, N> SimulationBuilder<D, K, E, R, G, I, N>
+impl<D, K, E, R, G, I, N, T> SimulationBuilder<D, K, E, R, G, I, N, T>
 where
     D: Dimension,
     K: Kernel,
@@ -237,6 +313,7 @@ where
     G: Gravity,
     I: Integrator,
     N: NeighbourSearch,
+    T: PairTerm,
 {
     /// Continue the run that wrote `checkpoint`, bit for bit, instead of
     /// starting from the builder's particles (pass `Particles::new()`).
@@ -249,9 +326,10 @@ where
     /// of the state); the energy guard and the observers are the caller's.
     /// No derivative is evaluated: the stored ones are those the next step
     /// starts from.
-    pub fn resume(mut self, checkpoint: &crate::checkpoint::Checkpoint) -> Built<D, K, E, R, G, I, N> {
+    pub fn resume(mut self, checkpoint: &crate::checkpoint::Checkpoint) -> Built<D, K, E, R, G, I, N, T> {
         self.config = self.config.resolved(R::HAS_DEVIATORIC_STRESS);
         use crate::checkpoint::decode_conserved;
+        let (terms, terms_fingerprint) = Self::take_terms(self.terms, &mut self.config)?;
         self.config.validate()?;
         if let Some(limit) = self.energy_guard {
             sped_math::error::require_positive("SimulationBuilder", "energy_guard", limit)?;
@@ -259,6 +337,7 @@ where
         let expected = header_of::<D, K, E, R, G, I, N>(
             &self.materials,
             &self.config,
+            &terms_fingerprint,
             &self.gravity,
             checkpoint.header.particles,
             checkpoint.header.time,
@@ -299,8 +378,15 @@ where
         let n = h.particles;
         let n_materials = self.materials.len();
         let names = self.materials.iter().map(|m| m.name.clone()).collect();
-        let mut system =
-            SphSystem::new(Particles::new(), self.materials, Vec::new(), self.config, self.gravity, N::default());
+        let mut system = SphSystem::new(
+            Particles::new(),
+            self.materials,
+            Vec::new(),
+            self.config,
+            self.gravity,
+            N::default(),
+            terms,
+        );
         let bad = |e: sped_math::bytes::DecodeError| SpedError::Checkpoint {
             path: checkpoint.source.clone(),
             message: e.to_string(),
@@ -355,6 +441,7 @@ where
             checkpointing: None,
             time,
             step,
+            terms_fingerprint,
         })
     }
 }
@@ -371,6 +458,7 @@ fn header_of<
 >(
     materials: &[Material<E, R>],
     config: &SphConfig,
+    terms: &str,
     gravity: &G,
     particles: usize,
     time: f64,
@@ -384,7 +472,7 @@ fn header_of<
         gravity: gravity.name().to_string(),
         integrator: I::NAME.to_string(),
         search: N::NAME.to_string(),
-        fingerprint: sped_math::bytes::fnv1a(format!("{materials:?}{config:?}").as_bytes()),
+        fingerprint: sped_math::bytes::fnv1a(format!("{materials:?}{config:?}{terms}").as_bytes()),
         particles,
         materials: materials.len(),
         time,
@@ -439,8 +527,8 @@ struct Scheduled<S> {
 }
 
 /// A running simulation.
-pub struct Simulation<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = CellList> {
-    system: SphSystem<D, K, E, R, G, N>,
+pub struct Simulation<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = CellList, T: PairTerm = StandardTerms> {
+    system: SphSystem<D, K, E, R, G, N, T>,
     integrator: I,
     control: TimeStepControl,
     observers: Vec<Scheduled<R::State>>,
@@ -456,6 +544,9 @@ pub struct Simulation<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = Cel
     /// advances them).
     time: f64,
     step: u64,
+    /// The given terms' parameters, for the checkpoint's fingerprint (empty
+    /// for the standard terms: the configuration holds theirs).
+    terms_fingerprint: String,
 }
 
 /// An error of an evaluation, with the step it happened in (the system
@@ -469,7 +560,7 @@ fn in_step(e: SpedError, at: u64) -> SpedError {
     }
 }
 
-impl<D, K, E, R: Rheology, G, I, N> std::fmt::Debug for Simulation<D, K, E, R, G, I, N> {
+impl<D, K, E, R: Rheology, G, I, N, T: PairTerm> std::fmt::Debug for Simulation<D, K, E, R, G, I, N, T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
             .field("particles", &self.system.particles.len())
@@ -479,7 +570,7 @@ impl<D, K, E, R: Rheology, G, I, N> std::fmt::Debug for Simulation<D, K, E, R, G
     }
 }
 
-impl<D, K, E, R, G, I, N> Simulation<D, K, E, R, G, I, N>
+impl<D, K, E, R, G, I, N, T> Simulation<D, K, E, R, G, I, N, T>
 where
     D: Dimension,
     K: Kernel,
@@ -488,6 +579,7 @@ where
     G: Gravity,
     I: Integrator,
     N: NeighbourSearch,
+    T: PairTerm,
 {
     /// The particles (in the store's current order; see [`Particles::id`]).
     pub fn particles(&self) -> &Particles<R::State> {
@@ -506,9 +598,25 @@ where
         &self.system.acceleration
     }
 
+    /// `du/dt` of each particle in the last evaluation (in the store's order,
+    /// as [`Simulation::accelerations`]).
+    pub fn energy_rates(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.system.pass2.iter().map(|p| p.energy_rate)
+    }
+
     /// The materials.
     pub fn materials(&self) -> &[Material<E, R>] {
         &self.system.materials
+    }
+
+    /// The SPH options (with [`crate::KernelCorrection::Auto`] resolved).
+    pub fn config(&self) -> &SphConfig {
+        &self.system.config
+    }
+
+    /// The terms of the right-hand side beside the stress divergence.
+    pub fn terms(&self) -> &T {
+        &self.system.terms
     }
 
     /// Seconds spent in each stage of the right-hand side so far.
@@ -821,6 +929,7 @@ where
         let header = header_of::<D, K, E, R, G, I, N>(
             &p.materials,
             &p.config,
+            &self.terms_fingerprint,
             &p.gravity,
             p.particles.len(),
             self.time,

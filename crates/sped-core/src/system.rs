@@ -20,6 +20,7 @@ use crate::error::SpedError;
 use crate::material::Material;
 use crate::neighbours::NeighbourSearch;
 use crate::particles::{ParticleKind, Particles};
+use crate::terms::PairTerm;
 use rayon::prelude::*;
 use sped_eos::EquationOfState;
 use sped_gravity::{Gravity, Sources};
@@ -41,10 +42,11 @@ const MIN_LEN: usize = 64;
 
 const IDENTITY3: Tensor3 = Tensor3 { m: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
 
-/// What pass 2 reads of each neighbour, packed into two cache lines so
-/// that a neighbour costs few memory transfers (written by pass 1).
+/// What pass 2 reads of each neighbour (written by pass 1): the stress
+/// divergence's share, the scalars every pair reads, and the terms' records
+/// (nothing for a scene without terms).
 #[derive(Copy, Clone, Debug, Default)]
-pub(crate) struct Neighbour {
+pub(crate) struct Neighbour<T> {
     /// The particle's stress as its neighbours' pair terms read it.
     pub stress: PairStress,
     /// EOS sound speed.
@@ -55,40 +57,37 @@ pub(crate) struct Neighbour {
     pub mass: f64,
     /// Smoothing length.
     pub smoothing_length: f64,
+    /// The terms' records ([`PairTerm::Record`]).
+    pub terms: T,
 }
 
-/// The stress terms of one particle that the pair loop of pass 2 reads,
-/// laid out by the momentum equation's form, so that every form reads one
-/// record of two cache lines per neighbour:
+/// The stress of one particle that the pair loop of pass 2 reads, laid out
+/// by the momentum equation's form:
 ///
 /// - plain and velocity-gradient forms: `σ/ρ²` (`σ = −P δ + S`) in the
-///   first six slots, the artificial stress `R` (zero when off) in the
-///   last six;
-/// - consistent form without artificial stress: `V σ L` (row-major, not
-///   symmetric) in the first nine;
-/// - consistent form with artificial stress: `R` in the last six, `V σ L`
-///   in the system's side array (fifteen values do not fit).
+///   first six slots;
+/// - consistent form: `V σ L` (row-major, not symmetric) in all nine.
 ///
 /// Which accessor is meaningful follows from the configuration, which both
 /// passes read.
 #[derive(Copy, Clone, Debug, Default)]
 pub(crate) struct PairStress {
-    terms: [f64; 12],
+    terms: [f64; 9],
 }
 
 impl PairStress {
-    /// `σ/ρ²` and `R`.
+    /// `σ/ρ²`.
     #[inline(always)]
-    pub fn plain(stress_rho2: &SymTensor, artificial: &SymTensor) -> Self {
-        let (a, r) = (stress_rho2, artificial);
-        Self { terms: [a.xx, a.yy, a.zz, a.xy, a.xz, a.yz, r.xx, r.yy, r.zz, r.xy, r.xz, r.yz] }
+    pub fn plain(stress_rho2: &SymTensor) -> Self {
+        let a = stress_rho2;
+        Self { terms: [a.xx, a.yy, a.zz, a.xy, a.xz, a.yz, 0.0, 0.0, 0.0] }
     }
 
     /// `V σ L`.
     #[inline(always)]
     pub fn consistent(stress_l: &Tensor3) -> Self {
         let m = &stress_l.m;
-        Self { terms: [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2], 0.0, 0.0, 0.0] }
+        Self { terms: [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]] }
     }
 
     /// `σ/ρ²` (plain forms).
@@ -98,14 +97,7 @@ impl PairStress {
         SymTensor { xx: t[0], yy: t[1], zz: t[2], xy: t[3], xz: t[4], yz: t[5] }
     }
 
-    /// `R` (every form but the consistent one without artificial stress).
-    #[inline(always)]
-    pub fn artificial(&self) -> SymTensor {
-        let t = &self.terms;
-        SymTensor { xx: t[6], yy: t[7], zz: t[8], xy: t[9], xz: t[10], yz: t[11] }
-    }
-
-    /// `V σ L` (consistent form without artificial stress).
+    /// `V σ L` (consistent form).
     #[inline(always)]
     pub fn stress_l(&self) -> Tensor3 {
         let t = &self.terms;
@@ -177,8 +169,8 @@ pub(crate) struct Pass2 {
     pub energy_rate: f64,
     /// Signal speed of the Courant limit.
     pub signal_speed: f64,
-    /// XSPH velocity correction.
-    pub xsph: DVec3,
+    /// Correction of the drift velocity (XSPH).
+    pub drift: DVec3,
 }
 
 /// Copies of the evolved state for the integrators' `save`.
@@ -204,7 +196,7 @@ struct ListState {
 
 /// The SPH system a [`crate::Simulation`] integrates.
 #[derive(Debug)]
-pub struct SphSystem<D, K, E, R: Rheology, G, N> {
+pub struct SphSystem<D, K, E, R: Rheology, G, N, T: PairTerm> {
     pub(crate) particles: Particles<R::State>,
     pub(crate) materials: Vec<Material<E, R>>,
     pub(crate) ranges: Vec<Range<usize>>,
@@ -215,12 +207,12 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     pub(crate) pass1: Vec<Pass1>,
     own: Vec<OwnTerms>,
     /// Kernel-gradient correction `L_i = M_i⁻ᵀ` of each particle with
-    /// [`KernelCorrection::Full`], the corrected stress times the volume
-    /// `V_i σ_i L_i` with [`KernelCorrection::Consistent`] and artificial
-    /// stress (without, it is in the neighbour record), empty otherwise
-    /// (72 B per particle that other scenes neither store nor stream).
+    /// [`KernelCorrection::Full`], empty otherwise (72 B per particle that
+    /// other scenes neither store nor stream).
     correction: Vec<Tensor3>,
-    neighbour: Vec<Neighbour>,
+    /// The terms of the right-hand side beside the stress divergence.
+    pub(crate) terms: T,
+    neighbour: Vec<Neighbour<T::Record>>,
     pairs: Pairs,
     pub(crate) pass2: Vec<Pass2>,
     pub(crate) state_rate: Vec<R::State>,
@@ -254,7 +246,7 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N> {
     _marker: PhantomData<(D, K)>,
 }
 
-impl<D, K, E, R, G, N> SphSystem<D, K, E, R, G, N>
+impl<D, K, E, R, G, N, T> SphSystem<D, K, E, R, G, N, T>
 where
     D: Dimension,
     K: Kernel,
@@ -262,6 +254,7 @@ where
     R: Rheology,
     G: Gravity,
     N: NeighbourSearch,
+    T: PairTerm,
 {
     pub(crate) fn new(
         particles: Particles<R::State>,
@@ -270,6 +263,7 @@ where
         config: SphConfig,
         gravity: G,
         search: N,
+        terms: T,
     ) -> Self {
         let n = particles.len();
         let softening_term =
@@ -285,6 +279,7 @@ where
             pass1: vec![Pass1::default(); n],
             own: vec![OwnTerms::default(); n],
             correction: if keeps_correction(&config) { vec![IDENTITY3; n] } else { Vec::new() },
+            terms,
             neighbour: vec![Neighbour::default(); n],
             pairs: Pairs::default(),
             pass2: vec![Pass2::default(); n],
@@ -410,7 +405,7 @@ where
     fn move_positions(&mut self, dt: f64, from_saved: bool) {
         let per = self.config.periodic;
         let any = per.any();
-        let xsph = self.config.xsph.is_some();
+        let drift = self.terms.corrects_drift();
         let p = &mut self.particles;
         let p2 = &self.pass2;
         let (x0, v0) = (&self.saved.position, &self.saved.velocity);
@@ -419,8 +414,8 @@ where
             // the current velocity (the midpoint corrector's, which keeps
             // angular momentum).
             let mut vd = if from_saved { 0.5 * (v0[i] + *v) } else { *v };
-            if xsph {
-                vd += p2[i].xsph;
+            if drift {
+                vd += p2[i].drift;
             }
             let base = if from_saved { x0[i] } else { *x };
             *x = base + vd * dt;
@@ -772,14 +767,9 @@ where
 }
 
 /// True when a tensor per particle is kept beside the neighbour records:
-/// `L_i` for the full correction, `V_i σ_i L_i` for the consistent form
-/// with artificial stress.
+/// `L_i` for the full correction.
 fn keeps_correction(config: &SphConfig) -> bool {
-    match config.kernel_correction {
-        KernelCorrection::Full => true,
-        KernelCorrection::Consistent => config.artificial_stress.is_some(),
-        _ => false,
-    }
+    config.kernel_correction == KernelCorrection::Full
 }
 
 /// `x` raised to `floor`, NaN kept (for the finite-state check to report).
@@ -788,7 +778,7 @@ fn at_least(x: f64, floor: f64) -> f64 {
     if x < floor { floor } else { x }
 }
 
-impl<D, K, E, R, G, N> System for SphSystem<D, K, E, R, G, N>
+impl<D, K, E, R, G, N, T> System for SphSystem<D, K, E, R, G, N, T>
 where
     D: Dimension,
     K: Kernel,
@@ -796,6 +786,7 @@ where
     R: Rheology,
     G: Gravity,
     N: NeighbourSearch,
+    T: PairTerm,
 {
     type Error = SpedError;
 
@@ -898,14 +889,23 @@ mod tests {
     #[test]
     fn pair_stress_returns_what_each_form_stored() {
         let a = SymTensor { xx: 1.0, yy: 2.0, zz: 3.0, xy: 4.0, xz: 5.0, yz: 6.0 };
-        let r = SymTensor { xx: -1.0, yy: -2.0, zz: -3.0, xy: -4.0, xz: -5.0, yz: -6.0 };
-        let plain = PairStress::plain(&a, &r);
-        assert_eq!(plain.stress_rho2(), a);
-        assert_eq!(plain.artificial(), r);
+        assert_eq!(PairStress::plain(&a).stress_rho2(), a);
         // V σ L is not symmetric: every component kept in its place.
         let t = Tensor3 { m: [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]] };
         assert_eq!(PairStress::consistent(&t).stress_l(), t);
-        // Two cache lines with the scalars.
-        assert_eq!(std::mem::size_of::<Neighbour>(), 128);
+    }
+
+    #[test]
+    fn a_scene_carries_only_the_records_of_its_terms() {
+        use crate::terms::{ArtificialStress, ArtificialViscosity, Balsara, StandardTerms};
+        // Stress (9) and four scalars: 104 B without terms or with terms
+        // that keep nothing per particle.
+        assert_eq!(std::mem::size_of::<Neighbour<()>>(), 104);
+        assert_eq!(std::mem::size_of::<Neighbour<<ArtificialViscosity as PairTerm>::Record>>(), 104);
+        // The artificial stress keeps R (six more); Balsara's switch one.
+        assert_eq!(std::mem::size_of::<Neighbour<<ArtificialStress as PairTerm>::Record>>(), 152);
+        assert_eq!(std::mem::size_of::<Neighbour<<Balsara<ArtificialViscosity> as PairTerm>::Record>>(), 112);
+        // The standard set switches at run time, so it keeps room for R.
+        assert_eq!(std::mem::size_of::<Neighbour<<StandardTerms as PairTerm>::Record>>(), 152);
     }
 }

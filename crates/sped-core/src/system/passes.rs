@@ -1,7 +1,8 @@
 //! The two gather passes over each particle's neighbours: pass 1
 //! (interacting pairs and kernel values, velocity gradient, `dρ/dt`, then
-//! EOS and rheology per particle) and pass 2 (acceleration, `du/dt`,
-//! viscosity, artificial stress, XSPH).
+//! EOS and rheology per particle, and the records of the terms) and pass 2
+//! (the stress divergence and the terms: acceleration, `du/dt`, signal
+//! speed, drift).
 //!
 //! The pair loops take a particle's neighbours two at a time, one per
 //! `f64x2` lane ([`sped_math::lanes`]); each lane computes the scalar pair
@@ -15,15 +16,16 @@ use crate::config::{DensityMode, KernelCorrection};
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
 use crate::quadratic::Fit;
+use crate::terms::{Finish, Own, OwnX2, PairTerm, PairX2, Particle};
 use rayon::prelude::*;
 use sped_eos::EquationOfState;
 use sped_gravity::Gravity;
 use sped_kernels::Kernel;
-use sped_math::lanes::{self, CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
+use sped_math::lanes::{CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
 use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
 use sped_rheology::{Rheology, StressInput};
 
-impl<D, K, E, R, G, N> SphSystem<D, K, E, R, G, N>
+impl<D, K, E, R, G, N, T> SphSystem<D, K, E, R, G, N, T>
 where
     D: Dimension,
     K: Kernel,
@@ -31,6 +33,7 @@ where
     R: Rheology,
     G: Gravity,
     N: NeighbourSearch,
+    T: PairTerm,
 {
     /// Pass 1 over all material ranges.
     pub(super) fn pass1(&mut self) {
@@ -38,21 +41,21 @@ where
         let lengths = per.lengths();
         let any = per.any();
         let continuity = self.config.density == DensityMode::Continuity;
-        let art = self.config.artificial_stress;
         let correct = matches!(
             self.config.kernel_correction,
             KernelCorrection::VelocityGradient | KernelCorrection::Full | KernelCorrection::Consistent
         );
         let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
-        // A tensor per particle is kept for pass 2 beside the records: `L_i`,
-        // or `V_i σ_i L_i` with artificial stress (without, it is in the
-        // record).
+        // A tensor per particle is kept for pass 2 beside the records: `L_i`
+        // of the full correction.
         let keep = keeps_correction(&self.config);
         let quadratic = self.config.kernel_correction == KernelCorrection::Quadratic;
-        // Kernel values are kept only for the terms that read them (pass 2's
-        // artificial stress and XSPH, the quadratic fit); without them the
-        // pair loop evaluates the gradient factor alone.
-        let keep_w = art.is_some() || self.config.xsph.is_some() || quadratic;
+        // Kernel values are kept only for what reads them (terms such as
+        // the artificial stress and XSPH, the quadratic fit); without them
+        // the pair loop evaluates the gradient factor alone.
+        let terms = &self.terms;
+        let setup = terms.setup::<D, K>();
+        let keep_w = terms.needs_kernel_values() || quadratic;
         let p = &mut self.particles;
         let (pos, vel, h, rho, u, mass) =
             (&p.position, &p.velocity, &p.smoothing_length, &p.density, &p.energy, &p.mass);
@@ -312,10 +315,7 @@ where
                             stress_l = Some(s_l.scaled(volume[i]));
                         }
                         if let Some(slot) = slot {
-                            *slot = match stress_l {
-                                Some(s_l) => s_l,
-                                None => l_i.transposed(),
-                            };
+                            *slot = l_i.transposed();
                         }
                         // The stress power of the same gradient, so that the
                         // work of the consistent momentum equation on the
@@ -332,36 +332,38 @@ where
                         out.stress_rate = if R::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
                         (out.longitudinal_speed, own.signal_longitudinal_speed) =
                             mat.speeds(eos.sound_speed, rho_i, eos.pressure, u[i], state);
-                        let artificial = match art {
-                            Some(a) => artificial_stress(&sigma, a.epsilon * inv_rho2),
-                            None => SymTensor::ZERO,
+                        let particle = Particle {
+                            density: rho_i,
+                            pressure: resp.pressure,
+                            sound_speed: eos.sound_speed,
+                            smoothing_length: hi,
+                            stress: sigma,
+                            velocity_gradient: grad,
                         };
                         *nb = Neighbour {
                             stress: match stress_l {
-                                Some(s_l) if art.is_none() => PairStress::consistent(&s_l),
-                                // (With artificial stress `V σ L` is in the
-                                // side array.)
-                                Some(_) => PairStress::plain(&SymTensor::ZERO, &artificial),
-                                None => PairStress::plain(&(sigma * inv_rho2), &artificial),
+                                Some(s_l) => PairStress::consistent(&s_l),
+                                None => PairStress::plain(&(sigma * inv_rho2)),
                             },
                             sound_speed: eos.sound_speed,
                             density: rho_i,
                             mass: mass[i],
                             smoothing_length: hi,
+                            terms: terms.record(&setup, &particle),
                         };
                     },
                 );
         }
     }
 
-    /// Pass 2: accelerations, energy rates, signal speeds, XSPH.
+    /// Pass 2: accelerations, energy rates, signal speeds, drift
+    /// corrections: the stress divergence and the terms, pair by pair.
     pub(super) fn pass2(&mut self) {
         let per = self.config.periodic;
         let lengths = per.lengths();
         let any = per.any();
-        let visc = self.config.viscosity;
-        let art = self.config.artificial_stress;
-        let xsph = self.config.xsph;
+        let terms = &self.terms;
+        let setup = terms.setup::<D, K>();
         let p = &self.particles;
         let nbs = &self.neighbour[..];
         // Slices of one length: once `nbs[j]` is checked, `pos[j]` and
@@ -369,18 +371,15 @@ where
         let n = nbs.len();
         let (pos, vel, kind) = (&p.position[..n], &p.velocity[..n], &p.kind);
         let own = &self.own;
-        let (alpha, beta, eps2) = visc.map_or((0.0, 0.0, 0.01), |v| (v.alpha, v.beta, v.epsilon));
-        let use_visc = visc.is_some();
-        let (art_n, art_shape_dp) = art.map_or((0, 1.0), |a| (a.exponent, K::shape(a.spacing_over_h, D::DIM)));
-        let use_art = art.is_some() && art_shape_dp > 0.0;
-        let inv_w_dp = 1.0 / (art_shape_dp * K::normalisation(D::DIM));
         let pairs = &self.pairs;
         let stride = pairs.stride;
         let full = self.config.kernel_correction == KernelCorrection::Full;
         let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
+        // The pair stress `t` times the gradient: the plain forms' stress,
+        // and the terms' pair stress (none in the consistent form without
+        // such a term: skip the product).
+        let pair_stress = !consistent || terms.adds_pair_stress(&setup);
         let corr = &self.correction;
-        // Pass 1's choice: `V σ L` beside the records with artificial stress.
-        let side_stress_l = consistent && art.is_some();
         // The softening term of self-gravity in the pair form that pairs with
         // the density equation, `Σ_j m_j (s_i + s_j)/(ρ_i ρ_j) ∇_i W_ij` for
         // the continuity equation's `ρ_i Σ_j V_j v_ij·∇_i W_ij`
@@ -394,23 +393,22 @@ where
             |(i, (acc, out))| {
                 let xi = pos[i];
                 let vi = vel[i];
-                let me = nbs[i];
-                let (hi, rho_i, ci, ti, ri) =
-                    (me.smoothing_length, me.density, me.sound_speed, me.stress.stress_rho2(), me.stress.artificial());
+                let me = &nbs[i];
+                let own_i =
+                    Own { density: me.density, sound_speed: me.sound_speed, smoothing_length: me.smoothing_length };
+                let own2 = OwnX2::splat(&own_i);
+                let ti = me.stress.stress_rho2();
                 // Two neighbours per iteration, one per f64x2 lane (each
                 // lane is the scalar pair term bit for bit; see `lanes`).
                 let mut a = Vec3x2::ZERO;
                 let mut du = f64x2::ZERO;
-                let mut mu_max = f64x2::ZERO;
-                let mut dxs = Vec3x2::ZERO;
+                let mut sums = [T::Sum::default(); 2];
                 // Consistent form: Σ_j V_j σ_j L_j ∇W_ij.
                 let mut sg = Vec3x2::ZERO;
                 let mut soft = Vec3x2::ZERO;
                 let gs_i = if softened { gravity_stress[i] } else { 0.0 };
                 let gs_i2 = f64x2::splat(gs_i);
-                let (hi2, rho_i2, ci2) = (f64x2::splat(hi), f64x2::splat(rho_i), f64x2::splat(ci));
-                let (ti2, ri2, xi2, vi2) =
-                    (SymTensorx2::splat(&ti), SymTensorx2::splat(&ri), Vec3x2::splat(xi), Vec3x2::splat(vi));
+                let (ti2, xi2, vi2) = (SymTensorx2::splat(&ti), Vec3x2::splat(xi), Vec3x2::splat(vi));
                 macro_rules! pair {
                     ($j0:expr, $j1:expr, $f:expr, $w_ij:expr) => {{
                         let (j0, j1, f, w_ij): (usize, usize, f64x2, f64x2) = ($j0, $j1, $f, $w_ij);
@@ -423,69 +421,48 @@ where
                         } else {
                             xi2 - Vec3x2::new(pos[j0], pos[j1])
                         };
-                        let hij = (hi2 + pack(n0.smoothing_length, n1.smoothing_length)) * f64x2::splat(0.5);
-                        let r2 = d.length_squared();
                         let mut gw = d * f;
                         if full {
                             let [g0, g1] = gw.lanes();
                             gw =
                                 Vec3x2::new(corr[i].add(&corr[j0]).dot(g0) * 0.5, corr[i].add(&corr[j1]).dot(g1) * 0.5);
                         }
+                        let pair = PairX2 {
+                            separation: d,
+                            distance_squared: d.length_squared(),
+                            gradient: gw,
+                            kernel: w_ij,
+                            smoothing_length: (own2.smoothing_length + pack(n0.smoothing_length, n1.smoothing_length))
+                                * f64x2::splat(0.5),
+                            velocity: vi2 - Vec3x2::new(vel[j0], vel[j1]),
+                            mass: pack(n0.mass, n1.mass),
+                            density: pack(n0.density, n1.density),
+                            sound_speed: pack(n0.sound_speed, n1.sound_speed),
+                        };
+                        // The stress divergence: `σ_i/ρ_i² + σ_j/ρ_j²` in the
+                        // pair stress, or `V σ L` on its own in the
+                        // consistent form.
                         let mut t = if consistent {
-                            // The stress acts through `V σ L` (from the record,
-                            // or beside it with artificial stress); `t` keeps
-                            // the artificial stress's plain pair form.
-                            let s_l = if side_stress_l {
-                                Tensor3x2::new(&corr[j0], &corr[j1])
-                            } else {
-                                Tensor3x2::new(&n0.stress.stress_l(), &n1.stress.stress_l())
-                            };
-                            sg += s_l.dot(gw);
+                            sg += Tensor3x2::new(&n0.stress.stress_l(), &n1.stress.stress_l()).dot(gw);
                             SymTensorx2::ZERO
                         } else {
                             ti2 + SymTensorx2::new(&n0.stress.stress_rho2(), &n1.stress.stress_rho2())
                         };
-                        if use_art {
-                            // f_ij = W(r, h̄)/W(Δp, h̄) = W(r, h̄) h̄^d / (σ_d f(Δp/h)).
-                            let fij = w_ij * lanes::pow_dim(hij, D::DIM) * f64x2::splat(inv_w_dp);
-                            t += (ri2 + SymTensorx2::new(&n0.stress.artificial(), &n1.stress.artificial()))
-                                * lanes::small_power(fij, art_n);
-                        }
-                        let vij = vi2 - Vec3x2::new(vel[j0], vel[j1]);
-                        // (Nothing left in `t` in the consistent form without
-                        // artificial stress: skip its product.)
-                        let mut force = if consistent && !use_art { Vec3x2::ZERO } else { t.dot(gw) };
-                        let rho_j = pack(n0.density, n1.density);
-                        if use_visc {
-                            // Branch-free: approaching and receding pairs come
-                            // in no predictable order, and a mispredicted branch
-                            // costs more than the arithmetic. One division for
-                            // both quotients: μ = h̄ min(v·x, 0)/den, Π = …/ρ̄.
-                            let vr = vij.dot(d).fast_min(f64x2::ZERO);
-                            let den = r2 + f64x2::splat(eps2) * hij * hij;
-                            let rho_sum = rho_i2 + rho_j;
-                            let q = f64x2::ONE / (den * rho_sum);
-                            let mu = hij * vr * rho_sum * q;
-                            let c_sum = ci2 + pack(n0.sound_speed, n1.sound_speed);
-                            let pi =
-                                (f64x2::splat(-alpha) * c_sum * mu + f64x2::splat(2.0 * beta) * mu * mu) * (den * q);
-                            force -= gw * pi;
-                            mu_max = mu_max.fast_max(-mu);
-                        }
-                        let mj = pack(n0.mass, n1.mass);
-                        a += force * mj;
-                        du -= f64x2::splat(0.5) * mj * vij.dot(force);
+                        let records = [&n0.terms, &n1.terms];
+                        terms.pair_stress_x2::<D>(&setup, &me.terms, records, &pair, &mut t);
+                        let mut force = if pair_stress { t.dot(gw) } else { Vec3x2::ZERO };
+                        terms.pair_x2::<D>(&setup, &me.terms, records, &own2, &pair, &mut force, &mut sums);
+                        a += force * pair.mass;
+                        du -= f64x2::splat(0.5) * pair.mass * pair.velocity.dot(force);
                         if softened {
+                            let (mj, rho_j) = (pair.mass, pair.density);
                             let gs_j = pack(gravity_stress[j0], gravity_stress[j1]);
                             soft += gw
                                 * if summation {
-                                    (gs_i2 / (rho_i2 * rho_i2) + gs_j / (rho_j * rho_j)) * mj
+                                    (gs_i2 / (own2.density * own2.density) + gs_j / (rho_j * rho_j)) * mj
                                 } else {
-                                    (gs_i2 + gs_j) * mj / (rho_i2 * rho_j)
+                                    (gs_i2 + gs_j) * mj / (own2.density * rho_j)
                                 };
-                        }
-                        if let Some(e) = xsph {
-                            dxs -= vij * (f64x2::splat(2.0 * e) * mj * w_ij / (rho_i2 + rho_j));
                         }
                     }};
                 }
@@ -505,21 +482,23 @@ where
                         pair!(j as usize, i, pack(f, 0.0), pack(w, 0.0));
                     }
                 }
-                let (mut a, mut du, mu_max, dxs) = (a.sum(), du.reduce_add(), mu_max.to_array(), dxs.sum());
+                let (mut a, mut du) = (a.sum(), du.reduce_add());
                 if softened {
                     a += soft.sum();
                 }
                 if consistent {
                     // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i,
                     // the first sum from pass 1.
-                    a += sg.sum() * (1.0 / rho_i) + own[i].self_force;
+                    a += sg.sum() * (1.0 / me.density) + own[i].self_force;
                     du += own[i].stress_power;
                 }
-                let mu_max = mu_max[0].max(mu_max[1]);
-                *acc = if kind[i] == ParticleKind::Free { a } else { DVec3::ZERO };
+                let mut finish = Finish { signal_speed: own[i].signal_longitudinal_speed, drift: DVec3::ZERO };
+                terms.finish(&setup, &own_i, sums, &mut finish);
+                let free = kind[i] == ParticleKind::Free;
+                *acc = if free { a } else { DVec3::ZERO };
                 out.energy_rate = du;
-                out.signal_speed = own[i].signal_longitudinal_speed + 1.2 * (alpha * ci + beta * mu_max);
-                out.xsph = if kind[i] == ParticleKind::Free { dxs } else { DVec3::ZERO };
+                out.signal_speed = finish.signal_speed;
+                out.drift = if free { finish.drift } else { DVec3::ZERO };
             },
         );
     }
@@ -567,24 +546,6 @@ pub(crate) fn correction_weight<D: Dimension>(m: &SymTensor) -> f64 {
         return 0.0;
     }
     ((q - NO_SUPPORT) / (FULL_SUPPORT - NO_SUPPORT)).clamp(0.0, 1.0)
-}
-
-/// Artificial stress of one particle (Gray, Monaghan & Swift 2001, eq. 16):
-/// in the principal frame of `σ`, `R^{a'a'} = −ε σ^{a'a'}/ρ²` where
-/// `σ^{a'a'} > 0` (tension) and 0 otherwise, rotated back. `scale = ε/ρ²`.
-#[inline]
-fn artificial_stress(sigma: &SymTensor, scale: f64) -> SymTensor {
-    // Fast exit: a state with no tensile principal stress (trace-free test is
-    // not enough, so check the largest eigenvalue bound by Gershgorin).
-    let g = [
-        sigma.xx + sigma.xy.abs() + sigma.xz.abs(),
-        sigma.yy + sigma.xy.abs() + sigma.yz.abs(),
-        sigma.zz + sigma.xz.abs() + sigma.yz.abs(),
-    ];
-    if g[0] <= 0.0 && g[1] <= 0.0 && g[2] <= 0.0 {
-        return SymTensor::ZERO;
-    }
-    sigma.positive_part() * (-scale)
 }
 
 #[cfg(test)]

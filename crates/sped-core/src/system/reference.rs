@@ -15,6 +15,7 @@ use super::*;
 use crate::config::{ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SphConfig};
 use crate::neighbours::CellList;
 use crate::particles::ParticleInit;
+use crate::terms::{Xsph, standard_terms};
 use sped_eos::LinearElastic;
 use sped_gravity::NoGravity;
 use sped_kernels::{CubicSpline, WendlandC4};
@@ -369,9 +370,16 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
                 let start = particles.clone();
                 let split = particles.material.iter().take_while(|&&m| m == 0).count();
                 let ranges = vec![0..split, split..particles.len()];
-                let mut system: SphSystem<D, K, LinearElastic, HookeElastic, NoGravity, CellList> =
-                    SphSystem::new(particles, materials(), ranges, config, NoGravity, CellList::default());
-                system.derivatives(0.0).unwrap();
+                let system = evaluate::<D, K, _>(particles.clone(), &ranges, config, standard_terms(&config));
+                // The same terms composed at compile time (no run-time
+                // switch): the same bits.
+                let same = match (viscosity, artificial, xsph) {
+                    (Some(v), Some(a), Some(epsilon)) => {
+                        bits(&evaluate::<D, K, _>(particles, &ranges, config, (v, a, Xsph { epsilon })))
+                    }
+                    _ => bits(&evaluate::<D, K, _>(particles, &ranges, config, ())),
+                };
+                assert!(bits(&system) == same, "compile-time terms differ from the standard set");
                 let want = naive::<D, K>(&start, &materials(), &system.config);
                 let case = format!(
                     "{}D {}, {density:?}, periodic {}, {correction:?}, terms {}",
@@ -403,7 +411,7 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
                         "stress rate",
                         worst(&|i| ((p1[i].stress_rate - r[i].stress_rate).norm(), r[i].stress_rate.norm())),
                     ),
-                    ("XSPH", worst(&|i| ((p2[i].xsph - r[i].xsph).length(), r[i].xsph.length()))),
+                    ("XSPH", worst(&|i| ((p2[i].drift - r[i].xsph).length(), r[i].xsph.length()))),
                     (
                         "signal speed",
                         worst(&|i| ((p2[i].signal_speed - r[i].signal_speed).abs(), r[i].signal_speed.abs())),
@@ -434,6 +442,32 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
             }
         }
     }
+}
+
+/// A system of the test's materials, evaluated once.
+fn evaluate<D: Dimension, K: Kernel, T: PairTerm>(
+    particles: Particles<()>,
+    ranges: &[Range<usize>],
+    config: SphConfig,
+    terms: T,
+) -> SphSystem<D, K, LinearElastic, HookeElastic, NoGravity, CellList, T> {
+    let mut system =
+        SphSystem::new(particles, materials(), ranges.to_vec(), config, NoGravity, CellList::default(), terms);
+    system.derivatives(0.0).unwrap();
+    system
+}
+
+/// Every rate an evaluation leaves, as bits.
+fn bits<D, K, E, R: Rheology, G, N, T: PairTerm>(s: &SphSystem<D, K, E, R, G, N, T>) -> Vec<u64> {
+    let v = |x: DVec3| [x.x, x.y, x.z];
+    let t = |t: SymTensor| [t.xx, t.yy, t.zz, t.xy, t.xz, t.yz];
+    let mut out = Vec::new();
+    for i in 0..s.acceleration.len() {
+        let (p1, p2) = (&s.pass1[i], &s.pass2[i]);
+        out.extend(v(s.acceleration[i]).iter().chain(&v(p2.drift)).chain(&t(p1.stress_rate)).map(|x| x.to_bits()));
+        out.extend([p1.density_rate, p1.longitudinal_speed, p2.energy_rate, p2.signal_speed].map(f64::to_bits));
+    }
+    out
 }
 
 #[test]

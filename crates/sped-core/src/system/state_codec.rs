@@ -7,7 +7,7 @@ use sped_math::Tensor3;
 use sped_math::bytes::{DecodeError, Decoder, Encoder};
 use sped_rheology::{Rheology, RheologyState};
 
-impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
+impl<D, K, E, R: Rheology, G: Gravity, N, T: crate::terms::PairTerm> SphSystem<D, K, E, R, G, N, T> {
     /// Append everything a resumed run needs to continue bit for bit (after
     /// the simulation's clock, which it writes first): the
     /// particles, the derivatives of the last evaluation (the integrators
@@ -42,7 +42,7 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
         for p in &self.pass2 {
             out.f64(p.energy_rate);
             out.f64(p.signal_speed);
-            out.vec3(p.xsph);
+            out.vec3(p.drift);
         }
         for r in &self.state_rate {
             r.encode(out);
@@ -90,7 +90,7 @@ impl<D, K, E, R: Rheology, G: Gravity, N> SphSystem<D, K, E, R, G, N> {
             })
             .collect::<Result<_, DecodeError>>()?;
         self.pass2 = (0..n)
-            .map(|_| Ok(Pass2 { energy_rate: input.f64()?, signal_speed: input.f64()?, xsph: input.vec3()? }))
+            .map(|_| Ok(Pass2 { energy_rate: input.f64()?, signal_speed: input.f64()?, drift: input.vec3()? }))
             .collect::<Result<_, DecodeError>>()?;
         self.state_rate = (0..n).map(|_| R::State::decode(input)).collect::<Result<_, _>>()?;
         let blob = input.blob()?;
