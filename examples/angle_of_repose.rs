@@ -11,8 +11,8 @@
 //! `cargo run --release --example angle_of_repose`
 
 use clap::Parser;
+use sped::summary::{Headline, print};
 use sped_validation::cases::granular::{self, GranularParams, MU_D};
-use sped_validation::summary::{Headline, print};
 
 /// This example takes no options (`--help` describes it).
 #[derive(Parser, Debug)]

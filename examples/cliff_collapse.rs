@@ -6,10 +6,11 @@
 //! `cargo run --release --example cliff_collapse [-- --aspects 1,4]`
 
 use clap::Parser;
+use sped::parse::positive;
+use sped::plot::{self, Scale, Series};
+use sped::summary::{Headline, print};
 use sped_validation::cases::granular::{self, GranularParams, lube_runout};
-use sped_validation::cli::positive;
-use sped_validation::output::{self, Scale, Series};
-use sped_validation::summary::{Headline, print};
+use sped_validation::output;
 
 /// Granular column collapse against Lube et al. (2005).
 #[derive(Parser, Debug)]
@@ -59,8 +60,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         h.extra.insert("pass_mark".into(), if a == 1.0 || a == 4.0 { "within 20 %" } else { "reported only" }.into());
         runs.push(h);
     }
-    output::write_text(&dir.join("profiles.csv"), &csv)?;
-    output::plot(
+    plot::write_text(&dir.join("profiles.csv"), &csv)?;
+    plot::plot(
         &dir.join("profiles.svg"),
         "Column collapse, μ_d = 0.382: deposits at rest",
         "x / L0",

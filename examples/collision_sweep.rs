@@ -12,8 +12,8 @@
 //! and this library's estimates of the first two (blue).
 
 use clap::{CommandFactory, Parser, ValueEnum};
-use sped_validation::cases::collision::{self, CollisionParams};
-use sped_validation::cases::sweep::{self, Grid};
+use sped::collision::sweep::{self, Grid};
+use sped::collision::{self, CollisionParams};
 use sped_validation::output;
 use std::path::PathBuf;
 
@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let csv: PathBuf = args.csv.unwrap_or_else(|| output::dir("collision_sweep").join("sweep.csv"));
     if args.report {
-        return sweep::report(&csv);
+        return sped::plot::sweep_report(&csv);
     }
     let grid = match args.grid {
         GridName::Full => Grid::full(),

@@ -7,8 +7,8 @@
 
 use clap::Parser;
 use sped::prelude::KernelCorrection;
+use sped::summary::{Headline, print};
 use sped_validation::cases::conservation::{self, ConservationParams};
-use sped_validation::summary::{Headline, print};
 
 /// This example takes no options (`--help` describes it).
 #[derive(Parser, Debug)]

@@ -4,8 +4,8 @@
 //! `cargo run --release --example elastic_wave`
 
 use clap::Parser;
+use sped::summary::{Headline, print};
 use sped_validation::cases::elastic_wave::{self, Sides, WaveParams};
-use sped_validation::summary::{Headline, print};
 
 /// This example takes no options (`--help` describes it).
 #[derive(Parser, Debug)]

@@ -8,10 +8,11 @@
 //! plots the relative change of the total energy of all three.
 
 use clap::{Parser, ValueEnum};
+use sped::plot::{self, Scale, Series};
 use sped::prelude::DensityMode;
+use sped::summary::{Headline, print};
 use sped_validation::cases::evrard::{self, EvrardGravity, EvrardParams};
-use sped_validation::output::{self, Scale, Series};
-use sped_validation::summary::{Headline, print};
+use sped_validation::output;
 
 #[derive(Copy, Clone, Debug, ValueEnum)]
 enum GravityArg {
@@ -97,8 +98,8 @@ fn convergence(a: &Args) -> Result<(), Box<dyn std::error::Error>> {
         h.extra.insert("W0".into(), i.potential.into());
         runs.push(h);
     }
-    output::write_text(&dir.join("convergence.csv"), &csv)?;
-    output::plot(
+    plot::write_text(&dir.join("convergence.csv"), &csv)?;
+    plot::plot(
         &dir.join("convergence.svg"),
         "Evrard collapse: relative change of the total energy",
         "t (sqrt(R³/GM))",
@@ -147,12 +148,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         csv.push_str(&format!("{},{},{},{},{}\n", s.time, s.kinetic, s.internal, s.potential, s.total()));
     }
     let tag = format!("{}_{:?}_{:?}", r.particles, a.gravity, a.density).to_lowercase();
-    output::write_text(&dir.join(format!("energy_{tag}.csv")), &csv)?;
+    plot::write_text(&dir.join(format!("energy_{tag}.csv")), &csv)?;
     let line = |name: &str, f: &dyn Fn(&evrard::EvrardSample) -> f64| Series {
         name: name.into(),
         points: r.history.iter().map(|s| (s.time, f(s))).collect(),
     };
-    output::plot(
+    plot::plot(
         &dir.join(format!("energy_{tag}.svg")),
         &format!("Evrard collapse, {} particles: max |ΔE|/|E0| = {:.2e}", r.particles, r.energy_error),
         "t (sqrt(R³/GM))",

@@ -8,10 +8,11 @@
 //! `cargo run --release --example gravity_accuracy [-- --quick]`
 
 use clap::Parser;
+use sped::plot::{self, Scale, Series};
 use sped::prelude::*;
+use sped::summary::{Headline, print};
 use sped_validation::cases::gravity::{self, AccuracyRow};
-use sped_validation::output::{self, Scale, Series};
-use sped_validation::summary::{Headline, print};
+use sped_validation::output;
 use std::time::Instant;
 
 /// Barnes–Hut accuracy against direct summation.
@@ -72,7 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (n, per) in &direct_cost {
         println!("direct summation, N = {n}: {:.1} µs per particle (2 threads)", per * 1e6);
     }
-    output::write_text(&dir.join("accuracy.csv"), &csv)?;
+    plot::write_text(&dir.join("accuracy.csv"), &csv)?;
     let mut series = Vec::new();
     for &n in sizes {
         for m in [Multipole::Monopole, Multipole::Quadrupole] {
@@ -84,7 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             series.push(Series { name: format!("N≈{n} {m:?} (θ = 1 … 0.3)"), points: pts });
         }
     }
-    output::plot(
+    plot::plot(
         &dir.join("accuracy.svg"),
         "Barnes–Hut: 99th-percentile force error against time (1 thread)",
         "time per particle (µs)",

@@ -8,8 +8,8 @@
 
 use clap::Parser;
 use sped::prelude::*;
+use sped::summary::{Headline, print};
 use sped_validation::cases::gravity::{self, HydrostaticParams};
-use sped_validation::summary::{Headline, print};
 
 /// A basalt sphere in hydrostatic equilibrium, left alone.
 #[derive(Parser, Debug)]

@@ -4,8 +4,8 @@
 //! `cargo run --release --example kepler_orbit`
 
 use clap::Parser;
+use sped::summary::{Headline, print};
 use sped_validation::cases::gravity::{self, KeplerParams};
-use sped_validation::summary::{Headline, print};
 
 /// This example takes no options (`--help` describes it).
 #[derive(Parser, Debug)]

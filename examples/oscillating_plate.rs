@@ -13,10 +13,11 @@
 //! (velocity gradient).
 
 use clap::{Parser, ValueEnum};
+use sped::parse::{non_negative, positive};
+use sped::plot::{self, Scale, Series};
+use sped::summary::{Headline, print};
 use sped_validation::cases::oscillating_plate::{self, Formulation, PlateParams};
-use sped_validation::cli::{non_negative, positive};
-use sped_validation::output::{self, Scale, Series};
-use sped_validation::summary::{Headline, print};
+use sped_validation::output;
 
 /// Which solver runs the plate.
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -135,8 +136,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     let dir = output::dir("oscillating_plate");
     std::fs::create_dir_all(&dir)?;
-    output::write_text(&dir.join("tip_deflection.csv"), &csv)?;
-    output::plot(
+    plot::write_text(&dir.join("tip_deflection.csv"), &csv)?;
+    plot::plot(
         &dir.join("tip_deflection.svg"),
         "Oscillating plate (V_f = 0.01): tip deflection",
         "t (s)",

@@ -10,11 +10,11 @@
 //! `cargo run --release --example planetesimal_collision -- --v 200 --theta 15 [--particles N] [--settle S]`
 
 use clap::{Parser, ValueEnum};
+use sped::collision::{self, CollisionIntegrator, CollisionParams};
+use sped::parse::{impact_angle, impact_speed, non_negative, positive};
 use sped::prelude::{KernelCorrection, UpdatePolicy};
-use sped_validation::cases::collision::{self, CollisionIntegrator, CollisionParams};
-use sped_validation::cli::{impact_angle, impact_speed, non_negative, positive};
+use sped::summary::print;
 use sped_validation::output;
-use sped_validation::summary::print;
 
 #[derive(Copy, Clone, Debug, ValueEnum)]
 enum IntegratorArg {

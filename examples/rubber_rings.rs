@@ -5,8 +5,8 @@
 //! `cargo run --release --example rubber_rings`
 
 use clap::Parser;
+use sped::summary::{Headline, print};
 use sped_validation::cases::rubber_rings::{self, RingParams};
-use sped_validation::summary::{Headline, print};
 
 /// This example takes no options (`--help` describes it).
 #[derive(Parser, Debug)]

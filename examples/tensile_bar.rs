@@ -8,10 +8,10 @@
 //! (`--width W`: a 3D bar of W × W particles across with free sides).
 
 use clap::Parser;
+use sped::parse::positive;
+use sped::summary::{Headline, print};
 use sped_validation::cases::linear_fit;
 use sped_validation::cases::tensile_bar::{self, BarParams, Growth};
-use sped_validation::cli::positive;
-use sped_validation::summary::{Headline, print};
 
 /// A basalt bar pulled at constant strain rate.
 #[derive(Parser, Debug)]

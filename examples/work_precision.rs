@@ -12,6 +12,7 @@
 
 use clap::Parser;
 use sped::kernels::Kernel;
+use sped::plot::{self, Scale, Series};
 use sped::prelude::*;
 use sped_validation::cases::elastic_wave::{self, Sides, WaveParams};
 use sped_validation::cases::granular::{self, GranularParams};
@@ -20,7 +21,7 @@ use sped_validation::cases::linear_fit;
 use sped_validation::cases::oscillating_plate::{self, PlateParams};
 use sped_validation::cases::rubber_rings::{self, RingParams};
 use sped_validation::cases::sod;
-use sped_validation::output::{self, Scale, Series};
+use sped_validation::output;
 use std::fmt::Write as _;
 
 /// One measured point.
@@ -300,7 +301,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for p in &pts {
         writeln!(csv, "{},{},{},{:.6e},{:.6e}", p.case, p.method, p.particles, p.error, p.wall_s)?;
     }
-    output::write_text(&dir.join("work_precision.csv"), &csv)?;
+    plot::write_text(&dir.join("work_precision.csv"), &csv)?;
     let mut table = String::from(
         "| case | method | finest particles | finest error | observed order | time to error ≤ target (s) |\n|---|---|---|---|---|---|\n",
     );
@@ -357,7 +358,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some((m, t)) = best {
             writeln!(table, "| {case} | **fastest to {target:.2e}** | | | | {m}: {t:.3} |")?;
         }
-        output::plot(
+        plot::plot(
             &dir.join(format!("{case}.svg")),
             case,
             "wall time (s)",
@@ -365,7 +366,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             (Scale::Log, Scale::Log),
             &series,
         )?;
-        output::plot(
+        plot::plot(
             &dir.join(format!("{case}_by_particles.svg")),
             case,
             "particles",
@@ -391,7 +392,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 },
                 &text[j..]
             );
-            output::write_text(doc, &new)?;
+            plot::write_text(doc, &new)?;
         }
     }
     let sod_cubic =

@@ -3,7 +3,7 @@
 //! step), or Tillotson + Hooke + Benz–Asphaug fracture + Collins strength
 //! with friction (the seed's rheology); optionally with gravity.
 
-use crate::cases::collision::{self, CollisionParams};
+use sped::collision::{self, CollisionParams};
 use sped::prelude::*;
 use sped::rheology::{BenzAsphaug, Collins, DamageState, RheologyState, Solid, Weibull, deal_flaws};
 

@@ -158,7 +158,7 @@ fn granular_piles_stand_at_the_friction_angle() {
 
 #[test]
 fn short_collision_conserves_mass_and_momenta() {
-    use sped_validation::cases::collision::{self, CollisionParams};
+    use sped::collision::{self, CollisionParams};
     let mut p = CollisionParams::new(150, 200.0, 30.0);
     // Through contact and 600 s of the impact.
     p.settle_time = 600.0;

@@ -196,7 +196,7 @@ fn resumed_runs_are_bit_identical() {
 
     // Two 100-particle bodies with Barnes–Hut gravity reused between full
     // evaluations: the reuse cache travels in the checkpoint.
-    use sped_validation::cases::collision::{CollisionParams, setup};
+    use sped::collision::{CollisionParams, setup};
     let p = CollisionParams::new(100, 200.0, 30.0);
     let (particles, _) = p.scene.particles().unwrap();
     let mut straight = setup(&p, particles.clone()).unwrap().build().unwrap();

@@ -1,6 +1,5 @@
 //! The verification cases.
 
-pub mod collision;
 pub mod conservation;
 pub mod elastic_wave;
 pub mod evrard;
@@ -12,7 +11,6 @@ pub mod rubber_rings;
 pub mod sod;
 pub mod spin;
 pub mod stability;
-pub mod sweep;
 pub mod tensile_bar;
 
 /// Least-squares slope and intercept of `y` against `x`.

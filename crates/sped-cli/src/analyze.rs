@@ -3,9 +3,9 @@
 use crate::error::CliError;
 use serde_json::json;
 use sped::analysis::{ShapeRules, caliper_axes, classify, find_clumps, inertia_axes, merge_bound};
+use sped::collision::largest_remnant;
 use sped::core::SnapshotTable;
 use sped::prelude::*;
-use sped_validation::cases::collision::largest_remnant;
 use std::path::Path;
 
 /// Options of the analysis.

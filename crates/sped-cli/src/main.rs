@@ -2,14 +2,14 @@
 //! snapshots; resume from checkpoints.
 
 use clap::{Parser, Subcommand};
+use sped::collision::sweep::{self, Grid};
+use sped::collision::{self, CollisionParams};
+use sped::parse::{impact_angle, impact_speed, positive};
 use sped::prelude::*;
 use sped_cli::analyze::{AnalyzeOptions, analyze};
 use sped_cli::error::{CliError, EXIT_OK};
 use sped_cli::runner::{Existing, check_memory, output_folder, writable_dir};
 use sped_cli::{RunOptions, Scene, run_scene};
-use sped_validation::cases::collision::{self, CollisionParams};
-use sped_validation::cases::sweep::{self, Grid};
-use sped_validation::cli::{impact_angle, impact_speed, positive};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -216,7 +216,7 @@ fn collide_preflight(
     if let Some((path, _, _)) = &mut p.checkpoint {
         *path = dir.join("checkpoint.sped");
     }
-    let draw = sped_validation::output::png_font();
+    let draw = sped::plot::png_font();
     if !draw {
         eprintln!(
             "sped: warning: no TrueType font found: the remnant picture will be skipped (set SPED_FONT to a .ttf file); the result line is printed as usual"
@@ -300,7 +300,8 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
         }
         Command::Sweep { grid, particles, index, csv, report } => {
             if report {
-                return sweep::report(&csv).map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())));
+                return sped::plot::sweep_report(&csv)
+                    .map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())));
             }
             let g = match grid.as_str() {
                 "small" => Grid::small(),

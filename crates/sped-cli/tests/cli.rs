@@ -507,9 +507,7 @@ fn late_failures_keep_the_result_and_nothing_is_replaced() {
         assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
         assert!(stderr(&o).contains("\"case\":\"run\""), "the result is lost: {}", stderr(&o));
     }
-    for (name, text) in
-        [("empty.csv", ""), ("header.csv", sped_validation::cases::sweep::HEADER), ("other.csv", "hi\n")]
-    {
+    for (name, text) in [("empty.csv", ""), ("header.csv", sped::collision::sweep::HEADER), ("other.csv", "hi\n")] {
         let csv = write(&dir, name, text);
         let mut cmd = sped();
         cmd.args(["-q", "sweep", "--report", "--csv"]).arg(&csv);

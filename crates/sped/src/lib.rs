@@ -24,9 +24,18 @@
 //! let summary = sim.run_steps(20).unwrap();
 //! assert_eq!(summary.steps, 20);
 //! ```
+//!
+//! Beyond the facade: [`collision`] (the planetesimal collision workflow:
+//! scene, run, remnant analysis, resumable sweep), [`parse`] (command-line
+//! value parsers), [`summary`] (the one-line JSON result) and, with the
+//! cargo feature `plot`, `plot` (SVG/PNG plots with `plotters`).
 #![warn(missing_docs)]
 
 pub mod collision;
+pub mod parse;
+#[cfg(feature = "plot")]
+pub mod plot;
+pub mod summary;
 
 pub use sped_analysis as analysis;
 pub use sped_core as core;

@@ -1,5 +1,7 @@
-//! Value parsers for the examples' command lines (clap): a bad value is
-//! refused with exit code 2 before any work, naming the flag's own value.
+//! Value parsers for command lines: the `sped` command's and the
+//! validation examples'. Each is a plain `fn(&str) -> Result<_, String>`,
+//! the form clap's `value_parser = …` takes, so a bad value is refused
+//! (clap: exit code 2) before any work, naming the flag's own value.
 
 /// A finite number `> 0`.
 pub fn positive(s: &str) -> Result<f64, String> {

@@ -1,12 +1,11 @@
-//! The seed's planetesimal collision: two 50 km basalt bodies, run until
-//! the largest remnant settles or an end time, then analysed.
+//! One collision run: two bodies from the scene, run until the largest
+//! remnant settles or an end time after contact, then analysed.
 
-use sped::analysis::{
-    Axes, Rotation, ShapeClass, ShapeRules, caliper_axes, classify, find_clumps, inertia_axes, merge_bound, rotation,
-};
-use sped::collision::{CollisionBuilder, Rock};
-use sped::prelude::*;
-use sped::rheology::DamageState;
+use super::remnant::{largest_remnant, remnant_energy, remnant_rotation};
+use super::scene::{CollisionBuilder, Rock};
+use crate::analysis::{Axes, ShapeClass, ShapeRules, caliper_axes, classify, inertia_axes};
+use crate::prelude::*;
+use crate::summary::Headline;
 
 /// Parameters of one collision run.
 #[derive(Clone, Debug)]
@@ -16,7 +15,9 @@ pub struct CollisionParams {
     /// Time after contact to stop at the latest (s).
     pub settle_time: f64,
     /// Stop earlier when the remnant's non-rigid kinetic energy falls below
-    /// this fraction of its binding energy `(3/5) G M²/R`.
+    /// this fraction of its binding energy `(3/5) G M²/R` (see
+    /// [`remnant_energy`]; checked every 500 steps from two free-fall times
+    /// after contact).
     pub settle_fraction: f64,
     /// Friends-of-friends linking length over the mean smoothing length.
     pub linking: f64,
@@ -187,7 +188,7 @@ pub struct CollisionResult {
     /// Mass change.
     pub mass_error: f64,
     /// Seconds per stage of the right-hand side.
-    pub stage_times: sped::core::StageTimes,
+    pub stage_times: crate::core::StageTimes,
     /// Seconds in the remnant analysis (settle checks and the final one).
     pub analysis_s: f64,
     /// Of those, the final analysis after the run (outside `wall_s`).
@@ -196,39 +197,6 @@ pub struct CollisionResult {
     pub remnant_positions: Vec<DVec3>,
     /// Their damage.
     pub remnant_damage: Vec<f64>,
-}
-
-/// The largest remnant: the largest friends-of-friends clump (the connected
-/// body, whose shape is measured) and the mass of it together with every
-/// clump gravitationally bound to it (which will fall back on it).
-pub fn largest_remnant(p: &Particles<DamageState>, linking: f64, g: f64) -> (Vec<usize>, f64) {
-    let hbar = p.smoothing_length.iter().sum::<f64>() / p.len() as f64;
-    let clumps = find_clumps(&p.position, &p.velocity, &p.mass, linking * hbar);
-    let body = clumps.first().map(|c| c.members.clone()).unwrap_or_default();
-    let merged = merge_bound(clumps, g);
-    let mass = merged
-        .iter()
-        .find(|c| body.first().is_some_and(|b| c.members.binary_search(b).is_ok()))
-        .map_or(0.0, |c| c.mass);
-    (body, mass)
-}
-
-/// Kinetic energy of `members` beyond their rigid translation and rotation,
-/// and their binding-energy scale `(3/5) G M² / R_eq`.
-fn internal_kinetic_energy(p: &Particles<DamageState>, members: &[usize], g: f64) -> (f64, f64) {
-    let rot = remnant_rotation(p, members);
-    let m: f64 = members.iter().map(|&i| p.mass[i]).sum();
-    let volume: f64 = members.iter().map(|&i| p.mass[i] / p.density[i]).sum();
-    let radius = (3.0 * volume / (4.0 * std::f64::consts::PI)).cbrt();
-    (rot.internal_kinetic_energy, 0.6 * g * m * m / radius)
-}
-
-/// The rigid rotation of `members`.
-fn remnant_rotation(p: &Particles<DamageState>, members: &[usize]) -> Rotation {
-    let x: Vec<DVec3> = members.iter().map(|&i| p.position[i]).collect();
-    let v: Vec<DVec3> = members.iter().map(|&i| p.velocity[i]).collect();
-    let m: Vec<f64> = members.iter().map(|&i| p.mass[i]).collect();
-    rotation(&x, &v, &m)
 }
 
 /// The simulation type of the collision scene.
@@ -343,9 +311,9 @@ fn drive<I: Integrator>(
         if info.time > contact + 2.0 * 2357.0 && info.step % 500 == 0 {
             let t = std::time::Instant::now();
             let (members, _) = largest_remnant(ps, linking, g);
-            let (ke, bind) = internal_kinetic_energy(ps, &members, g);
+            let energy = remnant_energy(ps, &members, g);
             analysis_s += t.elapsed().as_secs_f64();
-            if ke < fraction * bind {
+            if energy.settled(fraction) {
                 settled = true;
                 return true;
             }
@@ -356,7 +324,7 @@ fn drive<I: Integrator>(
         // Keep the state the run stopped in (the particle the error names
         // is in it) before reporting the error.
         if let Some(path) = &p.final_snapshot {
-            let _ = sped::core::snapshot::write_csv(path, sim.particles(), sim.time());
+            let _ = crate::core::snapshot::write_csv(path, sim.particles(), sim.time());
         }
         return Err(e);
     }
@@ -371,7 +339,7 @@ fn drive<I: Integrator>(
     let energy_error = energy.iter().map(|s| (s.total() - e0).abs() / e0.abs()).fold(0.0, f64::max);
     let ps = sim.particles();
     if let Some(path) = &p.final_snapshot {
-        sped::core::snapshot::write_csv(path, ps, sim.time())
+        crate::core::snapshot::write_csv(path, ps, sim.time())
             .map_err(|e| SpedError::Io { path: path.display().to_string(), source: e })?;
     }
     let t_analysis = std::time::Instant::now();
@@ -472,14 +440,14 @@ impl CollisionResult {
     }
 
     /// The JSON summary line's content.
-    pub fn headline(&self, v: f64, theta: f64, per_body: usize) -> crate::summary::Headline {
+    pub fn headline(&self, v: f64, theta: f64, per_body: usize) -> Headline {
         let r = self;
         let st = r.stage_times;
         // The run's wall time and the analysis after it: shares of all.
         let total = r.wall_s + r.final_analysis_s;
         let threads = rayon::current_num_threads();
         let per = r.wall_s / (r.steps.max(1) as f64 * r.particles as f64) * 1e6;
-        let mut h = crate::summary::Headline {
+        let mut h = Headline {
             case: "planetesimal_collision".into(),
             resolution: serde_json::json!({"particles": r.particles, "per_body": per_body}),
             measured: r.mass_fraction,
@@ -527,17 +495,16 @@ impl CollisionResult {
         h
     }
 
-    /// Write the energy history to `dir/energy.csv` and plot it to
-    /// `dir/energy.svg` (and PNG): kinetic, internal, gravitational and total
-    /// energy against time, and the total's relative change.
-    pub fn write_energy(&self, dir: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
-        use crate::output::{Scale, Series, plot, write_text};
+    /// The energy history as CSV (a header line, then one line per sample):
+    /// time, kinetic, internal, gravitational and total energy, and the
+    /// total's change relative to the first sample.
+    pub fn energy_csv(&self) -> String {
         use std::fmt::Write;
-        std::fs::create_dir_all(dir)?;
         let e0 = self.energy.first().map_or(f64::NAN, |s| s.total());
         let mut csv = String::from("time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change\n");
         for s in &self.energy {
-            writeln!(
+            // (Writing into a `String` cannot fail.)
+            let _ = writeln!(
                 csv,
                 "{},{},{},{},{},{}",
                 s.time,
@@ -546,38 +513,8 @@ impl CollisionResult {
                 s.potential,
                 s.total(),
                 (s.total() - e0) / e0.abs()
-            )?;
+            );
         }
-        write_text(&dir.join("energy.csv"), &csv)?;
-        let series = |name: &str, f: &dyn Fn(&EnergySample) -> f64| Series {
-            name: name.into(),
-            points: self.energy.iter().map(|s| ((s.time - self.contact_time) / 1e3, f(s))).collect(),
-        };
-        plot(
-            &dir.join("energy.svg"),
-            &format!("energy budget: max |E − E0|/|E0| = {:.2e}", self.energy_error),
-            "time after contact (10³ s)",
-            "energy (J)",
-            (Scale::Linear, Scale::Linear),
-            &[
-                series("kinetic", &|s| s.kinetic),
-                series("internal", &|s| s.internal),
-                series("gravitational", &|s| s.potential),
-                series("total", &|s| s.total()),
-            ],
-        )?;
-        Ok(())
-    }
-
-    /// Draw the remnant coloured by damage (three projections in its
-    /// caliper frame) to `path` (SVG, and PNG beside it).
-    pub fn picture(&self, path: &std::path::Path, v: f64, theta: f64) -> Result<(), Box<dyn std::error::Error>> {
-        crate::output::projections(
-            path,
-            &format!("largest remnant, v = {v} m/s, θ = {theta}°: {} (colour: damage)", self.class.name()),
-            &self.remnant_positions,
-            &self.remnant_damage,
-            self.calipers.directions,
-        )
+        csv
     }
 }

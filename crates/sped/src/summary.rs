@@ -1,4 +1,7 @@
-//! The one-line JSON summary every example ends with.
+//! The one-line JSON summary of a run: the line the `sped` command prints
+//! for a collision and that every validation example ends with (`case`,
+//! `resolution`, `measured`, `reference`, `rel_err`, `wall_s`, `steps`, then
+//! the case's own keys).
 
 use serde_json::{Map, Value, json};
 

@@ -6,9 +6,14 @@
 //! lines this short on local file systems, so concurrent runners do not
 //! interleave); a case already in the CSV is skipped, so an interrupted
 //! sweep resumes where it stopped without repeating or losing a case.
+//!
+//! [`run`] takes the function that runs one case, so the caller chooses
+//! the parameters (typically [`CollisionParams::new`](super::CollisionParams::new)
+//! and [`collision::run`](super::run())) and [`line()`] turns its result into the
+//! CSV line. The maps drawn from the CSV are
+//! `sped::plot::sweep_report` (cargo feature `plot`).
 
-use plotters::style::RGBColor;
-use sped::analysis::estimates;
+use super::CollisionResult;
 use std::fs::OpenOptions;
 use std::io::Write;
 use std::path::Path;
@@ -140,7 +145,7 @@ where
 }
 
 /// The CSV line of one finished case (the columns of [`HEADER`]).
-pub fn line(v: f64, theta: f64, particles: usize, r: &crate::cases::collision::CollisionResult) -> String {
+pub fn line(v: f64, theta: f64, particles: usize, r: &CollisionResult) -> String {
     format!(
         "{v},{theta},{particles},{:.5},{:.5},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{:.1},{},{:.1},{:.3},{:.2e},{:.2e}",
         r.mass_fraction,
@@ -160,81 +165,6 @@ pub fn line(v: f64, theta: f64, particles: usize, r: &crate::cases::collision::C
         r.energy_error,
         r.orbital_angular_momentum_error
     )
-}
-
-fn class_colour(name: &str) -> RGBColor {
-    match name {
-        "bilobe" => RGBColor(230, 159, 0),
-        "spherical" => RGBColor(86, 180, 233),
-        "flat" => RGBColor(0, 158, 115),
-        "elongated" => RGBColor(213, 94, 0),
-        "hemispherical" => RGBColor(204, 121, 167),
-        "disrupted" => RGBColor(120, 120, 120),
-        _ => RGBColor(255, 255, 255),
-    }
-}
-
-/// Draw `mass_fraction.svg` and `shape_class.svg` (and PNGs) beside `csv`:
-/// the seed's lines v = 100 m/s, v sin θ = 30 m/s and θ = 30° (black) and
-/// this library's estimates of the first two (blue).
-pub fn report(csv: &Path) -> Result<(), Box<dyn std::error::Error>> {
-    check_header(csv)?;
-    let text = std::fs::read_to_string(csv)?;
-    // The finished cases (speed, angle and particles parse; a line cut
-    // short by a kill does not).
-    let rows: Vec<Vec<String>> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
-        .filter(|r| r.len() >= 3 && r[..3].iter().all(|x| x.parse::<f64>().is_ok_and(f64::is_finite)))
-        .collect();
-    // (Without a finished case there is no map: no extent, no step.)
-    if done(csv).is_empty() {
-        return Err("no finished case in it: run the sweep first".into());
-    }
-    let num = |r: &Vec<String>, k: usize| r.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
-    let mut speeds: Vec<f64> = rows.iter().map(|r| num(r, 0)).collect();
-    let mut angles: Vec<f64> = rows.iter().map(|r| num(r, 1)).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
-    angles.sort_by(f64::total_cmp);
-    angles.dedup();
-    let step = |v: &[f64]| v.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(1e9);
-    let (ds, da) = (step(&speeds).min(50.0), step(&angles).min(10.0));
-    let mass: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            let f = num(r, 3);
-            let t = (f / 2.0).clamp(0.0, 1.0);
-            let c = RGBColor((255.0 * (1.0 - t)) as u8, (120.0 + 100.0 * t) as u8, (255.0 * t) as u8);
-            (num(r, 1), num(r, 0), c, format!("{f:.2}"))
-        })
-        .collect();
-    let dir = csv.parent().map(std::path::PathBuf::from).unwrap_or_default();
-    // This library's versions of the seed's two estimates (blue lines).
-    let body = estimates::Body::sphere(50e3, 2700.0);
-    let g = sped::prelude::GRAVITATIONAL_CONSTANT;
-    let (_, v_crit) = estimates::critical_impact_speed(g, body, body, 40f64.to_radians().tan());
-    let (_, _, shear_crit) = estimates::critical_shear_speed(g, body, body, 0.3);
-    let lines = (v_crit, shear_crit);
-    crate::output::impact_map(&dir.join("mass_fraction.svg"), "M_lr / M_target", &mass, da, ds, lines)?;
-    let classes: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            let name = r.get(11).cloned().unwrap_or_default();
-            (num(r, 1), num(r, 0), class_colour(&name), name)
-        })
-        .collect();
-    crate::output::impact_map(
-        &dir.join("shape_class.svg"),
-        "shape class of the largest remnant",
-        &classes,
-        da,
-        ds,
-        lines,
-    )?;
-    eprintln!("maps written beside {}", csv.display());
-    Ok(())
 }
 
 #[cfg(test)]

@@ -1,0 +1,42 @@
+//! Collisions of two self-gravitating bodies, the seed's planetesimal
+//! science workflow: the scene, the run until the remnant settles, the
+//! analysis of the largest remnant and the resumable sweep over impact
+//! speed and angle.
+//!
+//! - the scene ([`place_bodies`], [`CollisionBuilder`], [`Rock`]): two
+//!   bodies placed by back-integration so that they meet at the intended
+//!   speed and angle;
+//! - the run ([`CollisionParams`], [`run`], [`run_from`], [`CollisionResult`]):
+//!   up to an end time after contact, or until the largest remnant settles;
+//! - the remnant ([`largest_remnant`], [`remnant_energy`],
+//!   [`remnant_rotation`]): the friends-of-friends body with its bound
+//!   clumps, and the settle criterion (its non-rigid kinetic energy against
+//!   its binding energy);
+//! - the sweep ([`sweep`]): a v–θ grid of runs appended to one CSV, resumable
+//!   case by case.
+//!
+//! The pictures of a result (the remnant, the energy budget) and the maps
+//! of a sweep are in `sped::plot` behind the cargo feature `plot`.
+//!
+//! ```no_run
+//! use sped::collision::{self, CollisionParams};
+//!
+//! // Two 50 km basalt bodies of 1000 particles each, 200 m/s at 15°.
+//! let mut params = CollisionParams::new(1000, 200.0, 15.0);
+//! params.progress = false;
+//! let result = collision::run(&params)?;
+//! println!("M_lr/M_target = {:.3}, {}", result.mass_fraction, result.class.name());
+//! # Ok::<(), sped::core::SpedError>(())
+//! ```
+
+mod remnant;
+mod run;
+mod scene;
+pub mod sweep;
+
+pub use remnant::{RemnantEnergy, largest_remnant, remnant_energy, remnant_rotation};
+pub use run::{
+    CollisionIntegrator, CollisionParams, CollisionResult, CollisionSimulation, EnergySample, run, run_from, setup,
+    sph_config,
+};
+pub use scene::{CollisionBuilder, Placement, Rock, place_bodies, two_body_until};

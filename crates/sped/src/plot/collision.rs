@@ -1,0 +1,122 @@
+//! The pictures of a collision's result and the maps of a sweep.
+
+use super::{RGBColor, Scale, Series, impact_map, plot, projections, write_text};
+use crate::analysis::estimates;
+use crate::collision::sweep::{check_header, done};
+use crate::collision::{CollisionResult, EnergySample};
+use crate::prelude::GRAVITATIONAL_CONSTANT;
+use std::path::Path;
+
+impl CollisionResult {
+    /// Write the energy history to `dir/energy.csv` (see
+    /// [`CollisionResult::energy_csv`]) and plot it to `dir/energy.svg` (and
+    /// PNG): kinetic, internal, gravitational and total energy against time
+    /// after contact.
+    pub fn write_energy(&self, dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+        std::fs::create_dir_all(dir)?;
+        write_text(&dir.join("energy.csv"), &self.energy_csv())?;
+        let series = |name: &str, f: &dyn Fn(&EnergySample) -> f64| Series {
+            name: name.into(),
+            points: self.energy.iter().map(|s| ((s.time - self.contact_time) / 1e3, f(s))).collect(),
+        };
+        plot(
+            &dir.join("energy.svg"),
+            &format!("energy budget: max |E − E0|/|E0| = {:.2e}", self.energy_error),
+            "time after contact (10³ s)",
+            "energy (J)",
+            (Scale::Linear, Scale::Linear),
+            &[
+                series("kinetic", &|s| s.kinetic),
+                series("internal", &|s| s.internal),
+                series("gravitational", &|s| s.potential),
+                series("total", &|s| s.total()),
+            ],
+        )?;
+        Ok(())
+    }
+
+    /// Draw the remnant of a run at speed `v` (m/s) and angle `theta` (°)
+    /// coloured by damage (three projections in its caliper frame) to
+    /// `path` (SVG, and PNG beside it).
+    pub fn picture(&self, path: &Path, v: f64, theta: f64) -> Result<(), Box<dyn std::error::Error>> {
+        projections(
+            path,
+            &format!("largest remnant, v = {v} m/s, θ = {theta}°: {} (colour: damage)", self.class.name()),
+            &self.remnant_positions,
+            &self.remnant_damage,
+            self.calipers.directions,
+        )
+    }
+}
+
+/// The colour of a shape class on the map.
+fn class_colour(name: &str) -> RGBColor {
+    match name {
+        "bilobe" => RGBColor(230, 159, 0),
+        "spherical" => RGBColor(86, 180, 233),
+        "flat" => RGBColor(0, 158, 115),
+        "elongated" => RGBColor(213, 94, 0),
+        "hemispherical" => RGBColor(204, 121, 167),
+        "disrupted" => RGBColor(120, 120, 120),
+        _ => RGBColor(255, 255, 255),
+    }
+}
+
+/// The maps of a sweep's results CSV (see [`sweep`](crate::collision::sweep)): draw
+/// `mass_fraction.svg` and `shape_class.svg` (and PNGs) beside `csv`, one
+/// cell per finished case, with the seed's lines v = 100 m/s,
+/// v sin θ = 30 m/s and θ = 30° (black) and this library's estimates of the
+/// first two (blue). A CSV with another header or no finished case is an
+/// error.
+pub fn sweep_report(csv: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    check_header(csv)?;
+    let text = std::fs::read_to_string(csv)?;
+    // The finished cases (speed, angle and particles parse; a line cut
+    // short by a kill does not).
+    let rows: Vec<Vec<String>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
+        .filter(|r| r.len() >= 3 && r[..3].iter().all(|x| x.parse::<f64>().is_ok_and(f64::is_finite)))
+        .collect();
+    // (Without a finished case there is no map: no extent, no step.)
+    if done(csv).is_empty() {
+        return Err("no finished case in it: run the sweep first".into());
+    }
+    let num = |r: &Vec<String>, k: usize| r.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let mut speeds: Vec<f64> = rows.iter().map(|r| num(r, 0)).collect();
+    let mut angles: Vec<f64> = rows.iter().map(|r| num(r, 1)).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup();
+    angles.sort_by(f64::total_cmp);
+    angles.dedup();
+    let step = |v: &[f64]| v.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(1e9);
+    let (ds, da) = (step(&speeds).min(50.0), step(&angles).min(10.0));
+    let mass: Vec<_> = rows
+        .iter()
+        .map(|r| {
+            let f = num(r, 3);
+            let t = (f / 2.0).clamp(0.0, 1.0);
+            let c = RGBColor((255.0 * (1.0 - t)) as u8, (120.0 + 100.0 * t) as u8, (255.0 * t) as u8);
+            (num(r, 1), num(r, 0), c, format!("{f:.2}"))
+        })
+        .collect();
+    let dir = csv.parent().map(std::path::PathBuf::from).unwrap_or_default();
+    // This library's versions of the seed's two estimates (blue lines).
+    let body = estimates::Body::sphere(50e3, 2700.0);
+    let g = GRAVITATIONAL_CONSTANT;
+    let (_, v_crit) = estimates::critical_impact_speed(g, body, body, 40f64.to_radians().tan());
+    let (_, _, shear_crit) = estimates::critical_shear_speed(g, body, body, 0.3);
+    let lines = (v_crit, shear_crit);
+    impact_map(&dir.join("mass_fraction.svg"), "M_lr / M_target", &mass, da, ds, lines)?;
+    let classes: Vec<_> = rows
+        .iter()
+        .map(|r| {
+            let name = r.get(11).cloned().unwrap_or_default();
+            (num(r, 1), num(r, 0), class_colour(&name), name)
+        })
+        .collect();
+    impact_map(&dir.join("shape_class.svg"), "shape class of the largest remnant", &classes, da, ds, lines)?;
+    eprintln!("maps written beside {}", csv.display());
+    Ok(())
+}

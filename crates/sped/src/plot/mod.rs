@@ -1,0 +1,292 @@
+//! Plots (cargo feature `plot`, with `plotters`): line plots, projections
+//! of a point set, maps over impact angle and speed, and the pictures of a
+//! collision and of a sweep.
+//!
+//! Every plot is written as an SVG and, when a TrueType font is found (see
+//! [`png_font`]), as a PNG beside it; each file is written atomically
+//! (a temporary file, then a rename), so a reader never sees half a picture.
+
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+mod collision;
+
+pub use collision::sweep_report;
+/// The colour of a map's cell ([`impact_map`]).
+pub use plotters::style::RGBColor;
+
+/// Register a TrueType font for the plots' text (plotters lays text out with
+/// `ab_glyph` for both backends): `$SPED_FONT`, else DejaVu Sans or
+/// Liberation Sans where Linux distributions put them, or Arial on macOS.
+/// Returns false when none is found, or when `SPED_FONT` is `none` (no
+/// pictures, e.g. on a headless node): the PNG copies are then skipped and
+/// the SVG fails with a message asking for `SPED_FONT`.
+pub fn png_font() -> bool {
+    static READY: OnceLock<bool> = OnceLock::new();
+    *READY.get_or_init(|| {
+        if std::env::var_os("SPED_FONT").is_some_and(|f| f == "none") {
+            return false;
+        }
+        let mut candidates: Vec<PathBuf> = std::env::var_os("SPED_FONT").map(PathBuf::from).into_iter().collect();
+        if let Some(f) = candidates.first().filter(|f| std::fs::metadata(f).is_err()) {
+            eprintln!("sped: warning: SPED_FONT = {} cannot be read; looking for a system font", f.display());
+        }
+        candidates.extend(
+            [
+                "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+                "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+                "/usr/share/fonts/TTF/DejaVuSans.ttf",
+                "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+                "/System/Library/Fonts/Supplemental/Arial.ttf",
+            ]
+            .map(PathBuf::from),
+        );
+        for c in candidates {
+            if let Ok(bytes) = std::fs::read(&c) {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
+                    return true;
+                }
+            }
+        }
+        false
+    })
+}
+
+/// Draw `$body` (with the drawing area bound to `$root`) into an SVG at
+/// `$path` and, when a font is available, a PNG beside it, each written
+/// atomically (temp file, then rename).
+macro_rules! render_both {
+    ($path:expr, $size:expr, $root:ident => $body:block) => {{
+        let path: &Path = $path;
+        let font = png_font();
+        let mut svg = String::new();
+        {
+            let $root = SVGBackend::with_string(&mut svg, $size).into_drawing_area();
+            let draw = || -> Result<(), Box<dyn std::error::Error>> {
+                $body
+                $root.present()?;
+                Ok(())
+            };
+            draw().map_err(|e| -> Box<dyn std::error::Error> {
+                if font { e } else { format!("{e}: no TrueType font found for the plots' text; set SPED_FONT to a .ttf file").into() }
+            })?;
+        }
+        write_text(path, &svg)?;
+        if font {
+            let png = path.with_extension("png");
+            // The encoder picks the format from the extension: keep `.png`.
+            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let tmp = path.with_file_name(format!(".{stem}.{}.tmp.png", std::process::id()));
+            {
+                let $root = BitMapBackend::new(&tmp, $size).into_drawing_area();
+                $body
+                $root.present()?;
+            }
+            std::fs::rename(&tmp, &png)?;
+        }
+    }};
+}
+
+/// Write `text` to `path` atomically (temp file, then rename): the SVGs,
+/// and the CSV tables written beside them.
+pub fn write_text(path: &Path, text: &str) -> std::io::Result<()> {
+    crate::core::snapshot::write_atomic(path, |w| w.write_all(text.as_bytes()))
+}
+
+/// One named line of a plot.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend label.
+    pub name: String,
+    /// Points (x, y).
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Axis scale.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Scale {
+    /// Linear.
+    Linear,
+    /// Logarithmic (positive values only).
+    Log,
+}
+
+/// A short axis label: three significant digits, scientific notation
+/// outside [0.01, 1e4) (log axes otherwise print values such as
+/// 0.30000000000000004).
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-2..1e4).contains(&a) {
+        format!("{v:.1e}")
+    } else {
+        let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    }
+}
+
+/// Draw `series` as lines with markers into an SVG at `path` and a PNG
+/// beside it (atomically).
+pub fn plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    scales: (Scale, Scale),
+    series: &[Series],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let pts = || series.iter().flat_map(|s| s.points.iter().copied());
+    let ok = |v: f64, s: Scale| v.is_finite() && (s == Scale::Linear || v > 0.0);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for (x, y) in pts() {
+        if ok(x, scales.0) && ok(y, scales.1) {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if !(x0 < x1) {
+        (x0, x1) = (x0 - 1.0, x0 + 1.0);
+    }
+    if !(y0 < y1) {
+        (y0, y1) = (y0 - 1.0, y0 + 1.0);
+    }
+    let pad = |lo: f64, hi: f64, s: Scale| match s {
+        Scale::Log => (lo / 1.5, hi * 1.5),
+        Scale::Linear => (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)),
+    };
+    let (x0, x1) = pad(x0, x1, scales.0);
+    let (y0, y1) = pad(y0, y1, scales.1);
+    render_both!(path, (800, 560), root => {
+        root.fill(&WHITE)?;
+        let mut builder = ChartBuilder::on(&root);
+        builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(45).y_label_area_size(70);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(y_label)
+                    .x_label_formatter(&|v| tick(*v))
+                    .y_label_formatter(&|v| tick(*v))
+                    .draw()?;
+                for (k, s) in series.iter().enumerate() {
+                    let color = Palette99::pick(k).to_rgba();
+                    let points: Vec<(f64, f64)> =
+                        s.points.iter().copied().filter(|&(x, y)| ok(x, scales.0) && ok(y, scales.1)).collect();
+                    chart
+                        .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?
+                        .label(s.name.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
+                }
+                chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+            }};
+        }
+        match scales {
+            (Scale::Log, Scale::Log) => draw!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?),
+            (Scale::Linear, Scale::Log) => draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
+            (Scale::Log, Scale::Linear) => draw!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
+            (Scale::Linear, Scale::Linear) => draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
+        }
+    });
+    Ok(())
+}
+
+/// Three orthogonal projections of a point set (on the planes of the axes
+/// `frame[0]`–`frame[1]`, `frame[0]`–`frame[2]`, `frame[1]`–`frame[2]`),
+/// each point coloured by `value ∈ [0, 1]` from blue (0) to red (1), into an
+/// SVG at `path` (atomically).
+pub fn projections(
+    path: &Path,
+    title: &str,
+    points: &[crate::math::DVec3],
+    value: &[f64],
+    frame: [crate::math::DVec3; 3],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let coords: Vec<[f64; 3]> = points.iter().map(|p| [p.dot(frame[0]), p.dot(frame[1]), p.dot(frame[2])]).collect();
+    let r = coords.iter().flat_map(|c| c.iter().map(|v| v.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE) * 1.05;
+    render_both!(path, (1200, 440), root => {
+        root.fill(&WHITE)?;
+        let root = root.titled(title, ("sans-serif", 20))?;
+        let panels = root.split_evenly((1, 3));
+        for (panel, (i, j, name)) in panels.iter().zip([(0, 1, "a–b"), (0, 2, "a–c"), (1, 2, "b–c")]) {
+            let mut chart = ChartBuilder::on(panel)
+                .caption(name, ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(50)
+                .build_cartesian_2d(-r..r, -r..r)?;
+            chart.configure_mesh().disable_mesh().draw()?;
+            // Draw in order of the hidden coordinate so nearer points cover.
+            let hidden = 3 - i - j;
+            let mut order: Vec<usize> = (0..coords.len()).collect();
+            order.sort_by(|&a, &b| coords[a][hidden].total_cmp(&coords[b][hidden]));
+            chart.draw_series(order.iter().map(|&k| {
+                let v = value.get(k).copied().unwrap_or(0.0).clamp(0.0, 1.0);
+                let colour = RGBColor((255.0 * v) as u8, 40, (255.0 * (1.0 - v)) as u8);
+                Circle::new((coords[k][i], coords[k][j]), 2, colour.filled())
+            }))?;
+        }
+    });
+    Ok(())
+}
+
+/// A map over (angle, speed): one coloured cell per case with its label,
+/// the seed's three lines (v = 100 m/s, v sin θ = 30 m/s, θ = 30°, black)
+/// and this library's estimates `estimates = (v_crit, (v sin θ)_crit)` (blue)
+/// on top, into an SVG at `path` (atomically). `cells` are (θ, v, colour,
+/// label).
+pub fn impact_map(
+    path: &Path,
+    title: &str,
+    cells: &[(f64, f64, RGBColor, String)],
+    angle_step: f64,
+    speed_step: f64,
+    estimates: (f64, f64),
+) -> Result<(), Box<dyn std::error::Error>> {
+    let (t0, t1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.0), b.max(c.0)));
+    let (v0, v1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.1), b.max(c.1)));
+    let (t0, t1) = (t0 - 0.5 * angle_step, t1 + 0.5 * angle_step);
+    let (v0, v1) = (v0 - 0.5 * speed_step, v1 + 0.5 * speed_step);
+    render_both!(path, (800, 600), root => {
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, v0..v1)?;
+        chart.configure_mesh().disable_mesh().x_desc("impact angle θ (°)").y_desc("impact speed v (m/s)").draw()?;
+        chart.draw_series(cells.iter().map(|(t, v, c, _)| {
+            Rectangle::new(
+                [(t - 0.5 * angle_step, v - 0.5 * speed_step), (t + 0.5 * angle_step, v + 0.5 * speed_step)],
+                c.filled(),
+            )
+        }))?;
+        chart.draw_series(
+            cells.iter().map(|(t, v, _, l)| Text::new(l.clone(), (*t - 0.4 * angle_step, *v), ("sans-serif", 12))),
+        )?;
+        let line = BLACK.stroke_width(2);
+        chart.draw_series(LineSeries::new(vec![(t0, 100.0), (t1, 100.0)], line))?.label("v = 100 m/s");
+        chart.draw_series(LineSeries::new(vec![(30.0, v0), (30.0, v1)], line))?.label("θ = 30°");
+        let shear = |s: f64| -> Vec<(f64, f64)> {
+            (0..=200)
+                .map(|k| t0.max(0.5) + (t1 - t0.max(0.5)) * k as f64 / 200.0)
+                .map(|t| (t, s / t.to_radians().sin()))
+                .filter(|(_, v)| *v <= v1 && *v >= v0)
+                .collect()
+        };
+        chart.draw_series(LineSeries::new(shear(30.0), line))?.label("v sin θ = 30 m/s");
+        let ours = RGBColor(0, 60, 200).stroke_width(2);
+        chart.draw_series(LineSeries::new(vec![(t0, estimates.0), (t1, estimates.0)], ours))?;
+        chart.draw_series(LineSeries::new(shear(estimates.1), ours))?;
+    });
+    Ok(())
+}
