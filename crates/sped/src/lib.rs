@@ -49,6 +49,7 @@ pub use sped_rheology as rheology;
 /// The common names.
 pub mod prelude {
     pub use sped_core::scene::Body;
+    pub use sped_core::terms::{Balsara, PairTerm, StandardTerms, Xsph};
     pub use sped_core::{
         ArtificialStress, ArtificialViscosity, CellList, Checkpoint, CheckpointEvery, Conserved, DensityMode, FieldSet,
         Formats, KdTree, KernelCorrection, Material, NeighbourSearch, Observation, Observer, ParticleInit,

@@ -492,11 +492,12 @@ where
                     a += sg.sum() * (1.0 / me.density) + own[i].self_force;
                     du += own[i].stress_power;
                 }
-                let mut finish = Finish { signal_speed: own[i].signal_longitudinal_speed, drift: DVec3::ZERO };
+                let mut finish =
+                    Finish { signal_speed: own[i].signal_longitudinal_speed, drift: DVec3::ZERO, energy_rate: du };
                 terms.finish(&setup, &own_i, sums, &mut finish);
                 let free = kind[i] == ParticleKind::Free;
                 *acc = if free { a } else { DVec3::ZERO };
-                out.energy_rate = du;
+                out.energy_rate = finish.energy_rate;
                 out.signal_speed = finish.signal_speed;
                 out.drift = if free { finish.drift } else { DVec3::ZERO };
             },

@@ -189,6 +189,9 @@ pub struct Finish {
     pub signal_speed: f64,
     /// A correction to the drift velocity `dx/dt = v + δv` (XSPH).
     pub drift: DVec3,
+    /// `du/dt` (starts at the stress's and the pair forces' work; a term
+    /// that heats outside its force, such as conduction, adds to it).
+    pub energy_rate: f64,
 }
 
 /// A term of the right-hand side (see the module documentation).

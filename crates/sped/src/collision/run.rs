@@ -199,15 +199,24 @@ pub struct CollisionResult {
     pub remnant_damage: Vec<f64>,
 }
 
+/// The collision's terms beside the stress divergence: Monaghan's
+/// viscosity alone, compiled in (no artificial stress or XSPH record in the
+/// neighbour records).
+pub type CollisionTerms = ArtificialViscosity;
+
+/// The collision's viscosity: α = 1, β = 2, ε = 0.01.
+pub const COLLISION_VISCOSITY: ArtificialViscosity = ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 };
+
 /// The simulation type of the collision scene.
-pub type CollisionSimulation = Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut>;
+pub type CollisionSimulation =
+    Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut, Leapfrog, CellList, CollisionTerms>;
 
 /// The collision scene's SPH options: artificial viscosity α = 1, β = 2,
 /// no artificial stress, the run's kernel-gradient correction and density
-/// floor.
+/// floor (as standard terms; [`setup`] compiles the viscosity in instead).
 pub fn sph_config(p: &CollisionParams) -> SphConfig {
     SphConfig {
-        viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
+        viscosity: Some(COLLISION_VISCOSITY),
         artificial_stress: None,
         kernel_correction: p.kernel_correction,
         density_floor: p.density_floor,
@@ -223,7 +232,8 @@ pub fn sph_config(p: &CollisionParams) -> SphConfig {
 pub fn setup(
     p: &CollisionParams,
     particles: Particles<DamageState>,
-) -> Result<SimulationBuilder<D3, CubicSpline, Tillotson, Rock, BarnesHut>, SpedError> {
+) -> Result<SimulationBuilder<D3, CubicSpline, Tillotson, Rock, BarnesHut, Leapfrog, CellList, CollisionTerms>, SpedError>
+{
     let (eos, rock) = CollisionBuilder::material()?;
     let materials: Vec<Material<Tillotson, Rock>> =
         vec![Material::new("target", eos, rock), Material::new("impactor", eos, rock)];
@@ -233,7 +243,11 @@ pub fn setup(
         .with_update(p.gravity_update)?;
     let mut control = TimeStepControl::default();
     control.courant = p.courant;
-    Ok(SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).gravity(gravity).time_step(control))
+    Ok(SimulationBuilder::new(D3, CubicSpline, materials, particles)
+        .config(config)
+        .terms(COLLISION_VISCOSITY)
+        .gravity(gravity)
+        .time_step(control))
 }
 
 /// Run one collision.
@@ -278,7 +292,7 @@ fn run_on_worker(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result
 
 fn drive<I: Integrator>(
     p: &CollisionParams,
-    mut sim: Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut, I>,
+    mut sim: Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut, I, CellList, CollisionTerms>,
     n: usize,
     target_mass: f64,
     contact: f64,
