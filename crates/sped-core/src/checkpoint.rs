@@ -32,7 +32,7 @@
 
 use crate::diagnostics::{Conserved, StageTimes};
 use crate::error::SpedError;
-use crate::particles::{ParticleKind, Particles};
+use crate::particles::Particles;
 use sped_integrators::StepLimit;
 use sped_math::SymTensor;
 use sped_math::bytes::{DecodeError, Decoder, Encoder, fnv1a};
@@ -75,7 +75,7 @@ impl Checkpointing {
 /// File signature.
 pub const MAGIC: &[u8; 8] = b"SPEDCKPT";
 /// Format version written by this build.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]
@@ -294,72 +294,10 @@ pub(crate) fn decode_conserved(d: &mut Decoder<'_>) -> Result<Conserved, DecodeE
 }
 
 /// Every field of the store, field by field.
-pub(crate) fn encode_particles<S: RheologyState>(p: &Particles<S>, out: &mut Encoder) {
-    for x in &p.position {
-        out.vec3(*x);
-    }
-    for v in &p.velocity {
-        out.vec3(*v);
-    }
-    for s in [&p.mass, &p.density, &p.energy] {
-        for v in s {
-            out.f64(*v);
-        }
-    }
-    for s in &p.deviatoric_stress {
-        encode_sym(out, s);
-    }
-    for h in &p.smoothing_length {
-        out.f64(*h);
-    }
-    for m in &p.material {
-        out.u32(*m);
-    }
-    for k in &p.kind {
-        out.u8(*k as u8);
-    }
-    for id in &p.id {
-        out.u64(*id);
-    }
-    for s in &p.rheology_state {
-        s.encode(out);
-    }
-    for s in [&p.pressure, &p.sound_speed] {
-        for v in s {
-            out.f64(*v);
-        }
-    }
-}
-
 pub(crate) fn decode_particles<S: RheologyState>(d: &mut Decoder<'_>, n: usize) -> Result<Particles<S>, DecodeError> {
-    fn many<T>(n: usize, mut f: impl FnMut() -> Result<T, DecodeError>) -> Result<Vec<T>, DecodeError> {
-        let mut v = Vec::with_capacity(n);
-        for _ in 0..n {
-            v.push(f()?);
-        }
-        Ok(v)
-    }
     // Refuse before allocating if the block cannot hold n particles.
     if d.remaining() / 200 < n {
         return Err(d.error(format!("{} bytes cannot hold {n} particles", d.remaining())));
     }
-    let mut p = Particles::new();
-    p.position = many(n, || d.vec3())?;
-    p.velocity = many(n, || d.vec3())?;
-    p.mass = many(n, || d.f64())?;
-    p.density = many(n, || d.f64())?;
-    p.energy = many(n, || d.f64())?;
-    p.deviatoric_stress = many(n, || decode_sym(d))?;
-    p.smoothing_length = many(n, || d.f64())?;
-    p.material = many(n, || d.u32())?;
-    p.kind = many(n, || match d.u8()? {
-        0 => Ok(ParticleKind::Free),
-        1 => Ok(ParticleKind::Boundary),
-        k => Err(d.error(format!("particle kind {k}"))),
-    })?;
-    p.id = many(n, || d.u64())?;
-    p.rheology_state = many(n, || S::decode(d))?;
-    p.pressure = many(n, || d.f64())?;
-    p.sound_speed = many(n, || d.f64())?;
-    Ok(p)
+    Particles::decode(d, n)
 }

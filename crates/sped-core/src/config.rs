@@ -69,11 +69,11 @@ pub enum KernelCorrection {
     /// the pair, so momentum and energy stay conserved to round-off; the pair
     /// forces are no longer central, so angular momentum is conserved only to
     /// the discretisation error. Restores most of the stiffness of thin
-    /// structures whose particles all lie near a free surface (a free bar 6
-    /// particles across: 2 % below the bar speed instead of 10 %), but the
+    /// structures whose particles all lie near a free surface, but the
     /// inverse moment matrix grows large at corners and such runs can go
-    /// unstable over long times (the same bar, 400 spacings long, did); it
-    /// does not cure the soft bending of the oscillating plate. Use with care.
+    /// unstable over long times; it does not cure the soft bending of the
+    /// oscillating plate (both measured in docs/verification.md). Use with
+    /// care.
     Full,
     /// The variationally consistent corrected SPH of Bonet & Lok (1999):
     /// the corrected gradient `L_i ∇_i W_ij` (`L_i = M_i⁻¹`, with the same
@@ -106,11 +106,9 @@ pub enum KernelCorrection {
     /// one-sided neighbourhood, a fraction of `h` inside the body. Momentum
     /// and energy keep the plain symmetric gradient (conserved to round-off,
     /// as with `VelocityGradient`). Costs a 5 × 5 (2D) or 9 × 9 (3D) solve
-    /// per particle and evaluation (2D plate: +57 % per particle-step),
-    /// nothing per particle in memory. For thin
-    /// bending structures: the oscillating plate at dx = H/10 swings 12.5 %
-    /// slow instead of 15 %; the rest is the surface particles' momentum
-    /// equation (see `docs/verification.md`).
+    /// per particle and evaluation, nothing per particle in memory. For thin
+    /// bending structures; what it leaves of the oscillating plate's error
+    /// is the surface particles' momentum equation (docs/verification.md).
     Quadratic,
 }
 

@@ -11,7 +11,7 @@
 
 use crate::observer::{Observation, Observer};
 use crate::particles::Particles;
-use crate::snapshot::{FieldSet, FrameGate, STRESS, scalar_columns, write_atomic, xml_attr};
+use crate::snapshot::{FieldSet, FrameGate, write_atomic, xml_attr};
 use sped_rheology::RheologyState;
 use std::path::{Path, PathBuf};
 
@@ -39,25 +39,23 @@ fn write_frame<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64, field
     let file = hdf5::File::create(path)?;
     file.new_attr::<f64>().create("time")?.write_scalar(&time)?;
     let mut layout = Vec::new();
-    let mut vector = |name: &str, v: &[sped_math::DVec3]| -> hdf5::Result<()> {
+    let vector = |layout: &mut Layout, name: &str, v: &[sped_math::DVec3]| -> hdf5::Result<()> {
         let flat: Vec<f64> = v.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
         file.new_dataset::<f64>().shape([n, 3]).create(name)?.write_raw(flat.as_slice())?;
         layout.push((name.to_string(), 3));
         Ok(())
     };
-    vector("position", &p.position)?;
-    if fields.includes("velocity") {
-        vector("velocity", &p.velocity)?;
-    }
-    for (name, col) in scalar_columns(p, fields) {
-        file.new_dataset::<f64>().shape([n]).create(name.as_str())?.write_raw(col.as_slice())?;
-        layout.push((name, 1));
-    }
-    if fields.includes("stress") {
-        for (k, s) in STRESS.iter().enumerate() {
-            let col: Vec<f64> = p.deviatoric_stress.iter().map(|t| t.to_array()[k]).collect();
-            file.new_dataset::<f64>().shape([n]).create(*s)?.write_raw(col.as_slice())?;
-            layout.push((s.to_string(), 1));
+    vector(&mut layout, "position", &p.position)?;
+    // Every selected field in the store's order: vectors as one n × 3
+    // dataset, scalars and tensors as one dataset per component.
+    for f in p.snapshot_fields(fields) {
+        if let Some(v) = f.vectors {
+            vector(&mut layout, f.info.name, v)?;
+            continue;
+        }
+        for (name, col) in f.info.columns.iter().zip(&f.components) {
+            file.new_dataset::<f64>().shape([n]).create(*name)?.write_raw(col.as_slice())?;
+            layout.push((name.to_string(), 1));
         }
     }
     file.close()?;

@@ -8,12 +8,11 @@
 
 /// Bytes a particle costs at the peak of a run (store, work arrays,
 /// neighbour lists, the copies made while sorting, the gravity tree), with
-/// `h = 1.3 dx` (about 74 neighbours in 3D, 21 in 2D). Peak resident memory
-/// measured with `sped run --check` on the shipped scenes scaled to 2 × 10⁴
-/// – 3 × 10⁵ particles: 3D 3.2–3.3 kB per particle, plus 3.4–6.1 kB with a
-/// Barnes–Hut tree; 2D 1.6 kB. The figures here are the next round numbers
-/// above; the test `memory_estimate_bounds_peak_memory` (sped-cli) keeps
-/// the whole estimate within a factor 2 above the measured peak.
+/// `h = 1.3 dx` (about 74 neighbours in 3D, 21 in 2D): the next round
+/// numbers above the peaks measured on the shipped scenes
+/// (docs/performance.md); the test `memory_estimate_bounds_peak_memory`
+/// (sped-cli) keeps the whole estimate within a factor 2 above the
+/// measured peak.
 pub fn bytes_per_particle(dimension: u32, tree_gravity: bool) -> f64 {
     let base = if dimension >= 3 { 4_096.0 } else { 2_048.0 };
     base + if tree_gravity { 8_192.0 } else { 0.0 }

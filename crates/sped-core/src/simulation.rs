@@ -1,7 +1,7 @@
 //! The simulation driver: builder, step loop, observers and stop conditions.
 
 use crate::config::SphConfig;
-use crate::diagnostics::{Conserved, HASH_SEED, hash_f64};
+use crate::diagnostics::{Conserved, HASH_SEED};
 use crate::error::SpedError;
 use crate::material::Material;
 use crate::neighbours::{CellList, NeighbourSearch};
@@ -972,14 +972,7 @@ where
         order.sort_unstable_by_key(|&i| p.id[i]);
         let mut h = HASH_SEED;
         for &i in &order {
-            let (x, v, s) = (p.position[i], p.velocity[i], p.deviatoric_stress[i]);
-            hash_f64(
-                &mut h,
-                [x.x, x.y, x.z, v.x, v.y, v.z, p.mass[i], p.density[i], p.energy[i], p.smoothing_length[i]],
-            );
-            hash_f64(&mut h, s.to_array());
-            let st = &p.rheology_state[i];
-            hash_f64(&mut h, (0..<R::State as RheologyState>::FIELDS.len()).map(|k| st.field(k)));
+            p.hash_particle(i, &mut h);
         }
         h
     }

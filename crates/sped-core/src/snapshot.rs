@@ -36,9 +36,6 @@ pub struct FieldSet {
     names: Option<Vec<String>>,
 }
 
-const SCALARS: [&str; 9] =
-    ["id", "material", "kind", "mass", "density", "energy", "pressure", "sound_speed", "smoothing_length"];
-
 impl FieldSet {
     /// Every field.
     pub fn all() -> Self {
@@ -50,7 +47,7 @@ impl FieldSet {
     /// lists the known ones.
     pub fn only<S: RheologyState>(names: &[&str]) -> Result<Self, crate::SpedError> {
         let known: Vec<&str> =
-            ["position", "velocity", "stress"].into_iter().chain(SCALARS).chain(S::FIELDS.iter().copied()).collect();
+            crate::particles::FIELDS.iter().map(|f| f.snapshot).chain(S::FIELDS.iter().copied()).collect();
         for n in names {
             if !known.contains(n) {
                 return Err(crate::SpedError::Configuration(format!(
@@ -68,26 +65,6 @@ impl FieldSet {
     }
 }
 
-/// Names and values of the scalar columns of a snapshot.
-pub(crate) fn scalar_columns<S: RheologyState>(p: &Particles<S>, fields: &FieldSet) -> Vec<(String, Vec<f64>)> {
-    let mut cols: Vec<(String, Vec<f64>)> = vec![
-        ("id".into(), p.id.iter().map(|&x| x as f64).collect()),
-        ("material".into(), p.material.iter().map(|&x| x as f64).collect()),
-        ("kind".into(), p.kind.iter().map(|&x| x as u8 as f64).collect()),
-        ("mass".into(), p.mass.clone()),
-        ("density".into(), p.density.clone()),
-        ("energy".into(), p.energy.clone()),
-        ("pressure".into(), p.pressure.clone()),
-        ("sound_speed".into(), p.sound_speed.clone()),
-        ("smoothing_length".into(), p.smoothing_length.clone()),
-    ];
-    for (k, name) in S::FIELDS.iter().enumerate() {
-        cols.push((name.to_string(), p.rheology_state.iter().map(|s| s.field(k)).collect()));
-    }
-    cols.retain(|(name, _)| fields.includes(name));
-    cols
-}
-
 fn push_extra(cols: &mut Vec<(String, Vec<f64>)>, extra: &[(&str, &[f64])], n: usize) -> std::io::Result<()> {
     for (name, values) in extra {
         if values.len() != n {
@@ -100,8 +77,6 @@ fn push_extra(cols: &mut Vec<(String, Vec<f64>)>, extra: &[(&str, &[f64])], n: u
     }
     Ok(())
 }
-
-pub(crate) const STRESS: [&str; 6] = ["s_xx", "s_yy", "s_zz", "s_xy", "s_xz", "s_yz"];
 
 /// Write a CSV with one row per particle and a header naming every column.
 pub fn write_csv<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64) -> std::io::Result<()> {
@@ -128,38 +103,30 @@ pub fn write_csv_extra<S: RheologyState>(
     fields: &FieldSet,
     extra: &[(&str, &[f64])],
 ) -> std::io::Result<()> {
-    let mut cols = scalar_columns(p, fields);
-    push_extra(&mut cols, extra, p.len())?;
-    let (vel, stress) = (fields.includes("velocity"), fields.includes("stress"));
+    // The positions, then every selected field's components in the
+    // store's order, then the extra columns.
+    let selected = p.snapshot_fields(fields);
+    let mut cols: Vec<(String, &[f64])> = Vec::new();
+    for f in &selected {
+        for (name, values) in f.info.columns.iter().zip(&f.components) {
+            cols.push((name.to_string(), values));
+        }
+    }
+    let mut extras = Vec::new();
+    push_extra(&mut extras, extra, p.len())?;
+    cols.extend(extras.iter().map(|(name, values)| (name.clone(), values.as_slice())));
     write_atomic(path, |w| {
         writeln!(w, "# time = {time:e}")?;
         write!(w, "x,y,z")?;
-        if vel {
-            write!(w, ",vx,vy,vz")?;
-        }
         for (name, _) in &cols {
             write!(w, ",{name}")?;
-        }
-        if stress {
-            for s in STRESS {
-                write!(w, ",{s}")?;
-            }
         }
         writeln!(w)?;
         for i in 0..p.len() {
             let x = p.position[i];
             write!(w, "{:e},{:e},{:e}", x.x, x.y, x.z)?;
-            if vel {
-                let v = p.velocity[i];
-                write!(w, ",{:e},{:e},{:e}", v.x, v.y, v.z)?;
-            }
             for (_, c) in &cols {
                 write!(w, ",{:e}", c[i])?;
-            }
-            if stress {
-                for s in p.deviatoric_stress[i].to_array() {
-                    write!(w, ",{s:e}")?;
-                }
             }
             writeln!(w)?;
         }
@@ -192,17 +159,20 @@ pub fn write_vtu_extra<S: RheologyState>(
     fields: &FieldSet,
     extra: &[(&str, &[f64])],
 ) -> std::io::Result<()> {
-    let mut cols = scalar_columns(p, fields);
-    push_extra(&mut cols, extra, p.len())?;
-    let scalars: Vec<(&str, &[f64])> = cols.iter().map(|(name, c)| (name.as_ref(), c.as_ref())).collect();
-    let mut vectors: Vec<(&str, &[DVec3])> = Vec::new();
-    if fields.includes("velocity") {
-        vectors.push(("velocity", &p.velocity));
+    // Every selected field as its kind of array (in the store's order), then
+    // the extra columns.
+    let selected = p.snapshot_fields(fields);
+    let mut extras = Vec::new();
+    push_extra(&mut extras, extra, p.len())?;
+    let (mut scalars, mut vectors, mut tensors) = (Vec::new(), Vec::new(), Vec::new());
+    for f in &selected {
+        match (f.vectors, f.tensors) {
+            (Some(v), _) => vectors.push((f.info.name, v)),
+            (_, Some(t)) => tensors.push((f.info.name, t)),
+            _ => scalars.push((f.info.columns[0], f.components[0].as_slice())),
+        }
     }
-    let mut tensors: Vec<(&str, &[SymTensor])> = Vec::new();
-    if fields.includes("stress") {
-        tensors.push(("deviatoric_stress", &p.deviatoric_stress));
-    }
+    scalars.extend(extras.iter().map(|(name, values)| (name.as_str(), values.as_slice())));
     write_vtu_points(path, time, &p.position, &PointData { scalars, vectors, tensors })
 }
 
@@ -584,7 +554,12 @@ mod tests {
         write_vtu(&dir.join("a.vtu"), &p, 1.5).unwrap();
         let csv = fs::read_to_string(dir.join("a.csv")).unwrap();
         assert_eq!(csv.lines().count(), 2 + 3);
-        assert!(csv.lines().nth(1).unwrap().starts_with("x,y,z,vx,vy,vz,id,material"));
+        // Every field's columns in the store's order (`particles::FIELDS`).
+        assert_eq!(
+            csv.lines().nth(1).unwrap(),
+            "x,y,z,vx,vy,vz,mass,density,energy,smoothing_length,s_xx,s_yy,s_zz,s_xy,s_xz,s_yz,\
+             material,kind,id,pressure,sound_speed"
+        );
         let vtu = fs::read_to_string(dir.join("a.vtu")).unwrap();
         assert!(vtu.contains(r#"NumberOfPoints="3""#) && vtu.trim_end().ends_with("</VTKFile>"));
         // No temporary file is left behind.

@@ -173,17 +173,6 @@ pub(crate) struct Pass2 {
     pub drift: DVec3,
 }
 
-/// Copies of the evolved state for the integrators' `save`.
-#[derive(Clone, Debug, Default)]
-struct Saved<S> {
-    position: Vec<DVec3>,
-    velocity: Vec<DVec3>,
-    density: Vec<f64>,
-    energy: Vec<f64>,
-    stress: Vec<SymTensor>,
-    state: Vec<S>,
-}
-
 /// Neighbour-list bookkeeping for the Verlet skin.
 #[derive(Clone, Debug, Default)]
 struct ListState {
@@ -236,7 +225,9 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N, T: PairTerm> {
     dphi_dh: Vec<f64>,
     pub(crate) gravity_stress: Vec<f64>,
     volume: Vec<f64>,
-    saved: Saved<R::State>,
+    /// The state the integrators restart a step from (the drifted and
+    /// kicked fields only: [`Particles::save_into`]).
+    saved: Particles<R::State>,
     lists: ListState,
     limits: StepLimits,
     /// The time of the state last evaluated (a predicted state's within a
@@ -293,7 +284,7 @@ where
             dphi_dh: Vec::new(),
             gravity_stress: Vec::new(),
             volume: vec![0.0; n],
-            saved: Saved::default(),
+            saved: Particles::new(),
             lists: ListState::default(),
             limits: StepLimits::default(),
             evaluation_time: 0.0,
@@ -365,22 +356,7 @@ where
         fn b<T>(v: &Vec<T>) -> usize {
             v.capacity() * std::mem::size_of::<T>()
         }
-        let p = &self.particles;
-        let store = b(&p.position)
-            + b(&p.velocity)
-            + b(&p.mass)
-            + b(&p.density)
-            + b(&p.energy)
-            + b(&p.deviatoric_stress)
-            + b(&p.smoothing_length)
-            + b(&p.material)
-            + b(&p.kind)
-            + b(&p.id)
-            + b(&p.rheology_state)
-            + b(&p.pressure)
-            + b(&p.sound_speed);
-        let s = &self.saved;
-        let saved = b(&s.position) + b(&s.velocity) + b(&s.density) + b(&s.energy) + b(&s.stress) + b(&s.state);
+        let (store, saved) = (self.particles.bytes(), self.saved.bytes());
         let work = b(&self.acceleration)
             + b(&self.pass1)
             + b(&self.own)
@@ -531,60 +507,36 @@ where
     /// True when every evolved and derived field of particle `i` is finite.
     #[inline(always)]
     fn is_finite_at(&self, i: usize) -> bool {
-        let p = &self.particles;
-        p.position[i].is_finite()
-            && p.velocity[i].is_finite()
-            && p.density[i].is_finite()
-            && p.energy[i].is_finite()
-            && p.deviatoric_stress[i].is_finite()
-            && p.smoothing_length[i].is_finite()
-            && p.pressure[i].is_finite()
+        self.particles.first_non_finite(i).is_none()
             && self.acceleration[i].is_finite()
             && self.pass1[i].density_rate.is_finite()
             && self.pass1[i].stress_rate.is_finite()
             && self.pass2[i].energy_rate.is_finite()
-            && p.rheology_state[i].is_finite()
     }
 
-    /// The error naming the first non-finite field of particle `i`.
+    /// The error naming the first non-finite field of particle `i`: the
+    /// store's in its table's order, then the rates.
     fn non_finite(&self, i: usize) -> SpedError {
-        let p = &self.particles;
-        let v3 = |v: DVec3| {
-            if !v.x.is_finite() {
-                v.x
-            } else if !v.y.is_finite() {
-                v.y
-            } else {
-                v.z
-            }
-        };
-        let (field, value) = if !p.position[i].is_finite() {
-            ("position", v3(p.position[i]))
-        } else if !p.velocity[i].is_finite() {
-            ("velocity", v3(p.velocity[i]))
-        } else if !p.density[i].is_finite() {
-            ("density", p.density[i])
-        } else if !p.energy[i].is_finite() {
-            ("energy", p.energy[i])
-        } else if !p.deviatoric_stress[i].is_finite() {
-            ("deviatoric_stress", p.deviatoric_stress[i].max_abs())
-        } else if !p.smoothing_length[i].is_finite() {
-            ("smoothing_length", p.smoothing_length[i])
-        } else if !p.pressure[i].is_finite() {
-            ("pressure", p.pressure[i])
-        } else if !self.acceleration[i].is_finite() {
+        let v3 = |v: DVec3| v.to_array().into_iter().find(|c| !c.is_finite()).unwrap_or(f64::NAN);
+        let (p1, p2) = (&self.pass1[i], &self.pass2[i]);
+        let (field, value) = self.particles.first_non_finite(i).unwrap_or(if !self.acceleration[i].is_finite() {
             ("acceleration", v3(self.acceleration[i]))
-        } else if !self.pass1[i].density_rate.is_finite() {
-            ("density_rate", self.pass1[i].density_rate)
-        } else if !self.pass1[i].stress_rate.is_finite() {
-            ("stress_rate", self.pass1[i].stress_rate.max_abs())
-        } else if !self.pass2[i].energy_rate.is_finite() {
-            ("energy_rate", self.pass2[i].energy_rate)
+        } else if !p1.density_rate.is_finite() {
+            ("density_rate", p1.density_rate)
+        } else if !p1.stress_rate.is_finite() {
+            ("stress_rate", p1.stress_rate.max_abs())
         } else {
-            ("rheology_state", f64::NAN)
-        };
+            ("energy_rate", p2.energy_rate)
+        });
         // (The step is the simulation's: it sets it on the way out.)
-        SpedError::NonFinite { particle: i, id: p.id[i], field, value, step: 0, time: self.evaluation_time }
+        SpedError::NonFinite {
+            particle: i,
+            id: self.particles.id[i],
+            field,
+            value,
+            step: 0,
+            time: self.evaluation_time,
+        }
     }
 
     /// The time-step limits and the finite-state check in one pass.
@@ -687,11 +639,11 @@ where
                     }
                     *u = if from_saved { s.energy[i] } else { *u } + p2[i].energy_rate * dt;
                     if stressed {
-                        *stress = if from_saved { s.stress[i] } else { *stress } + p1[i].stress_rate * dt;
+                        *stress = if from_saved { s.deviatoric_stress[i] } else { *stress } + p1[i].stress_rate * dt;
                     }
                     if stateful {
                         if from_saved {
-                            state.advance_from(&s.state[i], &sr[i], dt);
+                            state.advance_from(&s.rheology_state[i], &sr[i], dt);
                         } else {
                             state.advance(&sr[i], dt);
                         }
@@ -856,16 +808,7 @@ where
 
     fn save(&mut self) {
         self.saved_impulse = self.gravity_angular_impulse;
-        let p = &self.particles;
-        let s = &mut self.saved;
-        s.position.clone_from(&p.position);
-        s.velocity.clone_from(&p.velocity);
-        s.density.clone_from(&p.density);
-        s.energy.clone_from(&p.energy);
-        if R::HAS_DEVIATORIC_STRESS {
-            s.stress.clone_from(&p.deviatoric_stress);
-        }
-        s.state.clone_from(&p.rheology_state);
+        self.particles.save_into(&mut self.saved, R::HAS_DEVIATORIC_STRESS);
     }
 
     fn drift_from_saved_mean(&mut self, dt: f64) {

@@ -129,7 +129,7 @@ impl Integrator for Leapfrog {
 ///
 /// The textbook corrector `x_{n+1} = x_n + v_{½} dt` loses angular momentum
 /// at O(dt³) per step even for forces without torque, a loss that stiff
-/// internal forces make large (8.7 % over a collision, docs/collisions.md).
+/// internal forces make large (docs/collisions.md measures it).
 /// With the trapezoidal one, `L_{n+1} − L_n = dt Σ m x_n × a_{½} +
 /// dt²/2 Σ m v_n × a_{½} = dt Σ m x_{½} × a_{½}`, which is zero for any
 /// force without torque about the predicted positions `x_{½}`: the step

@@ -15,14 +15,14 @@ impl<D, K, E, R: Rheology, G: Gravity, N, T: crate::terms::PairTerm> SphSystem<D
     /// state, so they cannot be recomputed from the stored one), the
     /// step limits, the counters and the gravity model's carried state.
     pub(crate) fn encode_state(&self, out: &mut Encoder) {
-        use crate::checkpoint::{encode_particles, encode_step_limit, encode_sym};
+        use crate::checkpoint::{encode_step_limit, encode_sym};
         out.u64(self.evaluations);
         out.vec3(self.gravity_torque);
         out.vec3(self.gravity_angular_impulse);
         encode_step_limit(out, self.limits.courant);
         encode_step_limit(out, self.limits.force);
         encode_step_limit(out, self.limits.relative_change);
-        encode_particles(&self.particles, out);
+        self.particles.encode(out);
         for a in &self.acceleration {
             out.vec3(*a);
         }
