@@ -142,7 +142,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// (search s, rhs s, step s, particles, pairs, bytes/particle).
 fn measure<E: EquationOfState, R: Rheology, N: NeighbourSearch>(
-    mut sim: Simulation<D3, CubicSpline, E, R, NoGravity, Leapfrog, N>,
+    mut sim: Simulation<Models<D3, CubicSpline, E, R, NoGravity, Leapfrog, N>>,
     step_reps: usize,
 ) -> Result<(f64, f64, f64, usize, usize, f64), SpedError> {
     let np = sim.particles().len();

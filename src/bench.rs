@@ -51,7 +51,7 @@ fn config() -> SphConfig {
 /// The elastic block, ready to step.
 pub fn block<N: NeighbourSearch>(
     side: usize,
-) -> Simulation<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, N> {
+) -> Simulation<Models<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, N>> {
     block_with_gravity::<N, _>(side, NoGravity)
 }
 
@@ -59,7 +59,7 @@ pub fn block<N: NeighbourSearch>(
 pub fn block_with_gravity<N: NeighbourSearch, G: Gravity>(
     side: usize,
     gravity: G,
-) -> Simulation<D3, CubicSpline, LinearElastic, HookeElastic, G, Leapfrog, N> {
+) -> Simulation<Models<D3, CubicSpline, LinearElastic, HookeElastic, G, Leapfrog, N>> {
     let materials = vec![Material::new(
         "basalt",
         LinearElastic::new(2700.0, 26.7e9).expect("valid"),
@@ -81,7 +81,7 @@ pub type Rock = Solid<Collins, BenzAsphaug>;
 /// strength blended with friction μ_d = tan 40°.
 pub fn rock_block<N: NeighbourSearch>(
     side: usize,
-) -> Simulation<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N> {
+) -> Simulation<Models<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N>> {
     rock_block_with::<N>(side, KernelCorrection::Auto)
 }
 
@@ -90,7 +90,7 @@ pub fn rock_block<N: NeighbourSearch>(
 pub fn rock_block_with<N: NeighbourSearch>(
     side: usize,
     kernel_correction: KernelCorrection,
-) -> Simulation<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N> {
+) -> Simulation<Models<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N>> {
     rock_block_configured::<N>(side, SphConfig { kernel_correction, ..config() })
 }
 
@@ -105,7 +105,7 @@ pub fn collision_config(kernel_correction: KernelCorrection) -> SphConfig {
 pub fn rock_block_configured<N: NeighbourSearch>(
     side: usize,
     config: SphConfig,
-) -> Simulation<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N> {
+) -> Simulation<Models<D3, CubicSpline, Tillotson, Rock, NoGravity, Leapfrog, N>> {
     let n = side * side * side;
     let volume = n as f64 * DX.powi(3);
     let flaws = deal_flaws(Weibull::BASALT, volume, n, 1).expect("valid");

@@ -152,7 +152,7 @@ pub fn run(p: EvrardParams) -> Result<EvrardResult, SpedError> {
 }
 
 fn drive<G: Gravity>(
-    mut sim: Simulation<D3, CubicSpline, IdealGas, Fluid, G>,
+    mut sim: Simulation<Models<D3, CubicSpline, IdealGas, Fluid, G>>,
     end: f64,
 ) -> Result<(Vec<EvrardSample>, u64), SpedError> {
     let sample = |c: Conserved, t: f64| EvrardSample {

@@ -149,7 +149,7 @@ impl DamagedSpinParams {
 /// every 100 steps and at the end), steps, time, and at the end the gravity
 /// solver's integrated torque and the rest of `ΔL`, over `|L0|`.
 fn follow_spin<E, R, G>(
-    mut sim: Simulation<D3, CubicSpline, E, R, G>,
+    mut sim: Simulation<Models<D3, CubicSpline, E, R, G>>,
     end: f64,
 ) -> Result<(f64, f64, u64, f64, f64, f64), SpedError>
 where

@@ -29,9 +29,9 @@ pub struct Outcome {
 
 fn outcome<E: EquationOfState, R: Rheology, G: Gravity>(
     case: &'static str,
-    sim: &mut Simulation<D3, CubicSpline, E, R, G>,
+    sim: &mut Simulation<Models<D3, CubicSpline, E, R, G>>,
     steps: u64,
-    note: impl Fn(&Simulation<D3, CubicSpline, E, R, G>) -> String,
+    note: impl Fn(&Simulation<Models<D3, CubicSpline, E, R, G>>) -> String,
 ) -> Outcome {
     let c0 = sim.conserved();
     let r = sim.run_steps(steps);

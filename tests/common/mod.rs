@@ -34,7 +34,10 @@ pub fn block_config() -> SphConfig {
 
 /// A 6³ basalt block of 0.1 m particles stretched by `v = ε̇ (x − x_c)`:
 /// the seed's rock (Tillotson, Hooke, Benz–Asphaug, Collins + friction).
-pub fn stretched_rock(rate: f64, seed: u64) -> Simulation<D3, CubicSpline, Tillotson, Solid<Collins, BenzAsphaug>> {
+pub fn stretched_rock(
+    rate: f64,
+    seed: u64,
+) -> Simulation<Models<D3, CubicSpline, Tillotson, Solid<Collins, BenzAsphaug>>> {
     stretched_rock_scene(rate, seed, true).build().unwrap()
 }
 

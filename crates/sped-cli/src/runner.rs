@@ -331,7 +331,7 @@ fn go<D: Dimension, K: Kernel, I: Integrator + Default>(
     };
     let ck_path = dir.join("checkpoint.sped");
     let report =
-        |sim: &Simulation<D, K, AnyEos, SceneRheology, AnyGravity, I>, reason, energy_error, momentum_error| {
+        |sim: &Simulation<Models<D, K, AnyEos, SceneRheology, AnyGravity, I>>, reason, energy_error, momentum_error| {
             RunReport {
                 particles: sim.particles().len(),
                 steps: sim.step_count(),

@@ -7,6 +7,7 @@ use crate::material::Material;
 use crate::neighbours::{CellList, NeighbourSearch};
 use crate::observer::{Observation, Observer, Schedule, StepInfo};
 use crate::particles::{Particles, material_morton_order};
+use crate::scheme::{Models, Scheme, StateOf};
 use crate::system::SphSystem;
 use crate::terms::{PairTerm, StandardTerms};
 use sped_eos::EquationOfState;
@@ -19,7 +20,7 @@ use std::marker::PhantomData;
 use std::time::Instant;
 
 /// What [`SimulationBuilder::build`] and [`SimulationBuilder::resume`] return.
-pub type Built<D, K, E, R, G, I, N, T = StandardTerms> = Result<Simulation<D, K, E, R, G, I, N, T>, SpedError>;
+pub type Built<D, K, E, R, G, I, N, T = StandardTerms> = Result<Simulation<Models<D, K, E, R, G, I, N, T>>, SpedError>;
 
 /// Builds a [`Simulation`]; every model is a type parameter, so the step
 /// loop is compiled for exactly the physics of the scene.
@@ -334,7 +335,7 @@ where
         if let Some(limit) = self.energy_guard {
             sped_math::error::require_positive("SimulationBuilder", "energy_guard", limit)?;
         }
-        let expected = header_of::<D, K, E, R, G, I, N>(
+        let expected = header_of::<Models<D, K, E, R, G, I, N, T>>(
             &self.materials,
             &self.config,
             &terms_fingerprint,
@@ -446,32 +447,24 @@ where
     }
 }
 
-/// The header a simulation of these types and parameters writes.
-fn header_of<
-    D: Dimension,
-    K: Kernel,
-    E: EquationOfState,
-    R: Rheology,
-    G: Gravity,
-    I: Integrator,
-    N: NeighbourSearch,
->(
-    materials: &[Material<E, R>],
+/// The header a simulation of the scheme `S` and these parameters writes.
+fn header_of<S: Scheme>(
+    materials: &[Material<S::Eos, S::Rheology>],
     config: &SphConfig,
     terms: &str,
-    gravity: &G,
+    gravity: &S::Gravity,
     particles: usize,
     time: f64,
     step: u64,
 ) -> crate::checkpoint::CheckpointHeader {
     crate::checkpoint::CheckpointHeader {
-        dimension: D::DIM as u32,
-        kernel: K::NAME.to_string(),
-        eos: E::NAME.to_string(),
-        rheology: R::stable_name(),
+        dimension: S::Dim::DIM as u32,
+        kernel: S::Kernel::NAME.to_string(),
+        eos: S::Eos::NAME.to_string(),
+        rheology: S::Rheology::stable_name(),
         gravity: gravity.name().to_string(),
-        integrator: I::NAME.to_string(),
-        search: N::NAME.to_string(),
+        integrator: S::Integrator::NAME.to_string(),
+        search: S::Search::NAME.to_string(),
         fingerprint: sped_math::bytes::fnv1a(format!("{materials:?}{config:?}{terms}").as_bytes()),
         particles,
         materials: materials.len(),
@@ -527,11 +520,11 @@ struct Scheduled<S> {
 }
 
 /// A running simulation.
-pub struct Simulation<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = CellList, T: PairTerm = StandardTerms> {
-    system: SphSystem<D, K, E, R, G, N, T>,
-    integrator: I,
+pub struct Simulation<S: Scheme> {
+    system: SphSystem<S>,
+    integrator: S::Integrator,
     control: TimeStepControl,
-    observers: Vec<Scheduled<R::State>>,
+    observers: Vec<Scheduled<StateOf<S>>>,
     material_names: Vec<String>,
     initial: Conserved,
     last_dt: f64,
@@ -560,7 +553,7 @@ fn in_step(e: SpedError, at: u64) -> SpedError {
     }
 }
 
-impl<D, K, E, R: Rheology, G, I, N, T: PairTerm> std::fmt::Debug for Simulation<D, K, E, R, G, I, N, T> {
+impl<S: Scheme> std::fmt::Debug for Simulation<S> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
             .field("particles", &self.system.particles.len())
@@ -570,25 +563,15 @@ impl<D, K, E, R: Rheology, G, I, N, T: PairTerm> std::fmt::Debug for Simulation<
     }
 }
 
-impl<D, K, E, R, G, I, N, T> Simulation<D, K, E, R, G, I, N, T>
-where
-    D: Dimension,
-    K: Kernel,
-    E: EquationOfState,
-    R: Rheology,
-    G: Gravity,
-    I: Integrator,
-    N: NeighbourSearch,
-    T: PairTerm,
-{
+impl<S: Scheme> Simulation<S> {
     /// The particles (in the store's current order; see [`Particles::id`]).
-    pub fn particles(&self) -> &Particles<R::State> {
+    pub fn particles(&self) -> &Particles<StateOf<S>> {
         &self.system.particles
     }
 
     /// Mutable access to the particles between steps (e.g. to prescribe a
     /// boundary velocity). Derivatives are re-evaluated before the next step.
-    pub fn particles_mut(&mut self) -> &mut Particles<R::State> {
+    pub fn particles_mut(&mut self) -> &mut Particles<StateOf<S>> {
         self.dirty = true;
         &mut self.system.particles
     }
@@ -605,7 +588,7 @@ where
     }
 
     /// The materials.
-    pub fn materials(&self) -> &[Material<E, R>] {
+    pub fn materials(&self) -> &[Material<S::Eos, S::Rheology>] {
         &self.system.materials
     }
 
@@ -615,7 +598,7 @@ where
     }
 
     /// The terms of the right-hand side beside the stress divergence.
-    pub fn terms(&self) -> &T {
+    pub fn terms(&self) -> &S::Terms {
         &self.system.terms
     }
 
@@ -640,7 +623,7 @@ where
     }
 
     /// The gravity model.
-    pub fn gravity(&self) -> &G {
+    pub fn gravity(&self) -> &S::Gravity {
         &self.system.gravity
     }
 
@@ -665,7 +648,7 @@ where
     }
 
     /// The neighbour search (its lists hold the pairs of the last build).
-    pub fn neighbour_search(&self) -> &N {
+    pub fn neighbour_search(&self) -> &S::Search {
         &self.system.search
     }
 
@@ -721,7 +704,7 @@ where
     }
 
     /// Run `observer` on `schedule` (and at the start and end of each run).
-    pub fn observe(&mut self, schedule: Schedule, observer: impl Observer<R::State> + 'static) -> &mut Self {
+    pub fn observe(&mut self, schedule: Schedule, observer: impl Observer<StateOf<S>> + 'static) -> &mut Self {
         self.observers.push(Scheduled { schedule, observer: Box::new(observer) });
         self
     }
@@ -844,7 +827,7 @@ where
         &mut self,
         end: Option<f64>,
         max_steps: Option<u64>,
-        mut stop: impl FnMut(&StepInfo, &Particles<R::State>) -> bool,
+        mut stop: impl FnMut(&StepInfo, &Particles<StateOf<S>>) -> bool,
     ) -> Result<RunSummary, SpedError> {
         if let Some(e) = end {
             // (A NaN end is never reached: the run would not stop.)
@@ -926,7 +909,7 @@ where
     /// (e.g. the scene file the run came from); see [`crate::checkpoint`].
     pub fn checkpoint_bytes(&self, user_data: &[u8]) -> Vec<u8> {
         let p = &self.system;
-        let header = header_of::<D, K, E, R, G, I, N>(
+        let header = header_of::<S>(
             &p.materials,
             &p.config,
             &self.terms_fingerprint,

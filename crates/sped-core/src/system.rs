@@ -20,6 +20,7 @@ use crate::error::SpedError;
 use crate::material::Material;
 use crate::neighbours::NeighbourSearch;
 use crate::particles::{ParticleKind, Particles};
+use crate::scheme::{Scheme, StateOf};
 use crate::terms::PairTerm;
 use rayon::prelude::*;
 use sped_eos::EquationOfState;
@@ -28,7 +29,6 @@ use sped_integrators::{StepLimit, StepLimits, System};
 use sped_kernels::Kernel;
 use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
 use sped_rheology::{Rheology, RheologyState};
-use std::marker::PhantomData;
 use std::ops::Range;
 
 mod passes;
@@ -185,13 +185,13 @@ struct ListState {
 
 /// The SPH system a [`crate::Simulation`] integrates.
 #[derive(Debug)]
-pub struct SphSystem<D, K, E, R: Rheology, G, N, T: PairTerm> {
-    pub(crate) particles: Particles<R::State>,
-    pub(crate) materials: Vec<Material<E, R>>,
+pub struct SphSystem<S: Scheme> {
+    pub(crate) particles: Particles<StateOf<S>>,
+    pub(crate) materials: Vec<Material<S::Eos, S::Rheology>>,
     pub(crate) ranges: Vec<Range<usize>>,
     pub(crate) config: SphConfig,
-    pub(crate) gravity: G,
-    pub(crate) search: N,
+    pub(crate) gravity: S::Gravity,
+    pub(crate) search: S::Search,
     pub(crate) acceleration: Vec<DVec3>,
     pub(crate) pass1: Vec<Pass1>,
     own: Vec<OwnTerms>,
@@ -200,11 +200,11 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N, T: PairTerm> {
     /// other scenes neither store nor stream).
     correction: Vec<Tensor3>,
     /// The terms of the right-hand side beside the stress divergence.
-    pub(crate) terms: T,
-    neighbour: Vec<Neighbour<T::Record>>,
+    pub(crate) terms: S::Terms,
+    neighbour: Vec<Neighbour<<S::Terms as PairTerm>::Record>>,
     pairs: Pairs,
     pub(crate) pass2: Vec<Pass2>,
-    pub(crate) state_rate: Vec<R::State>,
+    pub(crate) state_rate: Vec<StateOf<S>>,
     pub(crate) stage_times: crate::diagnostics::StageTimes,
     /// `Σ m x × g` of the last evaluation's gravity (zero without gravity):
     /// exact pairwise gravity exerts none, so this is the approximation's
@@ -227,34 +227,24 @@ pub struct SphSystem<D, K, E, R: Rheology, G, N, T: PairTerm> {
     volume: Vec<f64>,
     /// The state the integrators restart a step from (the drifted and
     /// kicked fields only: [`Particles::save_into`]).
-    saved: Particles<R::State>,
+    saved: Particles<StateOf<S>>,
     lists: ListState,
     limits: StepLimits,
     /// The time of the state last evaluated (a predicted state's within a
     /// step), for the errors that name it; the clock is the simulation's.
     evaluation_time: f64,
     pub(crate) evaluations: u64,
-    _marker: PhantomData<(D, K)>,
 }
 
-impl<D, K, E, R, G, N, T> SphSystem<D, K, E, R, G, N, T>
-where
-    D: Dimension,
-    K: Kernel,
-    E: EquationOfState,
-    R: Rheology,
-    G: Gravity,
-    N: NeighbourSearch,
-    T: PairTerm,
-{
+impl<S: Scheme> SphSystem<S> {
     pub(crate) fn new(
-        particles: Particles<R::State>,
-        materials: Vec<Material<E, R>>,
+        particles: Particles<StateOf<S>>,
+        materials: Vec<Material<S::Eos, S::Rheology>>,
         ranges: Vec<Range<usize>>,
         config: SphConfig,
-        gravity: G,
-        search: N,
-        terms: T,
+        gravity: S::Gravity,
+        search: S::Search,
+        terms: S::Terms,
     ) -> Self {
         let n = particles.len();
         let softening_term =
@@ -274,7 +264,7 @@ where
             neighbour: vec![Neighbour::default(); n],
             pairs: Pairs::default(),
             pass2: vec![Pass2::default(); n],
-            state_rate: vec![R::State::default(); n],
+            state_rate: vec![StateOf::<S>::default(); n],
             stage_times: Default::default(),
             gravity_torque: DVec3::ZERO,
             gravity_angular_impulse: DVec3::ZERO,
@@ -289,7 +279,6 @@ where
             limits: StepLimits::default(),
             evaluation_time: 0.0,
             evaluations: 0,
-            _marker: PhantomData,
         }
     }
 
@@ -302,7 +291,7 @@ where
     fn update_neighbours(&mut self) -> Result<(), SpedError> {
         let p = &self.particles;
         let hmax = self.max_smoothing_length();
-        let support = K::SUPPORT * hmax;
+        let support = S::Kernel::SUPPORT * hmax;
         let per = self.config.periodic;
         let lengths = per.lengths();
         for k in 0..3 {
@@ -317,7 +306,7 @@ where
         let need = if !self.lists.valid || self.lists.built_position.len() != p.len() {
             true
         } else {
-            let skin = self.lists.radius - K::SUPPORT * self.lists.built_hmax;
+            let skin = self.lists.radius - S::Kernel::SUPPORT * self.lists.built_hmax;
             let any = per.any();
             let max_disp2 = p
                 .position
@@ -329,7 +318,7 @@ where
                     if any { per.minimum_image(d, lengths).length_squared() } else { d.length_squared() }
                 })
                 .reduce(|| 0.0, f64::max);
-            2.0 * max_disp2.sqrt() + K::SUPPORT * (hmax - self.lists.built_hmax).max(0.0) >= skin
+            2.0 * max_disp2.sqrt() + S::Kernel::SUPPORT * (hmax - self.lists.built_hmax).max(0.0) >= skin
         };
         if need {
             let mut radius = support + self.config.neighbour_skin * hmax;
@@ -338,7 +327,7 @@ where
                     radius = radius.min(0.5 * lengths[k]);
                 }
             }
-            self.search.build::<D>(&p.position, radius, &per)?;
+            self.search.build::<S::Dim>(&p.position, radius, &per)?;
             self.lists.built_position.clear();
             self.lists.built_position.extend_from_slice(&p.position);
             self.lists.built_hmax = hmax;
@@ -428,7 +417,7 @@ where
         p.density.par_iter_mut().enumerate().with_min_len(MIN_LEN).for_each(|(i, rho)| {
             let xi = pos[i];
             let hi = h[i];
-            let mut sum = mass[i] * K::w::<D>(0.0, hi);
+            let mut sum = mass[i] * S::Kernel::w::<S::Dim>(0.0, hi);
             for &j in lists.of(i) {
                 let j = j as usize;
                 let mut d = xi - pos[j];
@@ -437,9 +426,9 @@ where
                 }
                 let hij = 0.5 * (hi + h[j]);
                 let r2 = d.length_squared();
-                let s = K::SUPPORT * hij;
+                let s = S::Kernel::SUPPORT * hij;
                 if r2 < s * s {
-                    sum += mass[j] * K::w::<D>(r2.sqrt(), hij);
+                    sum += mass[j] * S::Kernel::w::<S::Dim>(r2.sqrt(), hij);
                 }
             }
             *rho = sum;
@@ -477,7 +466,7 @@ where
     }
 
     fn add_gravity(&mut self) {
-        if !G::ACTIVE {
+        if !S::Gravity::ACTIVE {
             return;
         }
         if self.softening_term {
@@ -545,7 +534,7 @@ where
         let continuity = self.config.density == DensityMode::Continuity;
         let floor = self.config.stress_change_floor;
         let rho_floor = self.config.density_floor;
-        let has_stress = R::HAS_DEVIATORIC_STRESS;
+        let has_stress = S::Rheology::HAS_DEVIATORIC_STRESS;
         // One pass for both: the limits, and the lowest index of a particle
         // with a non-finite field (the same particle a serial scan finds
         // first, whatever the thread count).
@@ -618,9 +607,9 @@ where
         } else {
             p.velocity.par_iter_mut().zip(acc.par_iter()).with_min_len(4096).for_each(|(v, a)| *v += *a * dt);
         }
-        let stressed = R::HAS_DEVIATORIC_STRESS;
-        let stateful = std::mem::size_of::<R::State>() > 0;
-        let ret = plastic_return && R::HAS_DEVIATORIC_STRESS && R::RETURNS_STRESS;
+        let stressed = S::Rheology::HAS_DEVIATORIC_STRESS;
+        let stateful = std::mem::size_of::<StateOf<S>>() > 0;
+        let ret = plastic_return && S::Rheology::HAS_DEVIATORIC_STRESS && S::Rheology::RETURNS_STRESS;
         for (m, range) in self.ranges.iter().enumerate() {
             let mat = &self.materials[m];
             let first = range.start;
@@ -671,7 +660,7 @@ where
         let p = &self.particles;
         let potential = match self.gravity.last_potential_energy() {
             Some(e) => e,
-            None if !G::ACTIVE => 0.0,
+            None if !S::Gravity::ACTIVE => 0.0,
             None if self.gravity.is_self_gravity() => return None,
             None => self.gravity.potential_energy(Sources {
                 positions: &p.position,
@@ -696,7 +685,7 @@ where
         let momentum_scale = ordered_sum_index(n, |i| p.mass[i] * p.velocity[i].length());
         let angular_momentum_scale =
             ordered_sum_index(n, |i| p.mass[i] * (p.position[i] - com).length() * p.velocity[i].length());
-        let potential_energy = if G::ACTIVE {
+        let potential_energy = if S::Gravity::ACTIVE {
             self.gravity.potential_energy(Sources {
                 positions: &p.position,
                 masses: &p.mass,
@@ -730,16 +719,7 @@ fn at_least(x: f64, floor: f64) -> f64 {
     if x < floor { floor } else { x }
 }
 
-impl<D, K, E, R, G, N, T> System for SphSystem<D, K, E, R, G, N, T>
-where
-    D: Dimension,
-    K: Kernel,
-    E: EquationOfState,
-    R: Rheology,
-    G: Gravity,
-    N: NeighbourSearch,
-    T: PairTerm,
-{
+impl<S: Scheme> System for SphSystem<S> {
     type Error = SpedError;
 
     fn derivatives(&mut self, time: f64) -> Result<(), SpedError> {
@@ -751,7 +731,7 @@ where
                 .par_iter_mut()
                 .zip(p.mass.par_iter().zip(p.density.par_iter()))
                 .with_min_len(4096)
-                .for_each(|(h, (m, rho))| *h = eta * D::root(m / rho));
+                .for_each(|(h, (m, rho))| *h = eta * S::Dim::root(m / rho));
         }
         let t0 = std::time::Instant::now();
         self.update_neighbours()?;
@@ -808,7 +788,7 @@ where
 
     fn save(&mut self) {
         self.saved_impulse = self.gravity_angular_impulse;
-        self.particles.save_into(&mut self.saved, R::HAS_DEVIATORIC_STRESS);
+        self.particles.save_into(&mut self.saved, S::Rheology::HAS_DEVIATORIC_STRESS);
     }
 
     fn drift_from_saved_mean(&mut self, dt: f64) {

@@ -52,8 +52,8 @@ pub mod prelude {
     pub use sped_core::terms::{Balsara, PairTerm, StandardTerms, Xsph};
     pub use sped_core::{
         ArtificialStress, ArtificialViscosity, CellList, Checkpoint, CheckpointEvery, Conserved, DensityMode, FieldSet,
-        Formats, KdTree, KernelCorrection, Material, NeighbourSearch, Observation, Observer, ParticleInit,
-        ParticleKind, Particles, Periodicity, Progress, RunSummary, Schedule, Simulation, SimulationBuilder,
+        Formats, KdTree, KernelCorrection, Material, Models, NeighbourSearch, Observation, Observer, ParticleInit,
+        ParticleKind, Particles, Periodicity, Progress, RunSummary, Schedule, Scheme, Simulation, SimulationBuilder,
         SmoothingMode, Snapshots, SpedError, SphConfig, StepInfo, StopReason, scene,
     };
     pub use sped_eos::{AnyEos, EquationOfState, IdealGas, LinearElastic, Tillotson, TillotsonParameters};

@@ -16,25 +16,16 @@ use crate::config::{DensityMode, KernelCorrection};
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
 use crate::quadratic::Fit;
+use crate::scheme::Scheme;
 use crate::terms::{Finish, Own, OwnX2, PairTerm, PairX2, Particle};
 use rayon::prelude::*;
 use sped_eos::EquationOfState;
-use sped_gravity::Gravity;
 use sped_kernels::Kernel;
 use sped_math::lanes::{CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
 use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
 use sped_rheology::{Rheology, StressInput};
 
-impl<D, K, E, R, G, N, T> SphSystem<D, K, E, R, G, N, T>
-where
-    D: Dimension,
-    K: Kernel,
-    E: EquationOfState,
-    R: Rheology,
-    G: Gravity,
-    N: NeighbourSearch,
-    T: PairTerm,
-{
+impl<S: Scheme> SphSystem<S> {
     /// Pass 1 over all material ranges.
     pub(super) fn pass1(&mut self) {
         let per = self.config.periodic;
@@ -54,7 +45,7 @@ where
         // the artificial stress and XSPH, the quadratic fit); without them
         // the pair loop evaluates the gradient factor alone.
         let terms = &self.terms;
-        let setup = terms.setup::<D, K>();
+        let setup = terms.setup::<S::Dim, S::Kernel>();
         let keep_w = terms.needs_kernel_values() || quadratic;
         let p = &mut self.particles;
         let (pos, vel, h, rho, u, mass) =
@@ -144,7 +135,7 @@ where
                             let d = separation!(j0, j1);
                             let hsum = hi2 + pack(h[j0], h[j1]);
                             let r2 = d.length_squared();
-                            let s = f64x2::splat(0.5 * K::SUPPORT) * hsum;
+                            let s = f64x2::splat(0.5 * S::Kernel::SUPPORT) * hsum;
                             let inside = r2.cmp_lt(s * s).move_mask() as usize;
                             if sparse && inside == 0 {
                                 continue;
@@ -153,7 +144,7 @@ where
                             // exactly (doubling is exact): no division per pair.
                             let hinv = if uniform_h { hinv_i } else { f64x2::splat(2.0) / hsum };
                             if keep_w {
-                                let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv);
+                                let (w, f) = S::Kernel::w_and_gradient_factor_hinv_x2::<S::Dim>(r2.sqrt(), hinv);
                                 let (w, f) = (w.to_array(), f.to_array());
                                 pj[c] = j0 as u32;
                                 pg[c] = f[0];
@@ -164,7 +155,7 @@ where
                                 pw[c] = w[1];
                                 c += inside >> 1;
                             } else {
-                                let f = K::gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv).to_array();
+                                let f = S::Kernel::gradient_factor_hinv_x2::<S::Dim>(r2.sqrt(), hinv).to_array();
                                 pj[c] = j0 as u32;
                                 pg[c] = f[0];
                                 c += inside & 1;
@@ -182,8 +173,8 @@ where
                             }
                             let hsum = hi + h[j];
                             let r2 = d.length_squared();
-                            let s = 0.5 * K::SUPPORT * hsum;
-                            let (w, f) = K::w_and_gradient_factor_hinv::<D>(r2.sqrt(), 2.0 / hsum);
+                            let s = 0.5 * S::Kernel::SUPPORT * hsum;
+                            let (w, f) = S::Kernel::w_and_gradient_factor_hinv::<S::Dim>(r2.sqrt(), 2.0 / hsum);
                             pj[c] = j as u32;
                             pg[c] = f;
                             pw[c] = w;
@@ -228,7 +219,7 @@ where
                         if quadratic {
                             // The fit over the interacting pairs just found
                             // (a second loop, so other scenes pay nothing).
-                            let mut fit = Fit::new(D::DIM, 1.0 / hi);
+                            let mut fit = Fit::new(S::Dim::DIM, 1.0 / hi);
                             for (&j, &w) in pj[..c].iter().zip(&pw[..c]) {
                                 let j = j as usize;
                                 let mut d = xi - pos[j];
@@ -246,12 +237,12 @@ where
                         // `w M⁻¹` (`None`: through `L_i`, full support).
                         let mut partial: Option<(Tensor3, Tensor3)> = None;
                         if correct {
-                            let weight = correction_weight::<D>(&moment);
+                            let weight = correction_weight::<S::Dim>(&moment);
                             let plain = grad;
                             let mut deviatoric = Tensor3::ZERO;
                             let mut full_support = false;
                             if weight > 0.0 {
-                                if let Some(inv) = moment.to_tensor3().inverse_block(D::DIM) {
+                                if let Some(inv) = moment.to_tensor3().inverse_block(S::Dim::DIM) {
                                     full_support = weight >= 1.0;
                                     // A blend towards the plain gradient where the
                                     // neighbourhood barely supports the inverse.
@@ -284,7 +275,7 @@ where
                             smoothing_length: hi,
                         };
                         let resp = mat.rheology.evaluate(&input, stress, state, rate);
-                        let sigma = if R::HAS_DEVIATORIC_STRESS {
+                        let sigma = if S::Rheology::HAS_DEVIATORIC_STRESS {
                             resp.deviatoric_stress - SymTensor::diagonal(resp.pressure)
                         } else {
                             SymTensor::diagonal(-resp.pressure)
@@ -329,7 +320,8 @@ where
                             }
                         };
                         let inv_rho2 = 1.0 / (rho_i * rho_i);
-                        out.stress_rate = if R::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
+                        out.stress_rate =
+                            if S::Rheology::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
                         (out.longitudinal_speed, own.signal_longitudinal_speed) =
                             mat.speeds(eos.sound_speed, rho_i, eos.pressure, u[i], state);
                         let particle = Particle {
@@ -363,7 +355,7 @@ where
         let lengths = per.lengths();
         let any = per.any();
         let terms = &self.terms;
-        let setup = terms.setup::<D, K>();
+        let setup = terms.setup::<S::Dim, S::Kernel>();
         let p = &self.particles;
         let nbs = &self.neighbour[..];
         // Slices of one length: once `nbs[j]` is checked, `pos[j]` and
@@ -402,7 +394,7 @@ where
                 // lane is the scalar pair term bit for bit; see `lanes`).
                 let mut a = Vec3x2::ZERO;
                 let mut du = f64x2::ZERO;
-                let mut sums = [T::Sum::default(); 2];
+                let mut sums = [<S::Terms as PairTerm>::Sum::default(); 2];
                 // Consistent form: Σ_j V_j σ_j L_j ∇W_ij.
                 let mut sg = Vec3x2::ZERO;
                 let mut soft = Vec3x2::ZERO;
@@ -449,9 +441,9 @@ where
                             ti2 + SymTensorx2::new(&n0.stress.stress_rho2(), &n1.stress.stress_rho2())
                         };
                         let records = [&n0.terms, &n1.terms];
-                        terms.pair_stress_x2::<D>(&setup, &me.terms, records, &pair, &mut t);
+                        terms.pair_stress_x2::<S::Dim>(&setup, &me.terms, records, &pair, &mut t);
                         let mut force = if pair_stress { t.dot(gw) } else { Vec3x2::ZERO };
-                        terms.pair_x2::<D>(&setup, &me.terms, records, &own2, &pair, &mut force, &mut sums);
+                        terms.pair_x2::<S::Dim>(&setup, &me.terms, records, &own2, &pair, &mut force, &mut sums);
                         a += force * pair.mass;
                         du -= f64x2::splat(0.5) * pair.mass * pair.velocity.dot(force);
                         if softened {

@@ -444,13 +444,17 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
     }
 }
 
+/// The models of the test's scenes.
+type TestModels<D, K, T> =
+    crate::Models<D, K, LinearElastic, HookeElastic, NoGravity, sped_integrators::Leapfrog, CellList, T>;
+
 /// A system of the test's materials, evaluated once.
 fn evaluate<D: Dimension, K: Kernel, T: PairTerm>(
     particles: Particles<()>,
     ranges: &[Range<usize>],
     config: SphConfig,
     terms: T,
-) -> SphSystem<D, K, LinearElastic, HookeElastic, NoGravity, CellList, T> {
+) -> SphSystem<TestModels<D, K, T>> {
     let mut system =
         SphSystem::new(particles, materials(), ranges.to_vec(), config, NoGravity, CellList::default(), terms);
     system.derivatives(0.0).unwrap();
@@ -458,7 +462,7 @@ fn evaluate<D: Dimension, K: Kernel, T: PairTerm>(
 }
 
 /// Every rate an evaluation leaves, as bits.
-fn bits<D, K, E, R: Rheology, G, N, T: PairTerm>(s: &SphSystem<D, K, E, R, G, N, T>) -> Vec<u64> {
+fn bits<S: Scheme>(s: &SphSystem<S>) -> Vec<u64> {
     let v = |x: DVec3| [x.x, x.y, x.z];
     let t = |t: SymTensor| [t.xx, t.yy, t.zz, t.xy, t.xz, t.yz];
     let mut out = Vec::new();

@@ -2,12 +2,13 @@
 //! steps, written and read back in a fixed order.
 
 use super::{Neighbour, OwnTerms, Pass1, Pass2, SphSystem};
+use crate::scheme::{Scheme, StateOf};
 use sped_gravity::Gravity;
 use sped_math::Tensor3;
 use sped_math::bytes::{DecodeError, Decoder, Encoder};
-use sped_rheology::{Rheology, RheologyState};
+use sped_rheology::RheologyState;
 
-impl<D, K, E, R: Rheology, G: Gravity, N, T: crate::terms::PairTerm> SphSystem<D, K, E, R, G, N, T> {
+impl<S: Scheme> SphSystem<S> {
     /// Append everything a resumed run needs to continue bit for bit (after
     /// the simulation's clock, which it writes first): the
     /// particles, the derivatives of the last evaluation (the integrators
@@ -92,7 +93,7 @@ impl<D, K, E, R: Rheology, G: Gravity, N, T: crate::terms::PairTerm> SphSystem<D
         self.pass2 = (0..n)
             .map(|_| Ok(Pass2 { energy_rate: input.f64()?, signal_speed: input.f64()?, drift: input.vec3()? }))
             .collect::<Result<_, DecodeError>>()?;
-        self.state_rate = (0..n).map(|_| R::State::decode(input)).collect::<Result<_, _>>()?;
+        self.state_rate = (0..n).map(|_| StateOf::<S>::decode(input)).collect::<Result<_, _>>()?;
         let blob = input.blob()?;
         let mut g = Decoder::new(blob);
         self.gravity.restore_state(&mut g)?;

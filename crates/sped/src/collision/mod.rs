@@ -36,7 +36,7 @@ pub mod sweep;
 
 pub use remnant::{RemnantEnergy, largest_remnant, remnant_energy, remnant_rotation};
 pub use run::{
-    COLLISION_VISCOSITY, CollisionIntegrator, CollisionParams, CollisionResult, CollisionSimulation, CollisionTerms,
-    EnergySample, run, run_from, setup, sph_config,
+    COLLISION_VISCOSITY, CollisionIntegrator, CollisionModels, CollisionParams, CollisionResult, CollisionSetup,
+    CollisionSimulation, CollisionTerms, EnergySample, run, run_from, setup, sph_config,
 };
 pub use scene::{CollisionBuilder, Placement, Rock, place_bodies, two_body_until};

@@ -207,9 +207,16 @@ pub type CollisionTerms = ArtificialViscosity;
 /// The collision's viscosity: α = 1, β = 2, ε = 0.01.
 pub const COLLISION_VISCOSITY: ArtificialViscosity = ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 };
 
+/// The builder of the collision scene ([`setup`]).
+pub type CollisionSetup =
+    SimulationBuilder<D3, CubicSpline, Tillotson, Rock, BarnesHut, Leapfrog, CellList, CollisionTerms>;
+
+/// The models of the collision scene, with its integrator `I`.
+pub type CollisionModels<I = Leapfrog> =
+    Models<D3, CubicSpline, Tillotson, Rock, BarnesHut, I, CellList, CollisionTerms>;
+
 /// The simulation type of the collision scene.
-pub type CollisionSimulation =
-    Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut, Leapfrog, CellList, CollisionTerms>;
+pub type CollisionSimulation = Simulation<CollisionModels>;
 
 /// The collision scene's SPH options: artificial viscosity α = 1, β = 2,
 /// no artificial stress, the run's kernel-gradient correction and density
@@ -229,11 +236,7 @@ pub fn sph_config(p: &CollisionParams) -> SphConfig {
 /// both bodies, artificial viscosity α = 1, β = 2, Barnes–Hut gravity
 /// (θ = 0.4, quadrupoles, reused while particles move < 0.05 h, the reused
 /// field extrapolated in time).
-pub fn setup(
-    p: &CollisionParams,
-    particles: Particles<DamageState>,
-) -> Result<SimulationBuilder<D3, CubicSpline, Tillotson, Rock, BarnesHut, Leapfrog, CellList, CollisionTerms>, SpedError>
-{
+pub fn setup(p: &CollisionParams, particles: Particles<DamageState>) -> Result<CollisionSetup, SpedError> {
     let (eos, rock) = CollisionBuilder::material()?;
     let materials: Vec<Material<Tillotson, Rock>> =
         vec![Material::new("target", eos, rock), Material::new("impactor", eos, rock)];
@@ -292,7 +295,7 @@ fn run_on_worker(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result
 
 fn drive<I: Integrator>(
     p: &CollisionParams,
-    mut sim: Simulation<D3, CubicSpline, Tillotson, Rock, BarnesHut, I, CellList, CollisionTerms>,
+    mut sim: Simulation<CollisionModels<I>>,
     n: usize,
     target_mass: f64,
     contact: f64,

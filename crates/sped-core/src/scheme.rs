@@ -1,0 +1,75 @@
+//! The models of one scene, named once.
+//!
+//! A [`Scheme`] names the dimension, kernel, equation of state, rheology,
+//! gravity, integrator, neighbour search and pair terms of a scene, so that
+//! [`crate::SphSystem`] and [`crate::Simulation`] carry one type parameter
+//! and one bound. [`Models`] is the scheme of eight given types;
+//! [`crate::SimulationBuilder`] assembles it as its methods choose each
+//! model, and `build` returns a `Simulation<Models<…>>`.
+
+use crate::neighbours::{CellList, NeighbourSearch};
+use crate::terms::{PairTerm, StandardTerms};
+use sped_eos::EquationOfState;
+use sped_gravity::{Gravity, NoGravity};
+use sped_integrators::{Integrator, Leapfrog};
+use sped_kernels::Kernel;
+use sped_math::Dimension;
+use sped_rheology::Rheology;
+use std::marker::PhantomData;
+
+/// The models of a scene (see the module documentation).
+pub trait Scheme: 'static {
+    /// Spatial dimension.
+    type Dim: Dimension;
+    /// Smoothing kernel.
+    type Kernel: Kernel;
+    /// Equation of state.
+    type Eos: EquationOfState;
+    /// Rheology (stress response, damage, …).
+    type Rheology: Rheology;
+    /// Gravity.
+    type Gravity: Gravity;
+    /// Time integrator.
+    type Integrator: Integrator;
+    /// Neighbour search.
+    type Search: NeighbourSearch;
+    /// Pair terms beside the stress divergence.
+    type Terms: PairTerm;
+}
+
+/// The per-particle rheology state of a scheme.
+pub type StateOf<S> = <<S as Scheme>::Rheology as Rheology>::State;
+
+/// The scheme of the models `D, K, E, R, G, I, N, T` (the defaults: no
+/// gravity, leapfrog, a cell list, the standard terms).
+pub struct Models<D, K, E, R, G = NoGravity, I = Leapfrog, N = CellList, T = StandardTerms>(
+    PhantomData<(D, K, E, R)>,
+    PhantomData<(G, I, N, T)>,
+);
+
+impl<D, K, E, R, G, I, N, T> std::fmt::Debug for Models<D, K, E, R, G, I, N, T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Models")
+    }
+}
+
+impl<D, K, E, R, G, I, N, T> Scheme for Models<D, K, E, R, G, I, N, T>
+where
+    D: Dimension,
+    K: Kernel,
+    E: EquationOfState,
+    R: Rheology,
+    G: Gravity,
+    I: Integrator,
+    N: NeighbourSearch,
+    T: PairTerm,
+{
+    type Dim = D;
+    type Kernel = K;
+    type Eos = E;
+    type Rheology = R;
+    type Gravity = G;
+    type Integrator = I;
+    type Search = N;
+    type Terms = T;
+}
