@@ -7,10 +7,10 @@
 //! `cargo bench --bench sped` (the throughput table is `--example bench`).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use sped::core::total_lagrangian::{SolidConfig, SolidParticle, StVenantKirchhoff, TotalLagrangianSolid};
 use sped::gravity::{Octree, Sources};
 use sped::prelude::*;
 use sped::rheology::{BenzAsphaug, Collins, DamageState, StressInput, Weibull};
+use sped::total_lagrangian::{SolidConfig, SolidParticle, TotalLagrangianSolid};
 use sped_validation::bench::{block, h_over_dx, rock_block};
 use sped_validation::cases::gravity::unit_sphere;
 use std::hint::black_box;
@@ -103,7 +103,7 @@ fn models(c: &mut Criterion) {
 
 /// A total-Lagrangian block `n[0] × n[1] × n[2]`, spacing 1, disturbed so
 /// that the forces are not zero.
-fn solid<D: Dimension>(n: [usize; 3]) -> TotalLagrangianSolid<CubicSpline, D> {
+fn solid<D: Dimension>(n: [usize; 3]) -> TotalLagrangianSolid<D, CubicSpline> {
     let mut particles = Vec::new();
     for i in 0..n[0] {
         for j in 0..n[1] {

@@ -4,11 +4,11 @@
 //!
 //! Two formulations: the updated-Lagrangian solver ([`Simulation`], the
 //! one collisions use) and the total-Lagrangian solver for elastic
-//! structures ([`sped::core::total_lagrangian`]), which is the one that
+//! structures ([`sped::total_lagrangian`]), which is the one that
 //! meets thin-plate theory at this resolution.
 
-use sped::core::total_lagrangian::{SolidConfig, SolidParticle, StVenantKirchhoff, TotalLagrangianSolid};
 use sped::prelude::*;
+use sped::total_lagrangian::{SolidConfig, SolidParticle, TotalLagrangianSolid};
 
 /// Which solver runs the plate.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -230,9 +230,9 @@ pub fn run_total_lagrangian<K: sped::kernels::Kernel>(p: PlateParams) -> Result<
     let config = SolidConfig { smoothing_length: p.h_over_dx * st.dx, hourglass: p.hourglass, courant: 0.5 };
     let start = std::time::Instant::now();
     // The energy holds to 1e-6 here: 1 % means the run went unstable.
-    let mut solid = TotalLagrangianSolid::<K, D2>::new(material, config, &particles)?.stop_on_energy_change(0.01)?;
+    let mut solid = TotalLagrangianSolid::<D2, K>::new(material, config, &particles)?.stop_on_energy_change(0.01)?;
     let tip_y =
-        |s: &TotalLagrangianSolid<K, D2>| tip.iter().map(|&i| s.positions()[i].y).sum::<f64>() / tip.len() as f64;
+        |s: &TotalLagrangianSolid<D2, K>| tip.iter().map(|&i| s.positions()[i].y).sum::<f64>() / tip.len() as f64;
     let y0 = tip_y(&solid);
     let e0 = solid.energy();
     let reference = thin_plate_period();

@@ -28,13 +28,12 @@ pub mod memory;
 pub mod neighbours;
 pub mod observer;
 pub mod particles;
-mod quadratic;
+pub mod quadratic;
 pub mod scene;
 mod simulation;
 pub mod snapshot;
 mod system;
 pub mod terms;
-pub mod total_lagrangian;
 
 pub use checkpoint::{Checkpoint, CheckpointEvery, CheckpointHeader};
 pub use config::{

@@ -11,22 +11,29 @@
 //! returns the strain at the weighted centroid of the neighbourhood, a
 //! fraction of `h` inside the body, and the outer rows of a thin plate,
 //! which carry most of its bending stiffness, come out too soft.
+//!
+//! The basis ([`basis`], [`basis_len`], [`MAX_BASIS`]) and the solver of the
+//! normal equations ([`solve_normal`]) are public for other fits of the same
+//! kind: the total-Lagrangian solid (`sped-total-lagrangian`) fits positions
+//! in the reference configuration with them.
 
 use sped_math::{DVec3, Tensor3};
 
 /// The largest basis (3D: 3 linear + 6 quadratic monomials).
-pub(crate) const MAX_BASIS: usize = 9;
+pub const MAX_BASIS: usize = 9;
 
 /// Basis size in `d` dimensions.
 #[inline(always)]
-pub(crate) const fn basis_len(d: usize) -> usize {
+pub const fn basis_len(d: usize) -> usize {
     d + d * (d + 1) / 2
 }
 
 /// The monomials of `u = s Δ` of degree 1 and 2 (the scale `s = 1/h` keeps
-/// the normal equations well conditioned).
+/// the normal equations well conditioned): first the `d` linear ones
+/// `u_a`, then the quadratic ones `u_a u_c`, `a ≤ c`; entries from
+/// [`basis_len`]`(d)` on are zero.
 #[inline(always)]
-pub(crate) fn basis(d: usize, delta: DVec3, s: f64) -> [f64; MAX_BASIS] {
+pub fn basis(d: usize, delta: DVec3, s: f64) -> [f64; MAX_BASIS] {
     let u = [delta.x * s, delta.y * s, delta.z * s];
     let mut b = [0.0; MAX_BASIS];
     b[..d].copy_from_slice(&u[..d]);
@@ -107,7 +114,7 @@ impl Fit {
 /// partial pivoting (the matrix is symmetric positive semi-definite;
 /// pivoting keeps nearly singular fits from amplifying round-off). Returns
 /// false, leaving `rhs` undefined, where the block is singular.
-pub(crate) fn solve_normal<const C: usize>(
+pub fn solve_normal<const C: usize>(
     a: &[[f64; MAX_BASIS]; MAX_BASIS],
     rhs: &mut [[f64; C]; MAX_BASIS],
     n: usize,

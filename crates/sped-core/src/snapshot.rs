@@ -219,7 +219,7 @@ pub struct PointData<'a> {
 
 /// Write points and their data as an unstructured-grid VTU (ASCII, vertex
 /// cells), atomically; the writer behind [`write_vtu`], for solvers with
-/// their own stores (e.g. [`crate::total_lagrangian`]).
+/// their own stores (e.g. the solid of `sped-total-lagrangian`).
 pub fn write_vtu_points(path: &Path, time: f64, points: &[DVec3], data: &PointData<'_>) -> std::io::Result<()> {
     let n = points.len();
     check_lengths(n, data)?;

@@ -11,12 +11,18 @@
 //! This is the slot where fracture (Benz & Asphaug 1995), pressure-dependent
 //! strength (Collins et al. 2004) and friction (Jutzi 2015) plug in without
 //! changes to the solver loop.
+//!
+//! Beside the rate-form models, [`StVenantKirchhoff`] is a hyperelastic
+//! material: its stress is a function of the deformation gradient from a
+//! reference configuration, for solvers that keep one (the total-Lagrangian
+//! solid of `sped-total-lagrangian`).
 #![warn(missing_docs)]
 
 mod crack_volume;
 mod fluid;
 pub mod fracture;
 mod hooke;
+mod hyperelastic;
 mod solid;
 pub mod strength;
 
@@ -24,6 +30,7 @@ pub use crack_volume::{CrackState, CrackVolume};
 pub use fluid::Fluid;
 pub use fracture::{AnyFracture, BenzAsphaug, DamageState, FractureModel, NoFracture, Weibull, deal_flaws};
 pub use hooke::HookeElastic;
+pub use hyperelastic::StVenantKirchhoff;
 pub use solid::Solid;
 pub use sped_math::ParameterError;
 pub use strength::{AnyYield, Collins, Friction, Unlimited, VonMises, YieldCriterion};

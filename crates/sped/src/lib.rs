@@ -28,7 +28,9 @@
 //! Beyond the facade: [`collision`] (the planetesimal collision workflow:
 //! scene, run, remnant analysis, resumable sweep), [`parse`] (command-line
 //! value parsers), [`summary`] (the one-line JSON result) and, with the
-//! cargo feature `plot`, `plot` (SVG/PNG plots with `plotters`).
+//! cargo feature `plot`, `plot` (SVG/PNG plots with `plotters`). Elastic
+//! structures that deform moderately and do not break have a second solver,
+//! [`total_lagrangian`].
 #![warn(missing_docs)]
 
 pub mod collision;
@@ -45,6 +47,7 @@ pub use sped_integrators as integrators;
 pub use sped_kernels as kernels;
 pub use sped_math as math;
 pub use sped_rheology as rheology;
+pub use sped_total_lagrangian as total_lagrangian;
 
 /// The common names.
 pub mod prelude {
@@ -66,6 +69,6 @@ pub mod prelude {
     pub use sped_math::{D1, D2, D3, DVec3, Dimension, SymTensor};
     pub use sped_rheology::{
         AnyFracture, AnyYield, BenzAsphaug, Collins, DamageState, Fluid, Friction, HookeElastic, NoFracture, Rheology,
-        Solid, Unlimited, VonMises, Weibull, deal_flaws,
+        Solid, StVenantKirchhoff, Unlimited, VonMises, Weibull, deal_flaws,
     };
 }

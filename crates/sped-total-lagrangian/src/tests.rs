@@ -62,48 +62,10 @@ fn quadratic_gradient(x: DVec3, dim: usize) -> Tensor3 {
     g
 }
 
-#[test]
-fn saint_venant_kirchhoff_is_hooke_at_small_strain_and_frame_indifferent() {
-    let m = material();
-    // F = I + ε with symmetric ε: P = λ tr ε I + 2μ ε + O(ε²).
-    let eps = [[1e-6, 2e-7, 0.0], [2e-7, -3e-7, 0.0], [0.0, 0.0, 0.0]];
-    let mut f = Tensor3::IDENTITY;
-    for a in 0..3 {
-        for b in 0..3 {
-            f.m[a][b] += eps[a][b];
-        }
-    }
-    let (p, psi) = m.first_piola(&f);
-    let tr = eps[0][0] + eps[1][1];
-    for a in 0..3 {
-        for b in 0..3 {
-            let hooke = 2.0 * m.shear * eps[a][b] + if a == b { m.lambda * tr } else { 0.0 };
-            // The quadratic terms are O(E ε²) = 2e-12 E.
-            assert!((p.m[a][b] - hooke).abs() < 1e-10 * m.young(), "{a}{b}: {} vs {hooke}", p.m[a][b]);
-        }
-    }
-    assert!(psi > 0.0);
-    // ψ(RF) = ψ(F) and P(RF) = R P(F).
-    let (c, s) = (1.1f64.cos(), 1.1f64.sin());
-    let rot = Tensor3 { m: [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]] };
-    let big = Tensor3 { m: [[1.1, 0.2, 0.0], [-0.1, 0.95, 0.05], [0.0, 0.1, 1.02]] };
-    let (p0, psi0) = m.first_piola(&big);
-    let (p1, psi1) = m.first_piola(&rot.matmul(&big));
-    assert!((psi1 - psi0).abs() < 1e-12 * psi0);
-    let rp0 = rot.matmul(&p0);
-    for a in 0..3 {
-        for b in 0..3 {
-            assert!((p1.m[a][b] - rp0.m[a][b]).abs() < 1e-12 * m.young());
-        }
-    }
-    assert!(StVenantKirchhoff::new(1000.0, 2e6, 0.5).is_err());
-    assert!(StVenantKirchhoff::new(-1.0, 2e6, 0.3).is_err());
-}
-
 fn check_quadratic_exactness<D: Dimension>(n: [usize; 3]) {
     let dx = 0.1;
     let particles = block::<D>(n, dx, 0.2);
-    let mut solid = TotalLagrangianSolid::<CubicSpline, D>::new(material(), config(dx), &particles).unwrap();
+    let mut solid = TotalLagrangianSolid::<D, CubicSpline>::new(material(), config(dx), &particles).unwrap();
     solid.deform(|_, x| quadratic_map(x, D::DIM)).unwrap();
     let mut worst: f64 = 0.0;
     for i in 0..solid.len() {
@@ -129,7 +91,7 @@ fn fit_is_exact_for_quadratic_deformations_at_faces_and_corners() {
 }
 
 /// Potential energy of the state (strain + hourglass).
-fn potential<D: Dimension>(s: &TotalLagrangianSolid<CubicSpline, D>) -> f64 {
+fn potential<D: Dimension>(s: &TotalLagrangianSolid<D, CubicSpline>) -> f64 {
     let e = s.energy();
     e.strain + e.hourglass
 }
@@ -137,7 +99,7 @@ fn potential<D: Dimension>(s: &TotalLagrangianSolid<CubicSpline, D>) -> f64 {
 fn check_forces_are_energy_gradient<D: Dimension>(n: [usize; 3]) {
     let dx = 0.1;
     let particles = block::<D>(n, dx, 0.2);
-    let mut solid = TotalLagrangianSolid::<CubicSpline, D>::new(material(), config(dx), &particles).unwrap();
+    let mut solid = TotalLagrangianSolid::<D, CubicSpline>::new(material(), config(dx), &particles).unwrap();
     // A large random deformation (a few per cent strain) exercising
     // the nonlinear stress and the hourglass control.
     let mut seed: u64 = 3;
@@ -200,7 +162,7 @@ fn forces_are_the_negative_energy_gradient() {
 fn free_body_conserves_momentum_angular_momentum_and_energy() {
     let dx = 0.1;
     let particles = block::<D3>([6, 5, 4], dx, 0.1);
-    let mut solid = TotalLagrangianSolid::<CubicSpline, D3>::new(material(), config(dx), &particles).unwrap();
+    let mut solid = TotalLagrangianSolid::<D3, CubicSpline>::new(material(), config(dx), &particles).unwrap();
     let c_l = material().longitudinal_speed();
     let mut seed: u64 = 11;
     let mut r = move || {
@@ -243,7 +205,7 @@ fn time_step_sits_at_the_stability_limit() {
     let particles = block::<D2>([8, 6, 1], dx, 0.2);
     let run = |courant: f64| {
         let mut solid =
-            TotalLagrangianSolid::<CubicSpline, D2>::new(material(), SolidConfig { courant, ..config(dx) }, &particles)
+            TotalLagrangianSolid::<D2, CubicSpline>::new(material(), SolidConfig { courant, ..config(dx) }, &particles)
                 .unwrap();
         let mut seed: u64 = 5;
         let mut r = move || {
@@ -266,7 +228,7 @@ fn time_step_sits_at_the_stability_limit() {
     assert!(!(unstable < 1e3), "energy ratio {unstable} at 1.1 of the limit");
     // With an energy bound the unstable run stops with a typed error
     // naming the energy, well before any NaN.
-    let mut solid = TotalLagrangianSolid::<CubicSpline, D2>::new(
+    let mut solid = TotalLagrangianSolid::<D2, CubicSpline>::new(
         material(),
         SolidConfig { courant: 1.1, ..config(dx) },
         &particles,
@@ -290,9 +252,9 @@ fn midpoint_integrator_drives_the_solid() {
     let particles = block::<D2>([8, 6, 1], dx, 0.1);
     let cfg = SolidConfig { courant: 0.1, ..config(dx) };
     let mut rk2 =
-        TotalLagrangianSolid::<CubicSpline, D2, sped_integrators::MidpointRk2>::new(material(), cfg, &particles)
+        TotalLagrangianSolid::<D2, CubicSpline, sped_integrators::MidpointRk2>::new(material(), cfg, &particles)
             .unwrap();
-    let mut leap = TotalLagrangianSolid::<CubicSpline, D2>::new(material(), cfg, &particles).unwrap();
+    let mut leap = TotalLagrangianSolid::<D2, CubicSpline>::new(material(), cfg, &particles).unwrap();
     let c_l = material().longitudinal_speed();
     for s in [&mut rk2 as &mut dyn SetVelocity, &mut leap] {
         s.spin(0.01 * c_l / (8.0 * dx));
@@ -316,7 +278,7 @@ fn midpoint_integrator_drives_the_solid() {
 trait SetVelocity {
     fn spin(&mut self, omega: f64);
 }
-impl<I: sped_integrators::Integrator + Default> SetVelocity for TotalLagrangianSolid<CubicSpline, D2, I> {
+impl<I: sped_integrators::Integrator + Default> SetVelocity for TotalLagrangianSolid<D2, CubicSpline, I> {
     fn spin(&mut self, omega: f64) {
         self.set_velocities(|_, x| DVec3::new(-x.y, x.x, 0.0) * omega);
     }
@@ -329,7 +291,7 @@ fn parallel_equals_serial() {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
-            let mut solid = TotalLagrangianSolid::<CubicSpline, D3>::new(material(), config(dx), &particles).unwrap();
+            let mut solid = TotalLagrangianSolid::<D3, CubicSpline>::new(material(), config(dx), &particles).unwrap();
             solid.deform(|_, x| quadratic_map(x, 3)).unwrap();
             for _ in 0..50 {
                 solid.step().unwrap();
@@ -353,7 +315,7 @@ fn parallel_equals_serial() {
 fn stretch_gives_hooke_stress_and_snapshots_carry_it() {
     let dx = 0.1;
     let particles = block::<D2>([6, 5, 1], dx, 0.2);
-    let mut solid = TotalLagrangianSolid::<CubicSpline, D2>::new(material(), config(dx), &particles).unwrap();
+    let mut solid = TotalLagrangianSolid::<D2, CubicSpline>::new(material(), config(dx), &particles).unwrap();
     let eps = 1e-5;
     solid.deform(|_, x| DVec3::new((1.0 + eps) * x.x, x.y, 0.0)).unwrap();
     let m = material();
@@ -370,7 +332,7 @@ fn stretch_gives_hooke_stress_and_snapshots_carry_it() {
     solid.write_snapshot(&dir.join("s.csv")).unwrap();
     let vtu = std::fs::read_to_string(dir.join("s.vtu")).unwrap();
     assert!(vtu.contains(r#"Name="cauchy_stress" NumberOfComponents="6""#));
-    let table = crate::snapshot::SnapshotTable::read_csv(&dir.join("s.csv")).unwrap();
+    let table = sped_core::SnapshotTable::read_csv(&dir.join("s.csv")).unwrap();
     assert_eq!(table.len(), solid.len());
     let ux = table.column("displacement_x").unwrap();
     let sxx = table.column("cauchy_stress_xx").unwrap();
@@ -395,7 +357,7 @@ fn particle_without_a_fit_exerts_no_force() {
         volume: dx * dx,
         fixed: false,
     });
-    let solid = TotalLagrangianSolid::<CubicSpline, D2>::new(material(), config(dx), &particles).unwrap();
+    let solid = TotalLagrangianSolid::<D2, CubicSpline>::new(material(), config(dx), &particles).unwrap();
     let worst = solid.accelerations().iter().map(|a| a.length()).fold(0.0, f64::max);
     // Round-off of F = I: E · 1e-15 / (ρ dx) ≈ 2e-8 m/s².
     assert!(worst < 1e-6, "largest acceleration at rest {worst:e}");
@@ -406,7 +368,7 @@ fn invalid_input_is_rejected() {
     let dx = 0.1;
     let mut particles = block::<D2>([4, 4, 1], dx, 0.0);
     let bad =
-        |p: &[SolidParticle], c: SolidConfig| TotalLagrangianSolid::<CubicSpline, D2>::new(material(), c, p).is_err();
+        |p: &[SolidParticle], c: SolidConfig| TotalLagrangianSolid::<D2, CubicSpline>::new(material(), c, p).is_err();
     assert!(bad(&particles, SolidConfig { smoothing_length: 0.0, ..config(dx) }));
     assert!(bad(&particles, SolidConfig { hourglass: f64::NAN, ..config(dx) }));
     assert!(bad(&particles, SolidConfig { courant: -1.0, ..config(dx) }));
@@ -417,7 +379,7 @@ fn invalid_input_is_rejected() {
     assert!(bad(&particles, config(dx)));
     particles[5].position = particles[6].position;
     assert!(matches!(
-        TotalLagrangianSolid::<CubicSpline, D2>::new(material(), config(dx), &particles),
+        TotalLagrangianSolid::<D2, CubicSpline>::new(material(), config(dx), &particles),
         Err(SpedError::CoincidentParticles { .. })
     ));
     let all_fixed: Vec<SolidParticle> =

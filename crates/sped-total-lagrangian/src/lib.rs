@@ -1,6 +1,6 @@
 //! Total-Lagrangian SPH for elastic structures.
 //!
-//! The updated-Lagrangian solver ([`crate::Simulation`]) takes gradients in
+//! The updated-Lagrangian solver ([`sped_core::Simulation`]) takes gradients in
 //! the current configuration and advances the stress in rate form; it
 //! handles fracture, flow and large deformation, but a thin elastic plate
 //! in bending comes out too soft (docs/verification.md): the symmetric
@@ -15,10 +15,12 @@
 //!   deformation gradient `F_i = ∂x/∂X` is the slope of the weighted
 //!   least-squares fit `x_j − x_i ≈ c_i · b(X_j − X_i)` with linear and
 //!   quadratic monomials `b` and weights `V_j W(|X_j − X_i|, h)` (moving
-//!   least squares, as in [`crate::KernelCorrection::Quadratic`]), exact
+//!   least squares, as in [`sped_core::KernelCorrection::Quadratic`], and
+//!   with its basis and solver, [`sped_core::quadratic`]), exact
 //!   for quadratic deformations also at free faces and corners;
-//! - the material is hyperelastic (Saint Venant–Kirchhoff: frame
-//!   indifferent, so finite rotations of a bending plate cost no energy);
+//! - the material is hyperelastic ([`StVenantKirchhoff`] from
+//!   `sped-rheology`: frame indifferent, so finite rotations of a bending
+//!   plate cost no energy);
 //! - the forces are the exact negative gradient of the discrete energy
 //!   `Σ_i V_i ψ(F_i)` (the adjoint of the fit), so momentum is conserved
 //!   to round-off and the semi-discrete energy exactly;
@@ -32,24 +34,21 @@
 //!   bending. Because the weights are those of the fit, `r_i` is the
 //!   weighted-orthogonal complement of the fit and the control's force is
 //!   simply `α (E V_i / h²) V_j W_ij r_ij` on each pair.
+#![warn(missing_docs)]
 
-use crate::config::Periodicity;
-use crate::error::SpedError;
-use crate::neighbours::{CellList, NeighbourSearch};
-use crate::quadratic::{MAX_BASIS, basis, basis_len, solve_normal};
-use crate::snapshot::{PointData, write_csv_points, write_vtu_points};
 use rayon::prelude::*;
+use sped_core::quadratic::{MAX_BASIS, basis, basis_len, solve_normal};
+use sped_core::snapshot::{PointData, write_csv_points, write_vtu_points};
+use sped_core::{CellList, NeighbourSearch, Periodicity, SpedError};
 use sped_integrators::{Integrator, Leapfrog, StepLimit, StepLimits, System};
 use sped_kernels::Kernel;
 use sped_math::error::{require_non_negative, require_positive};
 use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
+use sped_rheology::StVenantKirchhoff;
 use std::marker::PhantomData;
 
-mod material;
 #[cfg(test)]
 mod tests;
-
-pub use material::StVenantKirchhoff;
 
 /// Initial state of one particle of a [`TotalLagrangianSolid`].
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -103,12 +102,13 @@ struct Pairs {
     stiffness: Vec<f64>,
 }
 
-/// An elastic structure in total-Lagrangian SPH (see the module doc).
+/// An elastic structure in total-Lagrangian SPH (see the crate doc).
 ///
 /// ```
-/// use sped_core::total_lagrangian::*;
 /// use sped_kernels::CubicSpline;
 /// use sped_math::{D2, DVec3};
+/// use sped_rheology::StVenantKirchhoff;
+/// use sped_total_lagrangian::*;
 /// // A 2D block, stretched 1 % along x: it rings about its stretched state.
 /// let dx = 0.01;
 /// let mut particles = Vec::new();
@@ -120,7 +120,7 @@ struct Pairs {
 /// }
 /// let material = StVenantKirchhoff::new(1000.0, 1e6, 0.3).unwrap();
 /// let config = SolidConfig { smoothing_length: 1.3 * dx, hourglass: 1.0, courant: 0.3 };
-/// let mut solid = TotalLagrangianSolid::<CubicSpline, D2>::new(material, config, &particles).unwrap();
+/// let mut solid = TotalLagrangianSolid::<D2, CubicSpline>::new(material, config, &particles).unwrap();
 /// solid.deform(|_, x| DVec3::new(1.01 * x.x, x.y, 0.0)).unwrap();
 /// let e0 = solid.energy();
 /// for _ in 0..200 {
@@ -131,10 +131,12 @@ struct Pairs {
 /// assert!(e0.strain > 0.0 && (solid.energy().total() - e0.total()).abs() < 5e-2 * e0.total());
 /// ```
 ///
-/// The integrator `I` is any of `sped-integrators` (default [`Leapfrog`]),
-/// driven through the same [`System`] interface as the SPH system.
+/// The type parameters come in the order of [`sped_core::Simulation`]'s:
+/// dimension `D`, kernel `K`, integrator `I`. The integrator is any of
+/// `sped-integrators` (default [`Leapfrog`]), driven through the same
+/// [`System`] interface as the SPH system.
 #[derive(Clone, Debug)]
-pub struct TotalLagrangianSolid<K: Kernel, D: Dimension, I: Integrator = Leapfrog> {
+pub struct TotalLagrangianSolid<D: Dimension, K: Kernel, I: Integrator = Leapfrog> {
     material: StVenantKirchhoff,
     config: SolidConfig,
     reference: Vec<DVec3>,
@@ -165,7 +167,7 @@ pub struct TotalLagrangianSolid<K: Kernel, D: Dimension, I: Integrator = Leapfro
     integrator: I,
     /// The integrators' saved copy of positions and velocities.
     saved: (Vec<DVec3>, Vec<DVec3>),
-    _model: PhantomData<(K, D)>,
+    _model: PhantomData<(D, K)>,
 }
 
 /// Energies of a [`TotalLagrangianSolid`] (J; J/m in 2D).
@@ -186,7 +188,7 @@ impl SolidEnergy {
     }
 }
 
-impl<K: Kernel, D: Dimension, I: Integrator + Default> TotalLagrangianSolid<K, D, I> {
+impl<D: Dimension, K: Kernel, I: Integrator + Default> TotalLagrangianSolid<D, K, I> {
     /// Builds the reference neighbourhoods (radius `κh`) and their fits,
     /// and evaluates the initial forces.
     pub fn new(
@@ -616,7 +618,7 @@ impl<K: Kernel, D: Dimension, I: Integrator + Default> TotalLagrangianSolid<K, D
     }
 }
 
-impl<K: Kernel, D: Dimension, I: Integrator + Default> System for TotalLagrangianSolid<K, D, I> {
+impl<D: Dimension, K: Kernel, I: Integrator + Default> System for TotalLagrangianSolid<D, K, I> {
     type Error = SpedError;
     fn derivatives(&mut self, _time: f64) -> Result<(), SpedError> {
         self.compute_forces()
