@@ -410,7 +410,7 @@ where
             return Err(bad(d.error("trailing bytes in the state block")));
         }
         // The store was sorted by material when the run was built.
-        let material = &system.particles.material;
+        let material = &system.particles().material;
         let mut ranges = Vec::with_capacity(n_materials);
         let mut start = 0;
         for m in 0..n_materials as u32 {
@@ -424,8 +424,7 @@ where
                 message: format!("particle {start} has material {} out of order or out of range", material[start]),
             });
         }
-        system.ranges = ranges;
-        system.stage_times = checkpoint.stage_times;
+        system.restored(ranges, checkpoint.stage_times);
         system.set_neighbour_rebuilds(checkpoint.neighbour_rebuilds);
         Ok(Simulation {
             system,
@@ -556,7 +555,7 @@ fn in_step(e: SpedError, at: u64) -> SpedError {
 impl<S: Scheme> std::fmt::Debug for Simulation<S> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Simulation")
-            .field("particles", &self.system.particles.len())
+            .field("particles", &self.system.particles().len())
             .field("time", &self.time)
             .field("step", &self.step)
             .finish()
@@ -566,45 +565,45 @@ impl<S: Scheme> std::fmt::Debug for Simulation<S> {
 impl<S: Scheme> Simulation<S> {
     /// The particles (in the store's current order; see [`Particles::id`]).
     pub fn particles(&self) -> &Particles<StateOf<S>> {
-        &self.system.particles
+        self.system.particles()
     }
 
     /// Mutable access to the particles between steps (e.g. to prescribe a
     /// boundary velocity). Derivatives are re-evaluated before the next step.
     pub fn particles_mut(&mut self) -> &mut Particles<StateOf<S>> {
         self.dirty = true;
-        &mut self.system.particles
+        self.system.particles_mut()
     }
 
     /// Accelerations of the last evaluation.
     pub fn accelerations(&self) -> &[DVec3] {
-        &self.system.acceleration
+        self.system.accelerations()
     }
 
     /// `du/dt` of each particle in the last evaluation (in the store's order,
     /// as [`Simulation::accelerations`]).
     pub fn energy_rates(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
-        self.system.pass2.iter().map(|p| p.energy_rate)
+        self.system.energy_rates()
     }
 
     /// The materials.
     pub fn materials(&self) -> &[Material<S::Eos, S::Rheology>] {
-        &self.system.materials
+        self.system.materials()
     }
 
     /// The SPH options (with [`crate::KernelCorrection::Auto`] resolved).
     pub fn config(&self) -> &SphConfig {
-        &self.system.config
+        self.system.config()
     }
 
     /// The terms of the right-hand side beside the stress divergence.
     pub fn terms(&self) -> &S::Terms {
-        &self.system.terms
+        self.system.terms()
     }
 
     /// Seconds spent in each stage of the right-hand side so far.
     pub fn stage_times(&self) -> crate::diagnostics::StageTimes {
-        self.system.stage_times
+        self.system.stage_times()
     }
 
     /// The torque `Σ m x × g` of the self-gravity in the last evaluation.
@@ -612,19 +611,19 @@ impl<S: Scheme> Simulation<S> {
     /// gravity approximation's (Barnes–Hut's) share of the change in angular
     /// momentum. Zero without gravity.
     pub fn gravity_torque(&self) -> DVec3 {
-        self.system.gravity_torque
+        self.system.gravity_torque()
     }
 
     /// The time integral of [`Simulation::gravity_torque`] as the kicks
     /// applied it since the start of the run (kept in checkpoints): the
     /// gravity approximation's share of `L(t) − L(0)`.
     pub fn gravity_angular_impulse(&self) -> DVec3 {
-        self.system.gravity_angular_impulse
+        self.system.gravity_angular_impulse()
     }
 
     /// The gravity model.
     pub fn gravity(&self) -> &S::Gravity {
-        &self.system.gravity
+        self.system.gravity()
     }
 
     /// Simulated time.
@@ -639,7 +638,7 @@ impl<S: Scheme> Simulation<S> {
 
     /// Derivative evaluations so far.
     pub fn evaluations(&self) -> u64 {
-        self.system.evaluations
+        self.system.evaluations()
     }
 
     /// Neighbour-list rebuilds so far.
@@ -649,7 +648,7 @@ impl<S: Scheme> Simulation<S> {
 
     /// The neighbour search (its lists hold the pairs of the last build).
     pub fn neighbour_search(&self) -> &S::Search {
-        &self.system.search
+        self.system.search()
     }
 
     /// Length and limiting criterion of the last step.
@@ -712,7 +711,7 @@ impl<S: Scheme> Simulation<S> {
     /// Bytes held per particle by the store, the solver's work arrays and the
     /// neighbour search.
     pub fn bytes_per_particle(&self) -> f64 {
-        self.system.bytes() as f64 / self.system.particles.len().max(1) as f64
+        self.system.bytes() as f64 / self.system.particles().len().max(1) as f64
     }
 
     /// Re-evaluate every derivative at the current state (neighbour lists,
@@ -792,7 +791,7 @@ impl<S: Scheme> Simulation<S> {
             return Ok(());
         }
         let info = self.info(end);
-        let obs = Observation { info, particles: &self.system.particles, materials: &self.material_names };
+        let obs = Observation { info, particles: self.system.particles(), materials: &self.material_names };
         for o in &mut self.observers {
             let r = if finish {
                 o.observer.observe(&obs).and_then(|_| o.observer.finish(&obs))
@@ -875,7 +874,7 @@ impl<S: Scheme> Simulation<S> {
                 initial: self.initial,
                 end_time: end,
             };
-            if stop(&info, &self.system.particles) {
+            if stop(&info, self.system.particles()) {
                 break StopReason::Condition;
             }
         };
@@ -910,11 +909,11 @@ impl<S: Scheme> Simulation<S> {
     pub fn checkpoint_bytes(&self, user_data: &[u8]) -> Vec<u8> {
         let p = &self.system;
         let header = header_of::<S>(
-            &p.materials,
-            &p.config,
+            p.materials(),
+            p.config(),
             &self.terms_fingerprint,
-            &p.gravity,
-            p.particles.len(),
+            p.gravity(),
+            p.particles().len(),
             self.time,
             self.step,
         );
@@ -922,7 +921,7 @@ impl<S: Scheme> Simulation<S> {
             &header,
             &self.encode_state(),
             self.wall_seconds,
-            &p.stage_times,
+            &p.stage_times(),
             p.neighbour_rebuilds(),
             user_data,
         )
@@ -950,7 +949,7 @@ impl<S: Scheme> Simulation<S> {
     /// rheology state) in persistent-id order: equal hashes mean
     /// bit-identical states.
     pub fn state_hash(&self) -> u64 {
-        let p = &self.system.particles;
+        let p = self.system.particles();
         let mut order: Vec<usize> = (0..p.len()).collect();
         order.sort_unstable_by_key(|&i| p.id[i]);
         let mut h = HASH_SEED;

@@ -186,33 +186,33 @@ struct ListState {
 /// The SPH system a [`crate::Simulation`] integrates.
 #[derive(Debug)]
 pub struct SphSystem<S: Scheme> {
-    pub(crate) particles: Particles<StateOf<S>>,
-    pub(crate) materials: Vec<Material<S::Eos, S::Rheology>>,
-    pub(crate) ranges: Vec<Range<usize>>,
-    pub(crate) config: SphConfig,
-    pub(crate) gravity: S::Gravity,
-    pub(crate) search: S::Search,
-    pub(crate) acceleration: Vec<DVec3>,
-    pub(crate) pass1: Vec<Pass1>,
+    particles: Particles<StateOf<S>>,
+    materials: Vec<Material<S::Eos, S::Rheology>>,
+    ranges: Vec<Range<usize>>,
+    config: SphConfig,
+    gravity: S::Gravity,
+    search: S::Search,
+    acceleration: Vec<DVec3>,
+    pass1: Vec<Pass1>,
     own: Vec<OwnTerms>,
     /// Kernel-gradient correction `L_i = M_i⁻ᵀ` of each particle with
     /// [`KernelCorrection::Full`], empty otherwise (72 B per particle that
     /// other scenes neither store nor stream).
     correction: Vec<Tensor3>,
     /// The terms of the right-hand side beside the stress divergence.
-    pub(crate) terms: S::Terms,
+    terms: S::Terms,
     neighbour: Vec<Neighbour<<S::Terms as PairTerm>::Record>>,
     pairs: Pairs,
-    pub(crate) pass2: Vec<Pass2>,
-    pub(crate) state_rate: Vec<StateOf<S>>,
-    pub(crate) stage_times: crate::diagnostics::StageTimes,
+    pass2: Vec<Pass2>,
+    state_rate: Vec<StateOf<S>>,
+    stage_times: crate::diagnostics::StageTimes,
     /// `Σ m x × g` of the last evaluation's gravity (zero without gravity):
     /// exact pairwise gravity exerts none, so this is the approximation's
     /// (the tree's) share of the angular momentum error.
-    pub(crate) gravity_torque: DVec3,
+    gravity_torque: DVec3,
     /// `∫ Σ m x × g dt` as the kicks applied it: the gravity approximation's
     /// share of the change in angular momentum since the start.
-    pub(crate) gravity_angular_impulse: DVec3,
+    gravity_angular_impulse: DVec3,
     /// Its value at the integrator's `save` (a kick from the saved state
     /// replaces the predictor kicks since).
     saved_impulse: DVec3,
@@ -223,7 +223,7 @@ pub struct SphSystem<S: Scheme> {
     softening_term: bool,
     gravity_field: Vec<DVec3>,
     dphi_dh: Vec<f64>,
-    pub(crate) gravity_stress: Vec<f64>,
+    gravity_stress: Vec<f64>,
     volume: Vec<f64>,
     /// The state the integrators restart a step from (the drifted and
     /// kicked fields only: [`Particles::save_into`]).
@@ -233,7 +233,7 @@ pub struct SphSystem<S: Scheme> {
     /// The time of the state last evaluated (a predicted state's within a
     /// step), for the errors that name it; the clock is the simulation's.
     evaluation_time: f64,
-    pub(crate) evaluations: u64,
+    evaluations: u64,
 }
 
 impl<S: Scheme> SphSystem<S> {
@@ -280,6 +280,79 @@ impl<S: Scheme> SphSystem<S> {
             evaluation_time: 0.0,
             evaluations: 0,
         }
+    }
+
+    /// The particles (in the store's current order).
+    pub fn particles(&self) -> &Particles<StateOf<S>> {
+        &self.particles
+    }
+
+    /// The particles, to change between evaluations (the caller then
+    /// invalidates what depends on them: [`crate::Simulation::particles_mut`]).
+    pub(crate) fn particles_mut(&mut self) -> &mut Particles<StateOf<S>> {
+        &mut self.particles
+    }
+
+    /// `dv/dt` of the last evaluation.
+    pub fn accelerations(&self) -> &[DVec3] {
+        &self.acceleration
+    }
+
+    /// `du/dt` of the last evaluation.
+    pub fn energy_rates(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.pass2.iter().map(|p| p.energy_rate)
+    }
+
+    /// The materials.
+    pub fn materials(&self) -> &[Material<S::Eos, S::Rheology>] {
+        &self.materials
+    }
+
+    /// The SPH options.
+    pub fn config(&self) -> &SphConfig {
+        &self.config
+    }
+
+    /// The pair terms.
+    pub fn terms(&self) -> &S::Terms {
+        &self.terms
+    }
+
+    /// The gravity model.
+    pub fn gravity(&self) -> &S::Gravity {
+        &self.gravity
+    }
+
+    /// The neighbour search.
+    pub fn search(&self) -> &S::Search {
+        &self.search
+    }
+
+    /// Seconds spent in each stage so far.
+    pub fn stage_times(&self) -> crate::diagnostics::StageTimes {
+        self.stage_times
+    }
+
+    /// `Σ m x × g` of the last evaluation's gravity.
+    pub fn gravity_torque(&self) -> DVec3 {
+        self.gravity_torque
+    }
+
+    /// `∫ Σ m x × g dt` as the kicks applied it.
+    pub fn gravity_angular_impulse(&self) -> DVec3 {
+        self.gravity_angular_impulse
+    }
+
+    /// Derivative evaluations so far.
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
+    }
+
+    /// After a resume: the material ranges of the restored (sorted) store
+    /// and the stage times of the earlier sittings.
+    pub(crate) fn restored(&mut self, ranges: Vec<Range<usize>>, stage_times: crate::diagnostics::StageTimes) {
+        self.ranges = ranges;
+        self.stage_times = stage_times;
     }
 
     /// Largest smoothing length.
