@@ -31,7 +31,14 @@ fn stretched_rock_fractures_reproducibly() {
     assert_ne!(sim.state_hash(), other.state_hash());
     // Damage is a snapshot field.
     let path = std::env::temp_dir().join(format!("sped-damage-{}.csv", std::process::id()));
-    sped::core::snapshot::write_csv(&path, sim.particles(), sim.time()).unwrap();
+    sped::core::snapshot::write_snapshot(
+        &path,
+        sped::core::snapshot::Format::Csv,
+        sim.particles(),
+        sim.time(),
+        &Default::default(),
+    )
+    .unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.lines().nth(1).unwrap().contains("damage"), "{}", text.lines().nth(1).unwrap());
     std::fs::remove_file(&path).unwrap();

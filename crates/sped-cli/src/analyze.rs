@@ -5,6 +5,7 @@ use serde_json::json;
 use sped::analysis::{ShapeRules, caliper_axes, classify, find_clumps, inertia_axes, merge_bound};
 use sped::collision::largest_remnant;
 use sped::core::SnapshotTable;
+use sped::core::snapshot::{Format, SnapshotOptions, write_snapshot};
 use sped::prelude::*;
 use std::path::Path;
 
@@ -124,8 +125,9 @@ pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, Cli
         let extra: [(&str, &[f64]); 2] = [("clump", &clump), ("remnant_body", &body)];
         let all = sped::core::FieldSet::all();
         let (_, csv, vtu) = targets.clone().unwrap_or_default();
-        sped::core::snapshot::write_csv_extra(&csv, &p, t.time, &all, &extra)
-            .and_then(|_| sped::core::snapshot::write_vtu_extra(&vtu, &p, t.time, &all, &extra))
+        let options = SnapshotOptions { fields: Some(&all), extra: &extra };
+        write_snapshot(&csv, Format::Csv, &p, t.time, &options)
+            .and_then(|_| write_snapshot(&vtu, Format::Vtu, &p, t.time, &options))
             .map_err(|e| CliError::Io(format!("{}: {e}", dir.display())))?;
         written = json!([csv.display().to_string(), vtu.display().to_string()]);
     }

@@ -78,25 +78,56 @@ fn push_extra(cols: &mut Vec<(String, Vec<f64>)>, extra: &[(&str, &[f64])], n: u
     Ok(())
 }
 
-/// Write a CSV with one row per particle and a header naming every column.
-pub fn write_csv<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64) -> std::io::Result<()> {
-    write_csv_fields(path, p, time, &FieldSet::all())
+/// A snapshot's file format.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// CSV: a `# time = …` line, a header naming every column, one row per
+    /// particle.
+    Csv,
+    /// An unstructured-grid VTU (ASCII) of vertex cells with every field as
+    /// point data; ParaView opens it directly.
+    Vtu,
 }
 
-/// [`write_csv`] with a field selection.
-pub fn write_csv_fields<S: RheologyState>(
+impl Format {
+    /// The format a path's extension names (`.csv`, `.vtu`).
+    pub fn of(path: &Path) -> Option<Self> {
+        match path.extension()?.to_str()? {
+            "csv" => Some(Self::Csv),
+            "vtu" => Some(Self::Vtu),
+            _ => None,
+        }
+    }
+}
+
+/// What a snapshot holds besides the positions.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SnapshotOptions<'a> {
+    /// The store's fields to write (all by default).
+    pub fields: Option<&'a FieldSet>,
+    /// Further per-particle columns computed outside the store (e.g. the
+    /// clump id of a remnant analysis), each with one value per particle.
+    pub extra: &'a [(&'a str, &'a [f64])],
+}
+
+/// Write a snapshot of `p` at `time` to `path` in `format`, atomically (a
+/// temporary file renamed into place).
+pub fn write_snapshot<S: RheologyState>(
     path: &Path,
+    format: Format,
     p: &Particles<S>,
     time: f64,
-    fields: &FieldSet,
+    options: &SnapshotOptions<'_>,
 ) -> std::io::Result<()> {
-    write_csv_extra(path, p, time, fields, &[])
+    let all = FieldSet::all();
+    let fields = options.fields.unwrap_or(&all);
+    match format {
+        Format::Csv => write_csv(path, p, time, fields, options.extra),
+        Format::Vtu => write_vtu(path, p, time, fields, options.extra),
+    }
 }
 
-/// [`write_csv_fields`] with further per-particle columns computed outside
-/// the store (e.g. the clump id of a remnant analysis); each must have one
-/// value per particle.
-pub fn write_csv_extra<S: RheologyState>(
+fn write_csv<S: RheologyState>(
     path: &Path,
     p: &Particles<S>,
     time: f64,
@@ -134,25 +165,7 @@ pub fn write_csv_extra<S: RheologyState>(
     })
 }
 
-/// Write an unstructured-grid VTU (ASCII) of vertex cells with every field
-/// as point data; ParaView opens it directly.
-pub fn write_vtu<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64) -> std::io::Result<()> {
-    write_vtu_fields(path, p, time, &FieldSet::all())
-}
-
-/// [`write_vtu`] with a field selection.
-pub fn write_vtu_fields<S: RheologyState>(
-    path: &Path,
-    p: &Particles<S>,
-    time: f64,
-    fields: &FieldSet,
-) -> std::io::Result<()> {
-    write_vtu_extra(path, p, time, fields, &[])
-}
-
-/// [`write_vtu_fields`] with further per-particle columns (see
-/// [`write_csv_extra`]).
-pub fn write_vtu_extra<S: RheologyState>(
+fn write_vtu<S: RheologyState>(
     path: &Path,
     p: &Particles<S>,
     time: f64,
@@ -188,7 +201,7 @@ pub struct PointData<'a> {
 }
 
 /// Write points and their data as an unstructured-grid VTU (ASCII, vertex
-/// cells), atomically; the writer behind [`write_vtu`], for solvers with
+/// cells), atomically; the writer behind [`write_snapshot`], for solvers with
 /// their own stores (e.g. the solid of `sped-total-lagrangian`).
 pub fn write_vtu_points(path: &Path, time: f64, points: &[DVec3], data: &PointData<'_>) -> std::io::Result<()> {
     let n = points.len();
@@ -320,12 +333,15 @@ pub struct Formats {
 /// An observer that writes numbered snapshots `PREFIX_NNNNN.{csv,vtu}`.
 ///
 /// ```
+/// use sped_core::snapshot::{Format, SnapshotOptions, write_snapshot};
 /// use sped_core::{FieldSet, Formats, Observer, Particles, ParticleInit, Snapshots, SnapshotTable};
 /// use sped_math::DVec3;
 /// let dir = std::env::temp_dir().join(format!("sped-doc-snapshots-{}", std::process::id()));
 /// let mut particles: Particles<()> = Particles::new();
 /// particles.push(ParticleInit::new(DVec3::new(1.0, 2.0, 3.0), 1.0, 1000.0, 0.1, 0));
-/// sped_core::snapshot::write_csv_fields(&dir.join("a.csv"), &particles, 0.5, &FieldSet::only::<()>(&["density"])?)?;
+/// let density = FieldSet::only::<()>(&["density"])?;
+/// let options = SnapshotOptions { fields: Some(&density), ..Default::default() };
+/// write_snapshot(&dir.join("a.csv"), Format::Csv, &particles, 0.5, &options)?;
 /// let table = SnapshotTable::read_csv(&dir.join("a.csv"))?;
 /// assert_eq!((table.time, table.column("density").unwrap()), (0.5, &[1000.0][..]));
 /// // As an observer: `sim.observe(Schedule::Time(dt), Snapshots::new(&dir, "run", Formats { csv: false, vtu: true }))`.
@@ -416,12 +432,12 @@ impl<S: RheologyState> Observer<S> for Snapshots {
         let t = obs.info.time;
         if self.formats.csv {
             let p = base.with_extension("csv");
-            write_csv_fields(&p, obs.particles, t, &self.fields).map_err(|e| format!("{}: {e}", p.display()))?;
+            write_csv(&p, obs.particles, t, &self.fields, &[]).map_err(|e| format!("{}: {e}", p.display()))?;
             self.written.push(p);
         }
         if self.formats.vtu {
             let p = base.with_extension("vtu");
-            write_vtu_fields(&p, obs.particles, t, &self.fields).map_err(|e| format!("{}: {e}", p.display()))?;
+            write_vtu(&p, obs.particles, t, &self.fields, &[]).map_err(|e| format!("{}: {e}", p.display()))?;
             let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             self.written.push(p);
             self.series.push((t, name));
@@ -444,7 +460,7 @@ pub struct SnapshotTable {
 }
 
 impl SnapshotTable {
-    /// Read a CSV snapshot written by [`write_csv`] or [`write_csv_fields`].
+    /// Read a CSV snapshot written by [`write_snapshot`].
     pub fn read_csv(path: &Path) -> Result<Self, String> {
         let text = fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let mut lines = text.lines().enumerate();
@@ -550,8 +566,11 @@ mod tests {
             p.push(ParticleInit::new(DVec3::new(k as f64, 0.0, 0.0), 1.0, 2.0, 0.5, 0));
         }
         let dir = std::env::temp_dir().join(format!("sped-snap-{}", std::process::id()));
-        write_csv(&dir.join("a.csv"), &p, 1.5).unwrap();
-        write_vtu(&dir.join("a.vtu"), &p, 1.5).unwrap();
+        let all = SnapshotOptions::default();
+        write_snapshot(&dir.join("a.csv"), Format::Csv, &p, 1.5, &all).unwrap();
+        write_snapshot(&dir.join("a.vtu"), Format::Vtu, &p, 1.5, &all).unwrap();
+        assert_eq!(Format::of(&dir.join("a.vtu")), Some(Format::Vtu));
+        assert_eq!(Format::of(Path::new("a.txt")), None);
         let csv = fs::read_to_string(dir.join("a.csv")).unwrap();
         assert_eq!(csv.lines().count(), 2 + 3);
         // Every field's columns in the store's order (`particles::FIELDS`).
@@ -570,10 +589,13 @@ mod tests {
         assert_eq!(leftovers, 0);
         // A selection keeps positions and the chosen fields only.
         let sel = FieldSet::only::<()>(&["density", "velocity"]).unwrap();
-        write_csv_fields(&dir.join("b.csv"), &p, 1.5, &sel).unwrap();
+        write_snapshot(&dir.join("b.csv"), Format::Csv, &p, 1.5, &SnapshotOptions { fields: Some(&sel), extra: &[] })
+            .unwrap();
         let csv = fs::read_to_string(dir.join("b.csv")).unwrap();
         assert_eq!(csv.lines().nth(1).unwrap(), "x,y,z,vx,vy,vz,density");
-        write_vtu_fields(&dir.join("b.vtu"), &p, 1.5, &FieldSet::only::<()>(&["pressure"]).unwrap()).unwrap();
+        let pressure = FieldSet::only::<()>(&["pressure"]).unwrap();
+        let options = SnapshotOptions { fields: Some(&pressure), extra: &[] };
+        write_snapshot(&dir.join("b.vtu"), Format::Vtu, &p, 1.5, &options).unwrap();
         let vtu = fs::read_to_string(dir.join("b.vtu")).unwrap();
         assert!(vtu.contains(r#"Name="pressure""#) && !vtu.contains(r#"Name="velocity""#));
         let table = SnapshotTable::read_csv(&dir.join("a.csv")).unwrap();

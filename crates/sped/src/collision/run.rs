@@ -341,7 +341,7 @@ fn drive<I: Integrator>(
         // Keep the state the run stopped in (the particle the error names
         // is in it) before reporting the error.
         if let Some(path) = &p.final_snapshot {
-            let _ = crate::core::snapshot::write_csv(path, sim.particles(), sim.time());
+            let _ = write_final(path, sim.particles(), sim.time());
         }
         return Err(e);
     }
@@ -356,8 +356,7 @@ fn drive<I: Integrator>(
     let energy_error = energy.iter().map(|s| (s.total() - e0).abs() / e0.abs()).fold(0.0, f64::max);
     let ps = sim.particles();
     if let Some(path) = &p.final_snapshot {
-        crate::core::snapshot::write_csv(path, ps, sim.time())
-            .map_err(|e| SpedError::Io { path: path.display().to_string(), source: e })?;
+        write_final(path, ps, sim.time()).map_err(|e| SpedError::Io { path: path.display().to_string(), source: e })?;
     }
     let t_analysis = std::time::Instant::now();
     let (members, m_lr) = largest_remnant(ps, p.linking, g);
@@ -534,4 +533,10 @@ impl CollisionResult {
         }
         csv
     }
+}
+
+/// The final state of all particles as a CSV snapshot.
+fn write_final(path: &std::path::Path, p: &Particles<DamageState>, time: f64) -> std::io::Result<()> {
+    use crate::core::snapshot::{Format, SnapshotOptions, write_snapshot};
+    write_snapshot(path, Format::Csv, p, time, &SnapshotOptions::default())
 }
