@@ -32,7 +32,7 @@ fn yield_violation<E: EquationOfState, Y: YieldCriterion, F: FractureModel>(
 /// velocity gradient (so the strain-rate history is prescribed and every
 /// particle yields within a few steps); after every step the stored stress
 /// must be admissible.
-fn random_history<I: Integrator, E: EquationOfState, Y: YieldCriterion, F: FractureModel>(
+fn random_history<I: Integrator, E: EquationOfState<State = ()>, Y: YieldCriterion, F: FractureModel>(
     integrator: I,
     eos: E,
     solid: Solid<Y, F>,

@@ -53,7 +53,7 @@ fn write_frame<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64, field
             vector(&mut layout, f.info.name, v)?;
             continue;
         }
-        for (name, col) in f.info.columns.iter().zip(&f.components) {
+        for (name, col) in f.columns.iter().zip(&f.components) {
             file.new_dataset::<f64>().shape([n]).create(*name)?.write_raw(col.as_slice())?;
             layout.push((name.to_string(), 1));
         }

@@ -48,7 +48,7 @@ pub use material::Material;
 pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch};
 pub use observer::{Observation, Observer, Progress, Schedule, StepInfo};
 pub use particles::{ParticleInit, ParticleKind, Particles};
-pub use scheme::{Models, Scheme, StateOf};
+pub use scheme::{EosStateOf, MaterialStateOf, Models, RheologyStateOf, Scheme, StateOf};
 pub use simulation::{Built, RunSummary, Simulation, SimulationBuilder, StopReason};
 pub use snapshot::{FieldSet, Formats, SnapshotTable, Snapshots};
 pub use system::SphSystem;

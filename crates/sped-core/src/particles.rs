@@ -102,7 +102,8 @@ pub struct FieldInfo {
     pub name: &'static str,
     /// The name a snapshot's field selection uses ([`crate::FieldSet`]).
     pub snapshot: &'static str,
-    /// The CSV columns, one per component (`x, y, z`; `vx, vy, vz`; `s_xx`, …).
+    /// The CSV columns, one per component (`x, y, z`; `vx, vy, vz`; `s_xx`,
+    /// …); empty for a model state's field (one column, its name).
     pub columns: &'static [&'static str],
     /// SI unit (`1` for none).
     pub unit: &'static str,
@@ -258,7 +259,7 @@ fn first_bad<T: FieldValue>(v: &T) -> f64 {
 /// validation, saving for the integrators, the finiteness check, the
 /// checkpoint codec, the snapshot columns, the byte count, the state
 /// digest) is generated from it, in its order; the rheology state follows
-/// as its own column group ([`RheologyState::FIELDS`]).
+/// as its own column group ([`RheologyState::field_name`]).
 macro_rules! particle_store {
     (
         ($p:ident, $id:ident)
@@ -416,7 +417,7 @@ macro_rules! particle_store {
                     }
                 )*
                 let st = &self.rheology_state[i];
-                crate::diagnostics::hash_f64(h, (0..S::FIELDS.len()).map(|k| st.field(k)));
+                crate::diagnostics::hash_f64(h, (0..S::FIELD_COUNT).map(|k| st.field(k)));
             }
 
             /// Every field selected in `fields` but the positions, in the
@@ -430,6 +431,7 @@ macro_rules! particle_store {
                         let values = &self.$name;
                         out.push(SnapshotField {
                             info: FIELDS[row],
+                            columns: FIELDS[row].columns.to_vec(),
                             components: (0..<$ty as FieldValue>::COMPONENTS)
                                 .map(|k| values.iter().map(|v| v.component(k)).collect())
                                 .collect(),
@@ -440,19 +442,20 @@ macro_rules! particle_store {
                     row += 1;
                 )*
                 debug_assert_eq!(row, FIELDS.len());
-                for (k, name) in S::FIELDS.iter().enumerate() {
+                for (k, name) in (0..S::FIELD_COUNT).map(|k| (k, S::field_name(k))) {
                     if fields.includes(name) {
                         out.push(SnapshotField {
                             info: FieldInfo {
                                 name,
                                 snapshot: name,
-                                columns: std::slice::from_ref(name),
+                                columns: &[],
                                 unit: "1",
                                 evolution: Evolution::Kicked,
                                 presence: Presence::Always,
                                 requirement: Requirement::Any,
                                 hashed: true,
                             },
+                            columns: vec![name],
                             components: vec![self.rheology_state.iter().map(|s| s.field(k)).collect()],
                             vectors: None,
                             tensors: None,
@@ -470,6 +473,8 @@ macro_rules! particle_store {
 pub(crate) struct SnapshotField<'a> {
     /// The field's table entry.
     pub info: FieldInfo,
+    /// Its column names, one per component.
+    pub columns: Vec<&'static str>,
     /// Its components, one column of values per component.
     pub components: Vec<Vec<f64>>,
     /// The field as vectors, where it is one.
@@ -631,7 +636,7 @@ mod tests {
         assert_eq!(all.len(), FIELDS.len() - 1);
         for (f, info) in all.iter().zip(&FIELDS[1..]) {
             assert_eq!(f.info, *info);
-            assert_eq!(f.components.len(), info.columns.len(), "{}", info.name);
+            assert_eq!(f.components.len(), f.columns.len(), "{}", info.name);
             assert!(f.components.iter().all(|c| c.len() == p.len()));
         }
         assert_eq!(all[0].vectors.map(|v| v[2]), Some(p.velocity[2]));

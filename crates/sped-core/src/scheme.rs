@@ -9,7 +9,7 @@
 
 use crate::neighbours::{CellList, NeighbourSearch};
 use crate::terms::{PairTerm, StandardTerms};
-use sped_eos::EquationOfState;
+use sped_eos::{EosState, EquationOfState};
 use sped_gravity::{Gravity, NoGravity};
 use sped_integrators::{Integrator, Leapfrog};
 use sped_kernels::Kernel;
@@ -37,8 +37,19 @@ pub trait Scheme: 'static {
     type Terms: PairTerm;
 }
 
-/// The per-particle rheology state of a scheme.
-pub type StateOf<S> = <<S as Scheme>::Rheology as Rheology>::State;
+/// The per-particle state of a scheme: its EOS's and its rheology's
+/// together ([`EosState::With`]; the rheology's alone when the EOS has
+/// none).
+pub type StateOf<S> = MaterialStateOf<<S as Scheme>::Eos, <S as Scheme>::Rheology>;
+
+/// The per-particle state of a material of EOS `E` and rheology `R`.
+pub type MaterialStateOf<E, R> = <<E as EquationOfState>::State as EosState>::With<<R as Rheology>::State>;
+
+/// The EOS's part of a scheme's per-particle state.
+pub type EosStateOf<S> = <<S as Scheme>::Eos as EquationOfState>::State;
+
+/// The rheology's part of a scheme's per-particle state.
+pub type RheologyStateOf<S> = <<S as Scheme>::Rheology as Rheology>::State;
 
 /// The scheme of the models `D, K, E, R, G, I, N, T` (the defaults: no
 /// gravity, leapfrog, a cell list, the standard terms).
@@ -72,4 +83,33 @@ where
     type Integrator = I;
     type Search = N;
     type Terms = T;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sped_eos::{Compaction, LinearElastic, PAlpha, StatePair, Tillotson};
+    use sped_kernels::CubicSpline;
+    use sped_math::D3;
+    use sped_rheology::{BenzAsphaug, Collins, DamageState, Fluid, Solid};
+
+    /// Compiles only where both arguments have one type.
+    fn same<T>(_: PhantomData<T>, _: PhantomData<T>) {}
+
+    #[test]
+    fn the_store_holds_what_the_models_declare() {
+        // A stateless EOS adds nothing: the state is the rheology's own, so
+        // the store, checkpoints and digests are those of a rheology alone.
+        same(
+            PhantomData::<StateOf<Models<D3, CubicSpline, Tillotson, Solid<Collins, BenzAsphaug>>>>,
+            PhantomData::<DamageState>,
+        );
+        same(PhantomData::<StateOf<Models<D3, CubicSpline, Tillotson, Fluid>>>, PhantomData::<()>);
+        // An EOS with a history pairs it with the rheology's.
+        same(
+            PhantomData::<StateOf<Models<D3, CubicSpline, PAlpha<LinearElastic>, Solid<Collins, BenzAsphaug>>>>,
+            PhantomData::<StatePair<Compaction, DamageState>>,
+        );
+        assert_eq!(std::mem::size_of::<StateOf<Models<D3, CubicSpline, Tillotson, Fluid>>>(), 0);
+    }
 }

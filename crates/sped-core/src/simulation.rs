@@ -7,7 +7,7 @@ use crate::material::Material;
 use crate::neighbours::{CellList, NeighbourSearch};
 use crate::observer::{Observation, Observer, Schedule, StepInfo};
 use crate::particles::{Particles, material_morton_order};
-use crate::scheme::{Models, Scheme, StateOf};
+use crate::scheme::{MaterialStateOf, Models, Scheme, StateOf};
 use crate::system::SphSystem;
 use crate::terms::{PairTerm, StandardTerms};
 use sped_eos::EquationOfState;
@@ -58,8 +58,17 @@ pub type Built<D, K, E, R, G, I, N, T = StandardTerms> = Result<Simulation<Model
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Debug)]
-pub struct SimulationBuilder<D, K, E, R: Rheology, G = NoGravity, I = Leapfrog, N = CellList, T = StandardTerms> {
-    particles: Particles<R::State>,
+pub struct SimulationBuilder<
+    D,
+    K,
+    E: EquationOfState,
+    R: Rheology,
+    G = NoGravity,
+    I = Leapfrog,
+    N = CellList,
+    T = StandardTerms,
+> {
+    particles: Particles<MaterialStateOf<E, R>>,
     materials: Vec<Material<E, R>>,
     config: SphConfig,
     gravity: G,
@@ -82,7 +91,12 @@ enum TermsChoice<T> {
 impl<D: Dimension, K: Kernel, E: EquationOfState, R: Rheology> SimulationBuilder<D, K, E, R> {
     /// A scene in dimension `D` with kernel `K`: materials and particles
     /// (particle `material` fields index `materials`).
-    pub fn new(_dimension: D, _kernel: K, materials: Vec<Material<E, R>>, particles: Particles<R::State>) -> Self {
+    pub fn new(
+        _dimension: D,
+        _kernel: K,
+        materials: Vec<Material<E, R>>,
+        particles: Particles<MaterialStateOf<E, R>>,
+    ) -> Self {
         Self {
             particles,
             materials,

@@ -30,7 +30,7 @@ pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::
 /// columns of a CSV, the points of a VTU); the others by name: `velocity`,
 /// `stress` (the deviatoric stress), `id`, `material`, `kind`, `mass`,
 /// `density`, `energy`, `pressure`, `sound_speed`, `smoothing_length`, and
-/// the rheology's state fields (`damage`, …, [`RheologyState::FIELDS`]).
+/// the rheology's state fields (`damage`, …, [`RheologyState::field_name`]).
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct FieldSet {
     names: Option<Vec<String>>,
@@ -47,7 +47,7 @@ impl FieldSet {
     /// lists the known ones.
     pub fn only<S: RheologyState>(names: &[&str]) -> Result<Self, crate::SpedError> {
         let known: Vec<&str> =
-            crate::particles::FIELDS.iter().map(|f| f.snapshot).chain(S::FIELDS.iter().copied()).collect();
+            crate::particles::FIELDS.iter().map(|f| f.snapshot).chain((0..S::FIELD_COUNT).map(S::field_name)).collect();
         for n in names {
             if !known.contains(n) {
                 return Err(crate::SpedError::Configuration(format!(
@@ -139,7 +139,7 @@ fn write_csv<S: RheologyState>(
     let selected = p.snapshot_fields(fields);
     let mut cols: Vec<(String, &[f64])> = Vec::new();
     for f in &selected {
-        for (name, values) in f.info.columns.iter().zip(&f.components) {
+        for (name, values) in f.columns.iter().zip(&f.components) {
             cols.push((name.to_string(), values));
         }
     }
@@ -182,7 +182,7 @@ fn write_vtu<S: RheologyState>(
         match (f.vectors, f.tensors) {
             (Some(v), _) => vectors.push((f.info.name, v)),
             (_, Some(t)) => tensors.push((f.info.name, t)),
-            _ => scalars.push((f.info.columns[0], f.components[0].as_slice())),
+            _ => scalars.push((f.columns[0], f.components[0].as_slice())),
         }
     }
     scalars.extend(extras.iter().map(|(name, values)| (name.as_str(), values.as_slice())));

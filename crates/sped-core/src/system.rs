@@ -20,10 +20,10 @@ use crate::error::SpedError;
 use crate::material::Material;
 use crate::neighbours::NeighbourSearch;
 use crate::particles::{ParticleKind, Particles};
-use crate::scheme::{Scheme, StateOf};
+use crate::scheme::{EosStateOf, Scheme, StateOf};
 use crate::terms::PairTerm;
 use rayon::prelude::*;
-use sped_eos::EquationOfState;
+use sped_eos::{EosState, EquationOfState};
 use sped_gravity::{Gravity, Sources};
 use sped_integrators::{StepLimit, StepLimits, System};
 use sped_kernels::Kernel;
@@ -35,6 +35,8 @@ mod passes;
 #[cfg(test)]
 mod reference;
 mod state_codec;
+mod stress_divergence;
+pub(crate) use stress_divergence::PairStress;
 
 /// Minimum particles per rayon task: below this, splitting costs more than
 /// it saves.
@@ -59,50 +61,6 @@ pub(crate) struct Neighbour<T> {
     pub smoothing_length: f64,
     /// The terms' records ([`PairTerm::Record`]).
     pub terms: T,
-}
-
-/// The stress of one particle that the pair loop of pass 2 reads, laid out
-/// by the momentum equation's form:
-///
-/// - plain and velocity-gradient forms: `σ/ρ²` (`σ = −P δ + S`) in the
-///   first six slots;
-/// - consistent form: `V σ L` (row-major, not symmetric) in all nine.
-///
-/// Which accessor is meaningful follows from the configuration, which both
-/// passes read.
-#[derive(Copy, Clone, Debug, Default)]
-pub(crate) struct PairStress {
-    terms: [f64; 9],
-}
-
-impl PairStress {
-    /// `σ/ρ²`.
-    #[inline(always)]
-    pub fn plain(stress_rho2: &SymTensor) -> Self {
-        let a = stress_rho2;
-        Self { terms: [a.xx, a.yy, a.zz, a.xy, a.xz, a.yz, 0.0, 0.0, 0.0] }
-    }
-
-    /// `V σ L`.
-    #[inline(always)]
-    pub fn consistent(stress_l: &Tensor3) -> Self {
-        let m = &stress_l.m;
-        Self { terms: [m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2]] }
-    }
-
-    /// `σ/ρ²` (plain forms).
-    #[inline(always)]
-    pub fn stress_rho2(&self) -> SymTensor {
-        let t = &self.terms;
-        SymTensor { xx: t[0], yy: t[1], zz: t[2], xy: t[3], xz: t[4], yz: t[5] }
-    }
-
-    /// `V σ L` (consistent form).
-    #[inline(always)]
-    pub fn stress_l(&self) -> Tensor3 {
-        let t = &self.terms;
-        Tensor3 { m: [[t[0], t[1], t[2]], [t[3], t[4], t[5]], [t[6], t[7], t[8]]] }
-    }
 }
 
 /// The interacting pairs of the current evaluation (inside the support, not
@@ -711,8 +669,8 @@ impl<S: Scheme> SphSystem<S> {
                         }
                     }
                     if ret {
-                        let pressure = mat.eos.pressure(*rho, *u);
-                        mat.rheology.return_stress(pressure, *u, state, stress);
+                        let pressure = mat.eos.pressure_with(*rho, *u, &EosStateOf::<S>::of(state));
+                        mat.rheology.return_stress(pressure, *u, EosStateOf::<S>::rheology(state), stress);
                     }
                 });
         }

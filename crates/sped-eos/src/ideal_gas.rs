@@ -1,6 +1,6 @@
 //! The ideal gas, for hydrodynamic verification.
 
-use crate::{EosState, EquationOfState};
+use crate::{EosValues, EquationOfState};
 use sped_math::{ParameterError, error::require_positive};
 
 /// `P = (γ − 1) ρ u`, `c = sqrt(γ P/ρ)`. Negative energies are treated as
@@ -39,12 +39,13 @@ impl IdealGas {
 
 impl EquationOfState for IdealGas {
     const NAME: &'static str = "ideal_gas";
+    type State = ();
     #[inline(always)]
-    fn evaluate(&self, density: f64, energy: f64) -> EosState {
+    fn evaluate(&self, density: f64, energy: f64) -> EosValues {
         let u = energy.max(0.0);
         let rho = density.max(0.0);
         let p = (self.gamma - 1.0) * rho * u;
-        EosState { pressure: p, sound_speed: (self.gamma * (self.gamma - 1.0) * u).sqrt() }
+        EosValues { pressure: p, sound_speed: (self.gamma * (self.gamma - 1.0) * u).sqrt() }
     }
     fn reference_density(&self) -> f64 {
         self.reference_density

@@ -5,24 +5,34 @@
 //! - [`Tillotson`]: Tillotson (1962) as given by Benz & Asphaug (1999) and
 //!   Melosh (1989), with presets for basalt, ice, iron and granite.
 //! - [`IdealGas`]: `P = (γ − 1) ρ u`, for hydrodynamic checks (Sod tube).
-//! - [`AnyEos`]: one of the above, so that a scene can mix them while the
-//!   per-particle loop stays statically dispatched within each material.
+//! - [`PAlpha`]: a porous body whose matrix follows another EOS, with the
+//!   compaction history as per-particle state (Jutzi, Benz & Michel 2008).
+//! - [`AnyEos`]: one of the stateless models, so that a scene can mix them
+//!   while the per-particle loop stays statically dispatched within each
+//!   material.
+//!
+//! An EOS with a history declares it as [`EquationOfState::State`]
+//! ([`state`]); the others use `()`, which the core stores as nothing.
 #![warn(missing_docs)]
 
 mod ideal_gas;
 mod linear;
+mod p_alpha;
+pub mod state;
 mod tillotson;
 
 pub use ideal_gas::IdealGas;
 pub use linear::LinearElastic;
-pub use sped_math::ParameterError;
+pub use p_alpha::{Compaction, PAlpha};
+pub use sped_math::{ModelState, ParameterError};
+pub use state::{EosState, StatePair};
 pub use tillotson::{Tillotson, TillotsonParameters};
 
 use std::fmt::Debug;
 
-/// Pressure and adiabatic sound speed of one state.
+/// Pressure and adiabatic sound speed of one thermodynamic state.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
-pub struct EosState {
+pub struct EosValues {
     /// Pressure `P` (Pa).
     pub pressure: f64,
     /// Adiabatic sound speed `c = sqrt(∂P/∂ρ|_s)` (m/s), at or above the
@@ -35,9 +45,27 @@ pub trait EquationOfState: Clone + Debug + Send + Sync + 'static {
     /// A stable name (checkpoint headers record it, so renaming a module
     /// or a type does not invalidate checkpoints).
     const NAME: &'static str;
+    /// Per-particle history (`()` for none, which occupies no memory).
+    type State: EosState;
     /// Pressure and sound speed at density `density` and specific internal
-    /// energy `energy`.
-    fn evaluate(&self, density: f64, energy: f64) -> EosState;
+    /// energy `energy`, for a particle without history (the default
+    /// [`EquationOfState::State`]).
+    fn evaluate(&self, density: f64, energy: f64) -> EosValues;
+    /// Pressure and sound speed of a particle with history `state`, which
+    /// the model updates (an irreversible compaction): the core calls it
+    /// once per particle and evaluation. The default ignores the state.
+    #[inline(always)]
+    fn evaluate_with(&self, density: f64, energy: f64, _state: &mut Self::State) -> EosValues {
+        self.evaluate(density, energy)
+    }
+    /// The pressure of a particle with history `state`, without updating it
+    /// (the plastic return after a kick), bit for bit the pressure
+    /// [`EquationOfState::evaluate_with`] gives where it leaves the state
+    /// unchanged. The default ignores the state.
+    #[inline(always)]
+    fn pressure_with(&self, density: f64, energy: f64, _state: &Self::State) -> f64 {
+        self.pressure(density, energy)
+    }
     /// The pressure of [`EquationOfState::evaluate`] alone, bit for bit,
     /// for callers that need no sound speed (the plastic return after a
     /// kick). The default evaluates both; models whose sound speed costs
@@ -76,8 +104,9 @@ pub enum AnyEos {
 
 impl EquationOfState for AnyEos {
     const NAME: &'static str = "any_eos";
+    type State = ();
     #[inline]
-    fn evaluate(&self, density: f64, energy: f64) -> EosState {
+    fn evaluate(&self, density: f64, energy: f64) -> EosValues {
         match self {
             AnyEos::LinearElastic(e) => e.evaluate(density, energy),
             AnyEos::Tillotson(e) => e.evaluate(density, energy),

@@ -1,6 +1,6 @@
 //! The linear elastic equation of state of the seed document.
 
-use crate::{EosState, EquationOfState};
+use crate::{EosValues, EquationOfState};
 use sped_math::{ParameterError, error::require_positive};
 
 /// `P = C_s² (ρ − ρ0)`, `C_s² = K/ρ0` (Libersky & Petschek 1990; the seed
@@ -44,10 +44,11 @@ impl LinearElastic {
 
 impl EquationOfState for LinearElastic {
     const NAME: &'static str = "linear_elastic";
+    type State = ();
     #[inline(always)]
-    fn evaluate(&self, density: f64, _energy: f64) -> EosState {
+    fn evaluate(&self, density: f64, _energy: f64) -> EosValues {
         let c = self.bulk_sound_speed;
-        EosState { pressure: c * c * (density - self.reference_density), sound_speed: c }
+        EosValues { pressure: c * c * (density - self.reference_density), sound_speed: c }
     }
     fn reference_density(&self) -> f64 {
         self.reference_density

@@ -1,6 +1,6 @@
 //! The Tillotson (1962) equation of state for rock, ice and metal.
 
-use crate::{EosState, EquationOfState};
+use crate::{EosValues, EquationOfState};
 use sped_math::{ParameterError, error::require_positive};
 
 /// Parameters of the Tillotson EOS (SI units), in the notation of Benz &
@@ -250,6 +250,7 @@ impl Tillotson {
 
 impl EquationOfState for Tillotson {
     const NAME: &'static str = "tillotson";
+    type State = ();
     /// The pressure of [`Tillotson::pressure_and_derivatives`]; the
     /// derivatives, unused, are compiled away.
     #[inline]
@@ -257,13 +258,13 @@ impl EquationOfState for Tillotson {
         self.branches(density, energy).0
     }
     #[inline]
-    fn evaluate(&self, density: f64, energy: f64) -> EosState {
+    fn evaluate(&self, density: f64, energy: f64) -> EosValues {
         let (pressure, dp_drho, dp_du) = self.pressure_and_derivatives(density, energy);
         let rho = density.max(1e-300);
         let c2 = dp_drho + pressure / (rho * rho) * dp_du;
         let floor = self.sound_speed_floor;
         let c = if c2 > floor * floor { c2.sqrt() } else { floor };
-        EosState { pressure, sound_speed: c }
+        EosValues { pressure, sound_speed: c }
     }
     fn reference_density(&self) -> f64 {
         self.p.reference_density

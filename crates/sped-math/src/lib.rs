@@ -14,9 +14,11 @@ pub mod bytes;
 mod dim;
 pub mod error;
 pub mod lanes;
+pub mod state;
 mod tensor;
 
 pub use dim::{D1, D2, D3, Dimension};
 pub use error::ParameterError;
 pub use glam::DVec3;
+pub use state::ModelState;
 pub use tensor::{Spin, SymTensor, Tensor3};

@@ -43,7 +43,10 @@ impl From<DamageState> for CrackState {
 }
 
 impl RheologyState for CrackState {
-    const FIELDS: &'static [&'static str] = &["damage", "active_flaws", "flaws"];
+    const FIELD_COUNT: usize = 3;
+    fn field_name(k: usize) -> &'static str {
+        ["damage", "active_flaws", "flaws"][k]
+    }
     #[inline]
     fn advance(&mut self, rate: &Self, dt: f64) {
         let f = &mut self.flaws;

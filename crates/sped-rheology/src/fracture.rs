@@ -156,7 +156,10 @@ fn damage_cap(active: u32, flaws: u32) -> f64 {
 }
 
 impl RheologyState for DamageState {
-    const FIELDS: &'static [&'static str] = &["damage", "active_flaws", "flaws"];
+    const FIELD_COUNT: usize = 3;
+    fn field_name(k: usize) -> &'static str {
+        ["damage", "active_flaws", "flaws"][k]
+    }
     /// `D^{1/3} += rate·dt`, capped at `(n_act/n)^{1/3}`; the activated
     /// count is the larger of the two (`rate.active` carries the count the
     /// last evaluation found).

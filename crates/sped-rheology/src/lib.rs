@@ -32,10 +32,9 @@ pub use fracture::{AnyFracture, BenzAsphaug, DamageState, FractureModel, NoFract
 pub use hooke::HookeElastic;
 pub use hyperelastic::StVenantKirchhoff;
 pub use solid::Solid;
-pub use sped_math::ParameterError;
+pub use sped_math::{ModelState, ParameterError};
 pub use strength::{AnyYield, Collins, Friction, Unlimited, VonMises, YieldCriterion};
 
-use sped_math::bytes::{DecodeError, Decoder, Encoder};
 use sped_math::{Spin, SymTensor};
 use std::fmt::Debug;
 
@@ -69,42 +68,10 @@ pub struct StressResponse {
     pub stress_rate: SymTensor,
 }
 
-/// Per-particle internal variables of a rheology, integrated in time by the
-/// core as `state += rate · dt`.
-pub trait RheologyState: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'static {
-    /// Names of the scalar fields written to snapshots.
-    const FIELDS: &'static [&'static str];
-    /// `self += rate · dt`.
-    fn advance(&mut self, rate: &Self, dt: f64);
-    /// `self = base + rate · dt`.
-    fn advance_from(&mut self, base: &Self, rate: &Self, dt: f64) {
-        *self = *base;
-        self.advance(rate, dt);
-    }
-    /// Value of field `k` (index into [`RheologyState::FIELDS`]).
-    fn field(&self, k: usize) -> f64;
-    /// True when every field is finite.
-    fn is_finite(&self) -> bool {
-        (0..Self::FIELDS.len()).all(|k| self.field(k).is_finite())
-    }
-    /// Append the exact bits of the state (for checkpoints).
-    fn encode(&self, out: &mut Encoder);
-    /// Read back what [`RheologyState::encode`] wrote.
-    fn decode(input: &mut Decoder<'_>) -> Result<Self, DecodeError>;
-}
-
-impl RheologyState for () {
-    const FIELDS: &'static [&'static str] = &[];
-    #[inline(always)]
-    fn advance(&mut self, _rate: &Self, _dt: f64) {}
-    fn field(&self, _k: usize) -> f64 {
-        0.0
-    }
-    fn encode(&self, _out: &mut Encoder) {}
-    fn decode(_input: &mut Decoder<'_>) -> Result<Self, DecodeError> {
-        Ok(())
-    }
-}
+/// Per-particle internal variables of a rheology (damage, flaw counters),
+/// integrated in time by the core as `state += rate · dt`: the models'
+/// common state trait, [`ModelState`], under the rheology's name.
+pub use sped_math::ModelState as RheologyState;
 
 /// A stress model, evaluated per particle within one material.
 pub trait Rheology: Clone + Debug + Send + Sync + 'static {

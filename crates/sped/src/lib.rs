@@ -59,7 +59,10 @@ pub mod prelude {
         ParticleKind, Particles, Periodicity, Progress, RunSummary, Schedule, Scheme, Simulation, SimulationBuilder,
         SmoothingMode, Snapshots, SpedError, SphConfig, StepInfo, StopReason, scene,
     };
-    pub use sped_eos::{AnyEos, EquationOfState, IdealGas, LinearElastic, Tillotson, TillotsonParameters};
+    pub use sped_eos::{
+        AnyEos, Compaction, EosState, EquationOfState, IdealGas, LinearElastic, PAlpha, StatePair, Tillotson,
+        TillotsonParameters,
+    };
     pub use sped_gravity::{
         AnyGravity, BarnesHut, DirectSum, GRAVITATIONAL_CONSTANT, Gravity, Multipole, NoGravity, UniformGravity,
         UpdatePolicy,

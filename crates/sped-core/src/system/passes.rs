@@ -11,18 +11,19 @@
 //! closures: closures holding the lane accumulators were not inlined, which
 //! sent every accumulation through memory.
 
-use super::{IDENTITY3, MIN_LEN, Neighbour, PairStress, SphSystem, keeps_correction};
+use super::stress_divergence::{OwnInput, correct_gradient, own_stress, pair_stress_x2};
+use super::{IDENTITY3, MIN_LEN, Neighbour, SphSystem, keeps_correction};
 use crate::config::{DensityMode, KernelCorrection};
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
 use crate::quadratic::Fit;
-use crate::scheme::Scheme;
+use crate::scheme::{EosStateOf, Scheme};
 use crate::terms::{Finish, Own, OwnX2, PairTerm, PairX2, Particle};
 use rayon::prelude::*;
-use sped_eos::EquationOfState;
+use sped_eos::{EosState, EquationOfState};
 use sped_kernels::Kernel;
 use sped_math::lanes::{CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
-use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
+use sped_math::{DVec3, Dimension, SymTensor};
 use sped_rheology::{Rheology, StressInput};
 
 impl<S: Scheme> SphSystem<S> {
@@ -230,39 +231,18 @@ impl<S: Scheme> SphSystem<S> {
                             }
                             grad = fit.solve();
                         }
-                        // The corrected gradient is `L_i ∇W` (`L_i` symmetric).
-                        let mut l_i = IDENTITY3;
-                        // Consistent form where the inverse applies only in
-                        // part: the deviatoric stress acts through
-                        // `w M⁻¹` (`None`: through `L_i`, full support).
-                        let mut partial: Option<(Tensor3, Tensor3)> = None;
-                        if correct {
-                            let weight = correction_weight::<S::Dim>(&moment);
-                            let plain = grad;
-                            let mut deviatoric = Tensor3::ZERO;
-                            let mut full_support = false;
-                            if weight > 0.0 {
-                                if let Some(inv) = moment.to_tensor3().inverse_block(S::Dim::DIM) {
-                                    full_support = weight >= 1.0;
-                                    // A blend towards the plain gradient where the
-                                    // neighbourhood barely supports the inverse.
-                                    let blended = if weight < 1.0 {
-                                        deviatoric = inv.scaled(weight);
-                                        inv.scaled(weight).add(&IDENTITY3.scaled(1.0 - weight))
-                                    } else {
-                                        inv
-                                    };
-                                    grad = grad.matmul(&blended);
-                                    l_i = blended;
-                                }
-                            }
-                            if consistent && !full_support {
-                                partial = Some((deviatoric, plain.matmul(&deviatoric)));
-                            }
-                        }
+                        // The corrected gradient is `∇v L_i` (`L_i` symmetric).
+                        let corrected = correct_gradient::<S::Dim>(grad, &moment, correct, consistent);
+                        let grad = corrected.gradient;
                         let rho_i = rho[i];
                         out.density_rate = if continuity { -rho_i * grad.trace() } else { 0.0 };
-                        let eos = mat.eos.evaluate(rho_i, u[i]);
+                        // The EOS updates its part of the state (a history),
+                        // the rheology its own part and that part's rate.
+                        let mut history = EosStateOf::<S>::of(state);
+                        let eos = mat.eos.evaluate_with(rho_i, u[i], &mut history);
+                        EosStateOf::<S>::set(state, history);
+                        let state = EosStateOf::<S>::rheology_mut(state);
+                        let rate = EosStateOf::<S>::rheology_mut(rate);
                         *pressure = eos.pressure;
                         *sound = eos.sound_speed;
                         let input = StressInput {
@@ -280,46 +260,20 @@ impl<S: Scheme> SphSystem<S> {
                         } else {
                             SymTensor::diagonal(-resp.pressure)
                         };
-                        own.self_force = DVec3::ZERO;
-                        // Consistent form: `V_i σ_i L_i`, for the record or
-                        // the side array.
-                        let mut stress_l = None;
-                        if consistent {
-                            // With the softening term of self-gravity, its
-                            // isotropic stress acts here too (not in the
-                            // stress power: it is the potential's).
-                            let gs = if gravity_stress.is_empty() { 0.0 } else { gravity_stress[i] };
-                            let s_l = match &partial {
-                                None => (sigma + SymTensor::diagonal(gs)).to_tensor3().matmul(&l_i),
-                                // Partial support: the isotropic part through
-                                // the blend `L_i` (torque-free: `L_i M_i` is
-                                // symmetric), the deviatoric part through
-                                // `w M⁻¹` (torque-free: `w M⁻¹ M_i = w I`).
-                                Some((deviatoric, _)) => {
-                                    let dev = sigma + SymTensor::diagonal(resp.pressure);
-                                    l_i.scaled(gs - resp.pressure).add(&dev.to_tensor3().matmul(deviatoric))
-                                }
-                            };
-                            own.self_force = s_l.dot(volume_gradient.sum()) * (1.0 / rho_i);
-                            // Kept with the volume: pass 2 then reads one
-                            // tensor per neighbour, not two.
-                            stress_l = Some(s_l.scaled(volume[i]));
-                        }
-                        if let Some(slot) = slot {
-                            *slot = l_i.transposed();
-                        }
-                        // The stress power of the same gradient, so that the
-                        // work of the consistent momentum equation on the
-                        // velocities is exactly this internal energy.
-                        own.stress_power = match (&partial, consistent) {
-                            (_, false) => 0.0,
-                            (None, true) => sigma.double_dot_full(&grad) / rho_i,
-                            (Some((_, grad_deviatoric)), true) => {
-                                let dev = sigma + SymTensor::diagonal(resp.pressure);
-                                (dev.double_dot_full(grad_deviatoric) - resp.pressure * grad.trace()) / rho_i
-                            }
+                        let gs = if gravity_stress.is_empty() { 0.0 } else { gravity_stress[i] };
+                        let input = OwnInput {
+                            sigma,
+                            pressure: resp.pressure,
+                            gravity_stress: gs,
+                            volume: volume[i],
+                            density: rho_i,
                         };
-                        let inv_rho2 = 1.0 / (rho_i * rho_i);
+                        let own_part = own_stress(consistent, &input, &corrected, &volume_gradient);
+                        own.self_force = own_part.self_force;
+                        own.stress_power = own_part.stress_power;
+                        if let Some(slot) = slot {
+                            *slot = corrected.correction.transposed();
+                        }
                         out.stress_rate =
                             if S::Rheology::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
                         (out.longitudinal_speed, own.signal_longitudinal_speed) =
@@ -333,10 +287,7 @@ impl<S: Scheme> SphSystem<S> {
                             velocity_gradient: grad,
                         };
                         *nb = Neighbour {
-                            stress: match stress_l {
-                                Some(s_l) => PairStress::consistent(&s_l),
-                                None => PairStress::plain(&(sigma * inv_rho2)),
-                            },
+                            stress: own_part.record,
                             sound_speed: eos.sound_speed,
                             density: rho_i,
                             mass: mass[i],
@@ -431,15 +382,8 @@ impl<S: Scheme> SphSystem<S> {
                             density: pack(n0.density, n1.density),
                             sound_speed: pack(n0.sound_speed, n1.sound_speed),
                         };
-                        // The stress divergence: `σ_i/ρ_i² + σ_j/ρ_j²` in the
-                        // pair stress, or `V σ L` on its own in the
-                        // consistent form.
-                        let mut t = if consistent {
-                            sg += Tensor3x2::new(&n0.stress.stress_l(), &n1.stress.stress_l()).dot(gw);
-                            SymTensorx2::ZERO
-                        } else {
-                            ti2 + SymTensorx2::new(&n0.stress.stress_rho2(), &n1.stress.stress_rho2())
-                        };
+                        // The stress divergence, then the terms' pair stress.
+                        let mut t = pair_stress_x2(consistent, &ti2, [&n0.stress, &n1.stress], gw, &mut sg);
                         let records = [&n0.terms, &n1.terms];
                         terms.pair_stress_x2::<S::Dim>(&setup, &me.terms, records, &pair, &mut t);
                         let mut force = if pair_stress { t.dot(gw) } else { Vec3x2::ZERO };
@@ -494,79 +438,5 @@ impl<S: Scheme> SphSystem<S> {
                 out.drift = if free { finish.drift } else { DVec3::ZERO };
             },
         );
-    }
-}
-
-/// Below this support quality the moment matrix is not inverted (plain
-/// kernel gradient); above [`FULL_SUPPORT`] it is inverted in full.
-const NO_SUPPORT: f64 = 0.05;
-/// The support quality from which the correction applies in full.
-const FULL_SUPPORT: f64 = 0.15;
-
-/// How far the kernel-gradient correction applies to one particle, from its
-/// moment matrix `M = −Σ V_j f_ij x_ij ⊗ x_ij` (the identity in a full,
-/// regular neighbourhood; ½ I at a flat free surface). Its support quality
-/// `q = det M / (tr M / d)^{d−1}` is `λ` for an isotropic `M = λ I` and
-/// at most `(9/4) λ_min` in 3D (`2 λ_min` in 2D), so `q ≥ 0.15` guarantees
-/// `λ_min ≥ 0.067` (an inverse of norm ≤ 15), and `q` falls to
-/// zero both for a sparse neighbourhood (an isolated particle, a few far
-/// neighbours) and for a degenerate one (a pair, a line, a plane of
-/// particles), where `M⁻¹` would amplify round-off and noise without bound.
-/// The weight is 1 for `q ≥ 0.15`, 0 for `q ≤ 0.05`, linear between, so
-/// the gradient varies continuously as a fragment thins out. Every particle
-/// of an intact body is above the band with `h = 1.3 dx` (lattice and
-/// close-packed spheres: `q ≥ 0.37`; the corners of a cube: 0.24), so a
-/// rigid rotation of a body has zero strain rate to round-off.
-#[inline(always)]
-pub(crate) fn correction_weight<D: Dimension>(m: &SymTensor) -> f64 {
-    // q = num/den.
-    let (num, den) = match D::DIM {
-        1 => (m.xx, 1.0),
-        2 => (m.xx * m.yy - m.xy * m.xy, 0.5 * (m.xx + m.yy)),
-        _ => {
-            let det = m.xx * (m.yy * m.zz - m.yz * m.yz) - m.xy * (m.xy * m.zz - m.yz * m.xz)
-                + m.xz * (m.xy * m.yz - m.yy * m.xz);
-            let mean = (m.xx + m.yy + m.zz) / 3.0;
-            (det, mean * mean)
-        }
-    };
-    // Full support, the common case, without the division.
-    if den > 0.0 && num >= FULL_SUPPORT * den {
-        return 1.0;
-    }
-    let q = num / den;
-    if q.is_nan() {
-        return 0.0;
-    }
-    ((q - NO_SUPPORT) / (FULL_SUPPORT - NO_SUPPORT)).clamp(0.0, 1.0)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use sped_math::{D1, D2, D3};
-
-    fn diag(a: f64, b: f64, c: f64) -> SymTensor {
-        SymTensor { xx: a, yy: b, zz: c, ..SymTensor::ZERO }
-    }
-
-    #[test]
-    fn correction_weight_follows_the_support_quality() {
-        // Isotropic M = λ I: q = λ in every dimension.
-        for lambda in [1.0, 0.5, 0.24, 0.15] {
-            assert_eq!(correction_weight::<D3>(&diag(lambda, lambda, lambda)), 1.0);
-            assert_eq!(correction_weight::<D2>(&diag(lambda, lambda, 0.0)), 1.0);
-            assert_eq!(correction_weight::<D1>(&diag(lambda, 0.0, 0.0)), 1.0);
-        }
-        let mid = correction_weight::<D3>(&diag(0.1, 0.1, 0.1));
-        assert!((mid - 0.5).abs() < 1e-12, "{mid}");
-        // Degenerate: a pair (rank 1), a plane (rank 2), nothing, NaN.
-        assert_eq!(correction_weight::<D3>(&SymTensor::outer(DVec3::new(1.0, 2.0, 0.5))), 0.0);
-        assert_eq!(correction_weight::<D3>(&diag(1.0, 1.0, 0.0)), 0.0);
-        assert_eq!(correction_weight::<D2>(&diag(1.0, 0.0, 0.0)), 0.0);
-        assert_eq!(correction_weight::<D3>(&SymTensor::ZERO), 0.0);
-        assert_eq!(correction_weight::<D3>(&diag(f64::NAN, 1.0, 1.0)), 0.0);
-        // Strongly anisotropic but full rank: λ_min = 0.01 ⇒ q ≤ 0.0225.
-        assert_eq!(correction_weight::<D3>(&diag(1.0, 1.0, 0.01)), 0.0);
     }
 }

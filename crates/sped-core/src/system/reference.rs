@@ -10,7 +10,7 @@
 //! of the solver: they are tested on their own; this test is about the pair
 //! sums and how they are combined.
 
-use super::passes::correction_weight;
+use super::stress_divergence::correction_weight;
 use super::*;
 use crate::config::{ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SphConfig};
 use crate::neighbours::CellList;
