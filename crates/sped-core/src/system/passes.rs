@@ -1,8 +1,16 @@
-//! The two gather passes over each particle's neighbours: pass 1
-//! (interacting pairs and kernel values, velocity gradient, `dρ/dt`, then
-//! EOS and rheology per particle, and the records of the terms) and pass 2
-//! (the stress divergence and the terms: acceleration, `du/dt`, signal
-//! speed, drift).
+//! The two gather passes over each particle's neighbours.
+//!
+//! Pass 1, per particle: its interacting pairs and their kernel values
+//! ([`Cloud::interacting_pairs`]), the velocity gradient and moment matrix
+//! ([`Cloud::gradient_sums`]), the quadratic fit or the kernel-gradient
+//! correction, `dρ/dt`, the EOS and the rheology, its own part of the
+//! stress divergence ([`own_stress`]) and the record its neighbours read
+//! (with each term's).
+//!
+//! Pass 2, per pair: the stress divergence's pair stress
+//! ([`pair_stress_x2`]) and each term's, the force `t · ∇W` and each term's,
+//! then `dv/dt` and `du/dt`; each term finishes the particle (signal speed,
+//! drift).
 //!
 //! The pair loops take a particle's neighbours two at a time, one per
 //! `f64x2` lane ([`sped_math::lanes`]); each lane computes the scalar pair
@@ -13,7 +21,7 @@
 
 use super::stress_divergence::{OwnInput, correct_gradient, own_stress, pair_stress_x2};
 use super::{IDENTITY3, MIN_LEN, Neighbour, SphSystem, keeps_correction};
-use crate::config::{DensityMode, KernelCorrection};
+use crate::config::{DensityMode, KernelCorrection, Periodicity};
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
 use crate::quadratic::Fit;
@@ -23,7 +31,7 @@ use rayon::prelude::*;
 use sped_eos::{EosState, EquationOfState};
 use sped_kernels::Kernel;
 use sped_math::lanes::{CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
-use sped_math::{DVec3, Dimension, SymTensor};
+use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
 use sped_rheology::{Rheology, StressInput};
 
 impl<S: Scheme> SphSystem<S> {
@@ -61,6 +69,7 @@ impl<S: Scheme> SphSystem<S> {
         }
         let corrections = &mut self.correction;
         let uniform_h = h.iter().all(|&x| x == h[0]);
+        let cloud = Cloud { pos, vel, h, volume, per, lengths, any, uniform_h };
         for (m, range) in self.ranges.iter().enumerate() {
             let mat = &self.materials[m];
             let a = range.start;
@@ -96,126 +105,13 @@ impl<S: Scheme> SphSystem<S> {
                         ),
                     )| {
                         let i = a + k;
-                        let xi = pos[i];
-                        let vi = vel[i];
-                        let hi = h[i];
-                        let (xi2, vi2, hi2) = (Vec3x2::splat(xi), Vec3x2::splat(vi), f64x2::splat(hi));
-                        let hinv_i = f64x2::splat(1.0 / hi);
-                        macro_rules! separation {
-                            ($j0:expr, $j1:expr) => {{
-                                let (j0, j1): (usize, usize) = ($j0, $j1);
-                                if any {
-                                    Vec3x2::new(
-                                        per.minimum_image(xi - pos[j0], lengths),
-                                        per.minimum_image(xi - pos[j1], lengths),
-                                    )
-                                } else {
-                                    xi2 - Vec3x2::new(pos[j0], pos[j1])
-                                }
-                            }};
-                        }
-                        // Two neighbours per iteration, one per f64x2 lane
-                        // (each lane is the scalar pair term bit for bit).
-                        // First the interacting pairs and their kernel
-                        // values: every listed pair is evaluated, and the
-                        // pair slot advances only for those inside the
-                        // support (no branch on data in no predictable order:
-                        // about a quarter of a lattice's listed pairs are
-                        // outside, in no order).
-                        let listed = lists.of(i);
-                        // Where most listed pairs fall outside the support
-                        // (by the previous evaluation's count: lists that
-                        // cover a larger neighbour's reach, as in a shock
-                        // tube), a branch that skips two outside pairs at
-                        // once is predicted well and saves their kernel.
-                        let sparse = 2 * (*count as usize) < listed.len();
-                        let mut c = 0usize;
-                        let mut chunks = listed.chunks_exact(2);
-                        for j in chunks.by_ref() {
-                            let (j0, j1) = (j[0] as usize, j[1] as usize);
-                            let d = separation!(j0, j1);
-                            let hsum = hi2 + pack(h[j0], h[j1]);
-                            let r2 = d.length_squared();
-                            let s = f64x2::splat(0.5 * S::Kernel::SUPPORT) * hsum;
-                            let inside = r2.cmp_lt(s * s).move_mask() as usize;
-                            if sparse && inside == 0 {
-                                continue;
-                            }
-                            // With one smoothing length 2/(h_i + h_j) is 1/h_i
-                            // exactly (doubling is exact): no division per pair.
-                            let hinv = if uniform_h { hinv_i } else { f64x2::splat(2.0) / hsum };
-                            if keep_w {
-                                let (w, f) = S::Kernel::w_and_gradient_factor_hinv_x2::<S::Dim>(r2.sqrt(), hinv);
-                                let (w, f) = (w.to_array(), f.to_array());
-                                pj[c] = j0 as u32;
-                                pg[c] = f[0];
-                                pw[c] = w[0];
-                                c += inside & 1;
-                                pj[c] = j1 as u32;
-                                pg[c] = f[1];
-                                pw[c] = w[1];
-                                c += inside >> 1;
-                            } else {
-                                let f = S::Kernel::gradient_factor_hinv_x2::<S::Dim>(r2.sqrt(), hinv).to_array();
-                                pj[c] = j0 as u32;
-                                pg[c] = f[0];
-                                c += inside & 1;
-                                pj[c] = j1 as u32;
-                                pg[c] = f[1];
-                                c += inside >> 1;
-                            }
-                        }
-                        if let [j] = *chunks.remainder() {
-                            // The odd last one, alone (the scalar form of the same terms).
-                            let j = j as usize;
-                            let mut d = xi - pos[j];
-                            if any {
-                                d = per.minimum_image(d, lengths);
-                            }
-                            let hsum = hi + h[j];
-                            let r2 = d.length_squared();
-                            let s = 0.5 * S::Kernel::SUPPORT * hsum;
-                            let (w, f) = S::Kernel::w_and_gradient_factor_hinv::<S::Dim>(r2.sqrt(), 2.0 / hsum);
-                            pj[c] = j as u32;
-                            pg[c] = f;
-                            pw[c] = w;
-                            c += usize::from(r2 < s * s);
-                        }
-                        // Then the sums over the interacting pairs (an odd
-                        // last one beside the particle itself with f = 0:
-                        // that lane adds exactly zero).
-                        // ∂v^α/∂x^β = Σ_j V_j (v_j − v_i)^α ∂_β W_ij
-                        let mut grad = Tensor3x2::ZERO;
-                        // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
-                        let mut moment = SymTensorx2::ZERO;
-                        // Consistent form: Σ_j V_j ∇W_ij, for the particle's
-                        // own share of the momentum equation.
-                        let mut volume_gradient = Vec3x2::ZERO;
-                        macro_rules! sums {
-                            ($j0:expr, $j1:expr, $f:expr) => {{
-                                let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
-                                let d = separation!(j0, j1);
-                                // V_j ∇W_ij once, for all three sums.
-                                let vgw = d * (pack(volume[j0], volume[j1]) * f);
-                                grad.add_outer(Vec3x2::new(vel[j0], vel[j1]) - vi2, vgw);
-                                if correct {
-                                    moment.add_outer_upper(vgw, d);
-                                }
-                                if consistent {
-                                    volume_gradient += vgw;
-                                }
-                            }};
-                        }
-                        let mut chunks = pj[..c].chunks_exact(2).zip(pg[..c].chunks_exact(2));
-                        for (j, f) in chunks.by_ref() {
-                            sums!(j[0] as usize, j[1] as usize, pack(f[0], f[1]));
-                        }
-                        if c % 2 == 1 {
-                            sums!(pj[c - 1] as usize, i, pack(pg[c - 1], 0.0));
-                        }
-                        let mut grad = grad.sum();
-                        // (Summed as `+Σ V_j f d ⊗ d`; negation is exact.)
-                        let moment = moment.sum() * -1.0;
+                        let (xi, vi, hi) = (pos[i], vel[i], h[i]);
+                        // The interacting pairs and their kernel values,
+                        // then the velocity gradient and the moment matrix.
+                        let slots = PairSlots { index: &mut *pj, gradient: &mut *pg, kernel: &mut *pw };
+                        let c = cloud.interacting_pairs::<S::Kernel, S::Dim>(i, lists.of(i), *count, keep_w, slots);
+                        let sums = cloud.gradient_sums(i, &pj[..c], &pg[..c], correct, consistent);
+                        let (mut grad, moment, volume_gradient) = (sums.gradient, sums.moment, sums.volume_gradient);
                         *count = c as u32;
                         if quadratic {
                             // The fit over the interacting pairs just found
@@ -223,11 +119,7 @@ impl<S: Scheme> SphSystem<S> {
                             let mut fit = Fit::new(S::Dim::DIM, 1.0 / hi);
                             for (&j, &w) in pj[..c].iter().zip(&pw[..c]) {
                                 let j = j as usize;
-                                let mut d = xi - pos[j];
-                                if any {
-                                    d = per.minimum_image(d, lengths);
-                                }
-                                fit.add(-d, mass[j] * w, vel[j] - vi);
+                                fit.add(-cloud.separation(xi, j), mass[j] * w, vel[j] - vi);
                             }
                             grad = fit.solve();
                         }
@@ -438,5 +330,181 @@ impl<S: Scheme> SphSystem<S> {
                 out.drift = if free { finish.drift } else { DVec3::ZERO };
             },
         );
+    }
+}
+
+/// What pass 1 reads of every particle to find a particle's interacting
+/// pairs and its velocity gradient.
+struct Cloud<'a> {
+    pos: &'a [DVec3],
+    vel: &'a [DVec3],
+    h: &'a [f64],
+    /// `m/ρ`.
+    volume: &'a [f64],
+    per: Periodicity,
+    lengths: DVec3,
+    /// Whether any axis is periodic.
+    any: bool,
+    /// One smoothing length for all: `2/(h_i + h_j)` is `1/h_i` exactly
+    /// (doubling is exact), so no division per pair.
+    uniform_h: bool,
+}
+
+/// The pair slots of one particle: its interacting neighbours, the
+/// gradient factors `(1/r) ∂W/∂r` at `h̄_ij` and the kernel values.
+struct PairSlots<'a> {
+    index: &'a mut [u32],
+    gradient: &'a mut [f64],
+    kernel: &'a mut [f64],
+}
+
+/// The sums of [`Cloud::gradient_sums`].
+struct GradientSums {
+    /// `∂v^α/∂x^β = Σ_j V_j (v_j − v_i)^α ∂_β W_ij`.
+    gradient: Tensor3,
+    /// `M = −Σ_j V_j f_ij x_ij ⊗ x_ij` (with a correction).
+    moment: SymTensor,
+    /// `Σ_j V_j ∇W_ij` (consistent form), on two lanes.
+    volume_gradient: Vec3x2,
+}
+
+impl Cloud<'_> {
+    /// `x_i − x_j0`, `x_i − x_j1` (minimum images where periodic).
+    #[inline(always)]
+    fn separation_x2(&self, xi: DVec3, j0: usize, j1: usize) -> Vec3x2 {
+        if self.any {
+            Vec3x2::new(
+                self.per.minimum_image(xi - self.pos[j0], self.lengths),
+                self.per.minimum_image(xi - self.pos[j1], self.lengths),
+            )
+        } else {
+            Vec3x2::splat(xi) - Vec3x2::new(self.pos[j0], self.pos[j1])
+        }
+    }
+
+    /// `x_i − x_j` (the minimum image where periodic).
+    #[inline(always)]
+    fn separation(&self, xi: DVec3, j: usize) -> DVec3 {
+        let d = xi - self.pos[j];
+        if self.any { self.per.minimum_image(d, self.lengths) } else { d }
+    }
+
+    /// Find the pairs of particle `i` inside the support among its `listed`
+    /// neighbours (`previous` of them interacted last time), writing their
+    /// gradient factors (and kernel values where `keep_w`) to `slots`;
+    /// returns their number.
+    ///
+    /// Two neighbours per iteration, one per f64x2 lane (each lane is the
+    /// scalar pair term bit for bit). Every listed pair is evaluated, and
+    /// the slot advances only for those inside the support (no branch on
+    /// data in no predictable order: about a quarter of a lattice's listed
+    /// pairs are outside, in no order).
+    #[inline(always)]
+    fn interacting_pairs<K: Kernel, D: Dimension>(
+        &self,
+        i: usize,
+        listed: &[u32],
+        previous: u32,
+        keep_w: bool,
+        slots: PairSlots<'_>,
+    ) -> usize {
+        let PairSlots { index: pj, gradient: pg, kernel: pw } = slots;
+        let (xi, hi, h) = (self.pos[i], self.h[i], self.h);
+        let hi2 = f64x2::splat(hi);
+        let hinv_i = f64x2::splat(1.0 / hi);
+        // Where most listed pairs fall outside the support (by the previous
+        // evaluation's count: lists that cover a larger neighbour's reach,
+        // as in a shock tube), a branch that skips two outside pairs at
+        // once is predicted well and saves their kernel.
+        let sparse = 2 * (previous as usize) < listed.len();
+        let mut c = 0usize;
+        let mut chunks = listed.chunks_exact(2);
+        for j in chunks.by_ref() {
+            let (j0, j1) = (j[0] as usize, j[1] as usize);
+            let d = self.separation_x2(xi, j0, j1);
+            let hsum = hi2 + pack(h[j0], h[j1]);
+            let r2 = d.length_squared();
+            let s = f64x2::splat(0.5 * K::SUPPORT) * hsum;
+            let inside = r2.cmp_lt(s * s).move_mask() as usize;
+            if sparse && inside == 0 {
+                continue;
+            }
+            let hinv = if self.uniform_h { hinv_i } else { f64x2::splat(2.0) / hsum };
+            if keep_w {
+                let (w, f) = K::w_and_gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv);
+                let (w, f) = (w.to_array(), f.to_array());
+                pj[c] = j0 as u32;
+                pg[c] = f[0];
+                pw[c] = w[0];
+                c += inside & 1;
+                pj[c] = j1 as u32;
+                pg[c] = f[1];
+                pw[c] = w[1];
+                c += inside >> 1;
+            } else {
+                let f = K::gradient_factor_hinv_x2::<D>(r2.sqrt(), hinv).to_array();
+                pj[c] = j0 as u32;
+                pg[c] = f[0];
+                c += inside & 1;
+                pj[c] = j1 as u32;
+                pg[c] = f[1];
+                c += inside >> 1;
+            }
+        }
+        if let [j] = *chunks.remainder() {
+            // The odd last one, alone (the scalar form of the same terms).
+            let j = j as usize;
+            let d = self.separation(xi, j);
+            let hsum = hi + h[j];
+            let r2 = d.length_squared();
+            let s = 0.5 * K::SUPPORT * hsum;
+            let (w, f) = K::w_and_gradient_factor_hinv::<D>(r2.sqrt(), 2.0 / hsum);
+            pj[c] = j as u32;
+            pg[c] = f;
+            pw[c] = w;
+            c += usize::from(r2 < s * s);
+        }
+        c
+    }
+
+    /// The velocity gradient of particle `i` over its interacting pairs
+    /// `pj` with gradient factors `pg`, with the moment matrix where
+    /// `correct` and `Σ_j V_j ∇W_ij` where `consistent` (an odd last pair
+    /// beside the particle itself with f = 0: that lane adds exactly zero).
+    #[inline(always)]
+    fn gradient_sums(&self, i: usize, pj: &[u32], pg: &[f64], correct: bool, consistent: bool) -> GradientSums {
+        let (xi, vi) = (self.pos[i], self.vel[i]);
+        let (vel, volume) = (self.vel, self.volume);
+        let vi2 = Vec3x2::splat(vi);
+        let mut grad = Tensor3x2::ZERO;
+        // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
+        let mut moment = SymTensorx2::ZERO;
+        let mut volume_gradient = Vec3x2::ZERO;
+        // A macro, not a closure: see the module documentation.
+        macro_rules! add {
+            ($j0:expr, $j1:expr, $f:expr) => {{
+                let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
+                let d = self.separation_x2(xi, j0, j1);
+                // V_j ∇W_ij once, for all three sums.
+                let vgw = d * (pack(volume[j0], volume[j1]) * f);
+                grad.add_outer(Vec3x2::new(vel[j0], vel[j1]) - vi2, vgw);
+                if correct {
+                    moment.add_outer_upper(vgw, d);
+                }
+                if consistent {
+                    volume_gradient += vgw;
+                }
+            }};
+        }
+        let c = pj.len();
+        let mut chunks = pj.chunks_exact(2).zip(pg.chunks_exact(2));
+        for (j, f) in chunks.by_ref() {
+            add!(j[0] as usize, j[1] as usize, pack(f[0], f[1]));
+        }
+        if c % 2 == 1 {
+            add!(pj[c - 1] as usize, i, pack(pg[c - 1], 0.0));
+        }
+        // (Summed as `+Σ V_j f d ⊗ d`; negation is exact.)
+        GradientSums { gradient: grad.sum(), moment: moment.sum() * -1.0, volume_gradient }
     }
 }
