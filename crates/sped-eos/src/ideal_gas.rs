@@ -15,6 +15,8 @@ use sped_math::{ParameterError, error::require_positive};
 /// # Ok::<(), sped_eos::ParameterError>(())
 /// ```
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::IdealGasParams", into = "crate::IdealGasParams"))]
 pub struct IdealGas {
     gamma: f64,
     reference_density: f64,

@@ -11,11 +11,15 @@
 
 mod ideal_gas;
 mod linear;
+#[cfg(feature = "serde")]
+mod serde_params;
 mod tillotson;
 
 pub use ideal_gas::IdealGas;
 pub use linear::LinearElastic;
-pub use sped_math::ParameterError;
+#[cfg(feature = "serde")]
+pub use serde_params::{AnyEosParams, IdealGasParams, LinearElasticParams, TILLOTSON_PRESETS, TillotsonParams};
+pub use sped_math::{ParameterError, ParamsError};
 pub use tillotson::{Tillotson, TillotsonParameters};
 
 use std::fmt::Debug;
@@ -64,6 +68,8 @@ pub trait EquationOfState: Clone + Debug + Send + Sync + 'static {
 /// # Ok::<(), sped_eos::ParameterError>(())
 /// ```
 #[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "AnyEosParams", into = "AnyEosParams"))]
 #[non_exhaustive]
 pub enum AnyEos {
     /// [`LinearElastic`].

@@ -16,6 +16,8 @@ use sped_math::{ParameterError, error::require_positive};
 /// # Ok::<(), sped_eos::ParameterError>(())
 /// ```
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::LinearElasticParams", into = "crate::LinearElasticParams"))]
 pub struct LinearElastic {
     reference_density: f64,
     bulk_sound_speed: f64,

@@ -116,6 +116,8 @@ impl TillotsonParameters {
 /// # Ok::<(), sped_eos::ParameterError>(())
 /// ```
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::TillotsonParams", into = "crate::TillotsonParams"))]
 pub struct Tillotson {
     p: TillotsonParameters,
     sound_speed_floor: f64,

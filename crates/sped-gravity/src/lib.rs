@@ -12,11 +12,15 @@
 mod barnes_hut;
 mod direct;
 pub mod octree;
+#[cfg(feature = "serde")]
+mod serde_params;
 mod softening;
 
 pub use barnes_hut::{BarnesHut, GravityStats, Multipole, UpdatePolicy};
 pub use direct::DirectSum;
 pub use octree::Octree;
+#[cfg(feature = "serde")]
+pub use serde_params::AnyGravityParams;
 pub use softening::KernelSoftening;
 
 /// Newtonian constant of gravitation, SI (CODATA 2018).

@@ -17,6 +17,6 @@ pub mod lanes;
 mod tensor;
 
 pub use dim::{D1, D2, D3, Dimension};
-pub use error::ParameterError;
+pub use error::{ParameterError, ParamsError};
 pub use glam::DVec3;
 pub use tensor::{Spin, SymTensor, Tensor3};

@@ -196,6 +196,8 @@ impl RheologyState for DamageState {
 
 /// Weibull flaw distribution `n(ε) = k ε^m` per unit volume.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::WeibullParams", into = "crate::WeibullParams"))]
 pub struct Weibull {
     /// `k` (m⁻³).
     pub k: f64,

@@ -23,6 +23,9 @@ mod fluid;
 pub mod fracture;
 mod hooke;
 mod hyperelastic;
+mod optional_crack;
+#[cfg(feature = "serde")]
+mod serde_params;
 mod solid;
 pub mod strength;
 
@@ -31,8 +34,13 @@ pub use fluid::Fluid;
 pub use fracture::{AnyFracture, BenzAsphaug, DamageState, FractureModel, NoFracture, Weibull, deal_flaws};
 pub use hooke::HookeElastic;
 pub use hyperelastic::StVenantKirchhoff;
+pub use optional_crack::CrackVolumeOrNone;
+#[cfg(feature = "serde")]
+pub use serde_params::{
+    AnyYieldParams, CollinsParams, FlawParams, FractureParams, FrictionParams, VonMisesParams, WeibullParams,
+};
 pub use solid::Solid;
-pub use sped_math::ParameterError;
+pub use sped_math::{ParameterError, ParamsError};
 pub use strength::{AnyYield, Collins, Friction, Unlimited, VonMises, YieldCriterion};
 
 use sped_math::bytes::{DecodeError, Decoder, Encoder};

@@ -85,6 +85,8 @@ impl YieldCriterion for Unlimited {
 /// # Ok::<(), sped_rheology::ParameterError>(())
 /// ```
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::VonMisesParams"))]
 pub struct VonMises {
     yield_stress: f64,
     melt_energy: f64,
@@ -165,6 +167,8 @@ impl YieldCriterion for VonMises {
 /// assert!((c.yield_stress(1e8, 0.0, 1.0) - 40f64.to_radians().tan() * 1e8).abs() < 1e-3);
 /// ```
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::CollinsParams", into = "crate::CollinsParams"))]
 pub struct Collins {
     /// Cohesion `Y0` (Pa).
     pub cohesion: f64,
@@ -245,6 +249,8 @@ impl YieldCriterion for Collins {
 /// # Ok::<(), sped_rheology::ParameterError>(())
 /// ```
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::FrictionParams", into = "crate::FrictionParams"))]
 pub struct Friction {
     /// Friction coefficient `μ_d`.
     pub coefficient: f64,
@@ -281,6 +287,8 @@ impl YieldCriterion for Friction {
 /// # Ok::<(), sped_rheology::ParameterError>(())
 /// ```
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "crate::AnyYieldParams"))]
 #[non_exhaustive]
 pub enum AnyYield {
     /// [`Unlimited`].
