@@ -1,11 +1,13 @@
-//! The `sped` command's library: scene files ([`scene_file`]), running
-//! them ([`runner`]), remnant analysis of snapshots ([`analyze`]) and the
-//! exit codes ([`error`]). The command itself (`src/main.rs`) only parses
+//! The `sped` command's library: scene files ([`scene_file`]), the
+//! rheology type they run with ([`family`]), running them ([`runner`]),
+//! remnant analysis of snapshots ([`analyze`]) and the exit codes
+//! ([`error`]). The command itself (`src/main.rs`) only parses
 //! arguments and calls these.
 #![warn(missing_docs)]
 
 pub mod analyze;
 pub mod error;
+pub mod family;
 pub mod runner;
 pub mod scene_file;
 

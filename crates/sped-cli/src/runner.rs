@@ -2,9 +2,11 @@
 //! here, to a simulation compiled for them.
 
 use crate::error::CliError;
-use crate::scene_file::{IntegratorName, KernelName, Scene, SceneRheology};
+use crate::family::{FamilyRheology, RheologyFamily};
+use crate::scene_file::{IntegratorName, KernelName, Scene};
 use serde_json::json;
 use sped::prelude::*;
+use sped::rheology::CrackVolumeOrNone;
 use std::path::{Path, PathBuf};
 
 /// How to run.
@@ -270,7 +272,7 @@ pub fn run_scene(scene: &Scene, options: &RunOptions, checkpoint: Option<&Checkp
     macro_rules! dispatch {
         ($(($d:literal, $dim:ty, $k:ident, $kernel:ty, $i:ident, $integ:ty)),* $(,)?) => {
             match (scene.file.dimension, scene.file.kernel, scene.file.integrator) {
-                $(($d, KernelName::$k, IntegratorName::$i) => go::<$dim, $kernel, $integ>(scene, options, checkpoint),)*
+                $(($d, KernelName::$k, IntegratorName::$i) => family::<$dim, $kernel, $integ>(scene, options, checkpoint),)*
                 (d, _, _) => Err(CliError::Usage(format!("dimension {d} is not supported"))),
             }
         };
@@ -295,17 +297,42 @@ pub fn run_scene(scene: &Scene, options: &RunOptions, checkpoint: Option<&Checkp
     )
 }
 
-fn go<D: Dimension, K: Kernel, I: Integrator + Default>(
+/// The rheology type of the scene's family ([`RheologyFamily`]), chosen
+/// once: each family is one instantiation of [`go`] per dimension, kernel
+/// and integrator. A scene without fracture carries no per-particle state.
+/// [`go`] is generic over the EOS as well, so that a family with another
+/// EOS type is one more line here.
+fn family<D: Dimension, K: Kernel, I: Integrator + Default>(
     scene: &Scene,
     options: &RunOptions,
     checkpoint: Option<&Checkpoint>,
+) -> Result<RunReport, CliError> {
+    match scene.family {
+        RheologyFamily::Fluid => go::<D, K, I, AnyEos, Fluid>(scene, options, checkpoint, scene.materials()?),
+        RheologyFamily::Solid => {
+            go::<D, K, I, AnyEos, Solid<AnyYield, NoFracture>>(scene, options, checkpoint, scene.materials()?)
+        }
+        RheologyFamily::BenzAsphaug => {
+            go::<D, K, I, AnyEos, Solid<AnyYield, AnyFracture>>(scene, options, checkpoint, scene.materials()?)
+        }
+        RheologyFamily::CrackVolume => {
+            go::<D, K, I, AnyEos, Solid<AnyYield, CrackVolumeOrNone>>(scene, options, checkpoint, scene.materials()?)
+        }
+    }
+}
+
+fn go<D: Dimension, K: Kernel, I: Integrator + Default, E: EquationOfState, R: FamilyRheology>(
+    scene: &Scene,
+    options: &RunOptions,
+    checkpoint: Option<&Checkpoint>,
+    materials: Vec<Material<E, R>>,
 ) -> Result<RunReport, CliError> {
     let file = &scene.file;
     let out = &file.output;
     let writes_into = preflight(scene, options, checkpoint)?;
     let gravity = scene.gravity::<K>()?;
-    let particles = if checkpoint.is_some() { Particles::new() } else { scene.particles::<D>()? };
-    let builder = SimulationBuilder::new(D::default(), K::default(), scene.materials.clone(), particles)
+    let particles = if checkpoint.is_some() { Particles::new() } else { scene.particles::<D, E, R>(&materials)? };
+    let builder = SimulationBuilder::new(D::default(), K::default(), materials, particles)
         .config(scene.config)
         .time_step(scene.control)
         .gravity(gravity)
@@ -331,20 +358,18 @@ fn go<D: Dimension, K: Kernel, I: Integrator + Default>(
     };
     let ck_path = dir.join("checkpoint.sped");
     let report =
-        |sim: &Simulation<Models<D, K, AnyEos, SceneRheology, AnyGravity, I>>, reason, energy_error, momentum_error| {
-            RunReport {
-                particles: sim.particles().len(),
-                steps: sim.step_count(),
-                time: sim.time(),
-                wall_s: sim.wall_seconds(),
-                reason,
-                energy_error,
-                momentum_error,
-                output_dir: dir.clone(),
-                checkpoint: every.map(|_| ck_path.clone()),
-                state_digest: sim.state_digest(),
-                bytes_per_particle: sim.bytes_per_particle(),
-            }
+        |sim: &Simulation<Models<D, K, E, R, AnyGravity, I>>, reason, energy_error, momentum_error| RunReport {
+            particles: sim.particles().len(),
+            steps: sim.step_count(),
+            time: sim.time(),
+            wall_s: sim.wall_seconds(),
+            reason,
+            energy_error,
+            momentum_error,
+            output_dir: dir.clone(),
+            checkpoint: every.map(|_| ck_path.clone()),
+            state_digest: sim.state_digest(),
+            bytes_per_particle: sim.bytes_per_particle(),
         };
     if options.check_only {
         return Ok(report(&sim, "checked", 0.0, 0.0));
@@ -359,7 +384,7 @@ fn go<D: Dimension, K: Kernel, I: Integrator + Default>(
             Some(f) => {
                 let names: Vec<&str> = f.iter().map(String::as_str).collect();
                 // (Checked when the scene was parsed.)
-                Some(FieldSet::only::<DamageState>(&names).map_err(|e| CliError::Usage(e.to_string()))?)
+                Some(FieldSet::only::<R::State>(&names).map_err(|e| CliError::Usage(e.to_string()))?)
             }
             None => None,
         };

@@ -16,14 +16,25 @@
 //! artificial_stress = { epsilon = 0.3, exponent = 4 }
 //!
 //! [gravity]                        # optional; model = none | uniform | direct | tree
-//! model = "uniform"
-//! acceleration = [0.0, -9.81, 0.0]
+//! model = "tree"                   # uniform: acceleration = [x, y, z]
+//! theta = 0.5                      # direct, tree: constant (G, SI by default); tree: theta,
+//!                                  # reuse_fraction, max_reuse
 //!
 //! [[materials]]
 //! name = "basalt"
+//! # eos: model = linear (density, bulk_modulus or sound_speed)
+//! #            | tillotson (preset = basalt | granite | ice | iron, any parameter replaced:
+//! #                         reference_density, a_modulus, b_modulus, e0, e_iv, e_cv, a, b,
+//! #                         alpha, beta, sound_speed_floor; or all ten without a preset)
+//! #            | ideal_gas (gamma, density)
 //! eos = { model = "tillotson", preset = "basalt" }
-//! shear_modulus = 22.7e9
+//! rheology = "solid"               # solid (default) | fluid (no shear_modulus, strength, fracture)
+//! shear_modulus = 22.7e9           # Pa, a solid's
+//! # strength: model = none | von_mises (yield_stress or uniaxial_yield_stress, melt_energy)
+//! #         | collins (preset = sugiura_basalt, or cohesion, intact_friction, limit,
+//! #                    damaged_friction; melt_energy) | friction (coefficient)
 //! strength = { model = "collins", preset = "sugiura_basalt" }
+//! # fracture: model = none | benz_asphaug | crack_volume, with weibull_k, weibull_m, seed
 //! fracture = { model = "benz_asphaug", weibull_k = 4e35, weibull_m = 9.0, seed = 1 }
 //!
 //! [[bodies]]
@@ -40,10 +51,23 @@
 //! ```
 //! Every table rejects keys it does not know, and every value is checked:
 //! the error names the key, the value and what was expected.
+//!
+//! The models' tables are their crates' parameter sets (`AnyEosParams`,
+//! `AnyYieldParams`, `FractureParams`, `AnyGravityParams`, feature `serde`
+//! of `sped`), converted by the models' constructors: a model added there
+//! is reachable here. The rheology type a scene runs with follows from its
+//! materials ([`RheologyFamily`]): no per-particle state without fracture,
+//! Benz & Asphaug's or the crack-volume state when a material fractures
+//! (one of the two per scene), and [`Fluid`] when every material is a
+//! fluid.
 
+use crate::family::{FamilyRheology, Flaws, MaterialFracture, MaterialRheology, RheologyFamily, SceneMaterial};
 use serde::Deserialize;
+use sped::eos::AnyEosParams;
+use sped::gravity::AnyGravityParams;
+use sped::math::{ParameterError, ParamsError};
 use sped::prelude::*;
-use sped::rheology::{AnyFracture, AnyYield};
+use sped::rheology::{AnyYieldParams, CrackState, CrackVolume, FractureParams, RheologyState};
 use std::fmt;
 
 /// A scene file could not be read or holds a bad value.
@@ -80,11 +104,25 @@ fn bad(key: impl Into<String>, value: impl fmt::Display, expected: impl Into<Str
 }
 
 /// A model constructor's error, attached to the key it came from.
-fn param(key: &str, e: sped::math::ParameterError) -> SceneError {
+fn param(key: &str, e: ParameterError) -> SceneError {
     SceneError::Value {
         key: format!("{key}.{}", e.name),
         value: e.value.to_string(),
         expected: format!("{} ({})", e.expected, e.model),
+    }
+}
+
+/// A model's parameter set rejected, under the key it was read from
+/// (`materials[0].eos`): the set's key, the value and what was expected.
+fn params(key: &str, e: ParamsError) -> SceneError {
+    match e {
+        ParamsError::Value(e) => param(key, e),
+        ParamsError::Choice { model, key: name, found, expected } => SceneError::Value {
+            key: name.map_or_else(|| key.to_string(), |n| format!("{key}.{n}")),
+            value: found,
+            expected: format!("{expected} ({model})"),
+        },
+        other => SceneError::Value { key: key.to_string(), value: other.to_string(), expected: "a valid model".into() },
     }
 }
 
@@ -135,9 +173,10 @@ pub struct SceneFile {
     /// Time-step control.
     #[serde(default)]
     pub time_step: TimeStepSection,
-    /// Gravity.
+    /// Gravity: `model = "none" | "uniform" | "direct" | "tree"` and the
+    /// model's keys ([`AnyGravityParams`]).
     #[serde(default)]
-    pub gravity: GravitySection,
+    pub gravity: AnyGravityParams,
     /// Materials, referred to by name from the bodies.
     pub materials: Vec<MaterialSection>,
     /// Bodies.
@@ -307,138 +346,45 @@ pub struct TimeStepSection {
     pub fixed_dt: Option<f64>,
 }
 
-/// `[gravity]`.
-#[derive(Deserialize, Clone, Debug, Default)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
-pub enum GravitySection {
-    /// No gravity.
-    #[default]
-    None,
-    /// A uniform field.
-    Uniform {
-        /// m/s².
-        acceleration: [f64; 3],
-    },
-    /// Direct summation over all pairs.
-    Direct {
-        /// G (SI by default).
-        constant: Option<f64>,
-    },
-    /// Barnes–Hut tree.
-    Tree {
-        /// Opening angle (0.5).
-        theta: Option<f64>,
-        /// G (SI by default).
-        constant: Option<f64>,
-        /// Reuse the field while particles move less than this × h_min.
-        reuse_fraction: Option<f64>,
-        /// Longest run of reuses (20).
-        max_reuse: Option<u32>,
-    },
-}
-
-/// `[[materials]]`.
+/// `[[materials]]`: the models are read as their crates' parameter sets
+/// (`AnyEosParams`, `AnyYieldParams`, `FractureParams`) and built by their
+/// constructors when the scene is parsed.
 #[derive(Deserialize, Clone, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSection {
     /// Name the bodies refer to.
     pub name: String,
-    /// Equation of state.
-    pub eos: EosSection,
-    /// Shear modulus μ (Pa); 0 for a fluid.
-    pub shear_modulus: f64,
-    /// Yield criterion (none when absent).
+    /// Equation of state: `model = "linear" | "tillotson" | "ideal_gas"`
+    /// and the model's keys ([`AnyEosParams`]).
+    pub eos: AnyEosParams,
+    /// `solid` (default) or `fluid`.
     #[serde(default)]
-    pub strength: StrengthSection,
-    /// Fracture (none when absent).
+    pub rheology: RheologyName,
+    /// Shear modulus μ (Pa) of a solid (0 for a solid without shear
+    /// stiffness); a fluid has none.
+    pub shear_modulus: Option<f64>,
+    /// Yield criterion of a solid (none when absent): `model = "none" |
+    /// "von_mises" | "collins" | "friction"` ([`AnyYieldParams`]).
     #[serde(default)]
-    pub fracture: FractureSection,
+    pub strength: AnyYieldParams,
+    /// Fracture of a solid (none when absent): `model = "none" |
+    /// "benz_asphaug" | "crack_volume"` with the flaws ([`FractureParams`]).
+    #[serde(default)]
+    pub fracture: FractureParams,
 }
 
-/// `eos = { model = … }`.
-#[derive(Deserialize, Clone, Debug)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
-pub enum EosSection {
-    /// `P = K (ρ/ρ0 − 1)`.
-    Linear {
-        /// ρ0.
-        density: f64,
-        /// K.
-        bulk_modulus: f64,
-    },
-    /// Tillotson from a preset (`basalt`, `ice`, `iron`, `granite`).
-    Tillotson {
-        /// Preset name.
-        preset: String,
-    },
-    /// Ideal gas.
-    IdealGas {
-        /// γ.
-        gamma: f64,
-        /// Reference density.
-        density: f64,
-    },
-}
-
-/// `strength = { model = … }`.
-#[derive(Deserialize, Clone, Debug, Default)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
-pub enum StrengthSection {
-    /// Elastic at any stress.
+/// `rheology = …` of a material.
+#[derive(Deserialize, Copy, Clone, Debug, Default, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RheologyName {
+    /// Hooke's law with the material's yield criterion and fracture model
+    /// ([`Solid`]).
     #[default]
-    None,
-    /// Constant yield stress: give exactly one of `uniaxial_yield_stress`
-    /// (a data sheet's tensile yield stress Y0) and `yield_stress` (the limit
-    /// Y = Y0/sqrt(3) of sqrt(J2)).
-    VonMises {
-        /// Y, the limit of sqrt(J2) (Pa).
-        yield_stress: Option<f64>,
-        /// Y0, the uniaxial yield stress (Pa).
-        uniaxial_yield_stress: Option<f64>,
-        /// Melt energy (J/kg), optional.
-        melt_energy: Option<f64>,
-    },
-    /// Collins et al. (2004) with the friction of damaged rock.
-    Collins {
-        /// `sugiura_basalt`, or give all four parameters.
-        preset: Option<String>,
-        /// Y0 (Pa).
-        cohesion: Option<f64>,
-        /// μ_i.
-        intact_friction: Option<f64>,
-        /// Y_M (Pa).
-        limit: Option<f64>,
-        /// μ_d.
-        damaged_friction: Option<f64>,
-        /// Melt energy (J/kg), optional.
-        melt_energy: Option<f64>,
-    },
-    /// Dry friction `Y = μ P`.
-    Friction {
-        /// μ.
-        coefficient: f64,
-    },
+    Solid,
+    /// No deviatoric stress ([`Fluid`]): a scene whose materials are all
+    /// fluids skips the stress integration.
+    Fluid,
 }
-
-/// `fracture = { model = … }`.
-#[derive(Deserialize, Clone, Debug, Default)]
-#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
-pub enum FractureSection {
-    /// No damage.
-    #[default]
-    None,
-    /// Benz & Asphaug (1995).
-    BenzAsphaug {
-        /// Weibull k (m⁻³), basalt 4e35.
-        weibull_k: f64,
-        /// Weibull m, basalt 9.
-        weibull_m: f64,
-        /// Seed of the flaw draw (each body gets `seed + body index`).
-        #[serde(default)]
-        seed: u64,
-    },
-}
-
 /// `[[bodies]]`.
 #[derive(Deserialize, Clone, Debug)]
 #[serde(deny_unknown_fields)]
@@ -536,13 +482,6 @@ fn default_formats() -> Vec<String> {
     vec!["vtu".into()]
 }
 
-/// The rheology every scene-file material uses: Hooke's law with a yield
-/// criterion and a fracture model chosen at run time. It carries a
-/// [`DamageState`] per particle whether or not fracture is on (24 bytes);
-/// a scene composed in Rust picks exact types and pays nothing for models
-/// it does not use.
-pub type SceneRheology = Solid<AnyYield, AnyFracture>;
-
 /// A validated scene, ready to build.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -551,8 +490,10 @@ pub struct Scene {
     /// The file's text (stored in checkpoints, so `sped resume` can
     /// rebuild the scene).
     pub text: String,
-    /// Materials in file order.
-    pub materials: Vec<Material<AnyEos, SceneRheology>>,
+    /// Materials in file order, their models built.
+    pub materials: Vec<SceneMaterial>,
+    /// The rheology type the scene runs with (chosen from its materials).
+    pub family: RheologyFamily,
     /// SPH options.
     pub config: SphConfig,
     /// Time-step control.
@@ -587,13 +528,17 @@ impl Scene {
             }
             materials.push(material(k, m)?);
         }
+        let family = family(&materials)?;
+        // The gravity model's values (its kernel, fixed when it is built,
+        // checks nothing of them).
+        file.gravity.build::<CubicSpline>().map_err(|e| params("gravity", e))?;
         for (k, b) in file.bodies.iter().enumerate() {
             check_body(k, b, &file)?;
         }
         let config = config(&file)?;
         let control = control(&file.time_step)?;
-        check_output(&file.output)?;
-        Ok(Self { text: text.to_string(), file, materials, config, control })
+        check_output(&file.output, family)?;
+        Ok(Self { text: text.to_string(), file, materials, family, config, control })
     }
 
     /// The energy guard's limit: the scene's `run.energy_guard`, else
@@ -638,7 +583,7 @@ impl Scene {
     /// Whether the scene's gravity is a Barnes–Hut tree (it holds memory
     /// per particle, see [`sped::core::memory::bytes_per_particle`]).
     pub fn tree_gravity(&self) -> bool {
-        matches!(self.file.gravity, GravitySection::Tree { .. })
+        matches!(self.file.gravity, AnyGravityParams::Tree { .. })
     }
 
     /// Snapshot formats named in `output.formats`.
@@ -648,25 +593,40 @@ impl Scene {
         (Formats { csv: has("csv"), vtu: has("vtu") }, has("hdf5"))
     }
 
-    /// The gravity model.
+    /// The gravity model, softened with kernel `K`.
     pub fn gravity<K: Kernel>(&self) -> Result<AnyGravity, SceneError> {
-        gravity::<K>(&self.file.gravity)
+        self.file.gravity.build::<K>().map_err(|e| params("gravity", e))
     }
 
-    /// The particles of every body, flaws dealt per body when its material
-    /// fractures.
-    pub fn particles<D: Dimension>(&self) -> Result<Particles<DamageState>, SceneError> {
+    /// The materials as rheology type `R` of the scene's family.
+    pub fn materials<R: FamilyRheology>(&self) -> Result<Vec<Material<AnyEos, R>>, SceneError> {
+        self.materials
+            .iter()
+            .enumerate()
+            .map(|(k, m)| match R::of(&m.rheology) {
+                Some(r) => Ok(Material::new(m.name.clone(), m.eos.clone(), r)),
+                None => Err(bad(
+                    format!("materials[{k}]"),
+                    format!("{:?}", m.name),
+                    format!("a material of the scene's rheology family ({:?})", R::FAMILY),
+                )),
+            })
+            .collect()
+    }
+
+    /// The particles of every body of materials `materials` (those of
+    /// [`Scene::materials`], whose EOS places a hydrostatic body), flaws
+    /// dealt per body when its material fractures.
+    pub fn particles<D: Dimension, E: EquationOfState, R: FamilyRheology>(
+        &self,
+        materials: &[Material<E, R>],
+    ) -> Result<Particles<R::State>, SceneError> {
         let mut particles = Particles::new();
-        let g = match self.file.gravity {
-            GravitySection::Direct { constant } | GravitySection::Tree { constant, .. } => {
-                constant.unwrap_or(GRAVITATIONAL_CONSTANT)
-            }
-            _ => 0.0,
-        };
+        let g = self.file.gravity.constant().unwrap_or(0.0);
         for (k, b) in self.file.bodies.iter().enumerate() {
             let key = format!("bodies[{k}]");
             let m = self.file.materials.iter().position(|m| m.name == b.material).unwrap_or(0);
-            let eos = &self.materials[m].eos;
+            let eos = &materials[m].eos;
             let rho = b.density.unwrap_or_else(|| eos.reference_density());
             let dx = b.spacing;
             let body = self.body(k);
@@ -676,22 +636,20 @@ impl Scene {
                 _ => param(&key, e),
             };
             let count = body.positions::<D>().map_err(named)?.len();
-            let flaws = match self.file.materials[m].fracture {
-                FractureSection::None => None,
-                FractureSection::BenzAsphaug { weibull_k, weibull_m, seed } => {
-                    let w =
-                        Weibull::new(weibull_k, weibull_m).map_err(|e| weibull_param(&format!("{key}.fracture"), e))?;
+            let flaws = match self.materials[m].rheology.fracture().flaws() {
+                None => None,
+                Some(Flaws { weibull, seed }) => {
                     let volume = count as f64 * D::pow(dx);
                     Some(
-                        deal_flaws(w, volume, count, seed.wrapping_add(k as u64))
+                        deal_flaws(weibull, volume, count, seed.wrapping_add(k as u64))
                             .map_err(|e| param(&format!("{key}.fracture"), e))?,
                     )
                 }
             };
             let mut n = 0;
-            let init = |p: &mut ParticleInit<DamageState>| {
+            let init = |p: &mut ParticleInit<R::State>| {
                 if let Some(f) = &flaws {
-                    p.rheology_state = f[n];
+                    p.rheology_state = R::flawed(f[n]);
                 }
                 n += 1;
             };
@@ -714,7 +672,7 @@ impl Scene {
 pub const DEFAULT_ENERGY_GUARD: f64 = 1.0;
 
 /// `[output]`: every value checked at parse time, so `--check` sees it.
-fn check_output(out: &OutputSection) -> Result<(), SceneError> {
+fn check_output(out: &OutputSection, family: RheologyFamily) -> Result<(), SceneError> {
     if let Some(every) = out.every {
         if !(every.is_finite() && every > 0.0) {
             return Err(bad("output.every", every, "a finite time > 0 s"));
@@ -728,8 +686,16 @@ fn check_output(out: &OutputSection) -> Result<(), SceneError> {
     }
     if let Some(fields) = &out.fields {
         let names: Vec<&str> = fields.iter().map(String::as_str).collect();
-        FieldSet::only::<DamageState>(&names)
-            .map_err(|e| bad("output.fields", format!("{fields:?}"), e.to_string()))?;
+        let checked = match family {
+            RheologyFamily::BenzAsphaug => FieldSet::only::<DamageState>(&names),
+            RheologyFamily::CrackVolume => FieldSet::only::<CrackState>(&names),
+            _ => FieldSet::only::<()>(&names),
+        };
+        checked.map_err(|e| {
+            let fracture = names.iter().any(|n| DamageState::FIELDS.contains(n) && !family.state_fields().contains(n));
+            let why = if fracture { " (damage, active_flaws and flaws need a material with fracture)" } else { "" };
+            bad("output.fields", format!("{fields:?}"), format!("{e}{why}"))
+        })?;
     }
     if let Some(s) = out.checkpoint_every_seconds {
         if !(s.is_finite() && s > 0.0) {
@@ -749,99 +715,103 @@ fn finite_positive(key: &str, v: f64) -> Result<f64, SceneError> {
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(bad(key, v, "finite and > 0")) }
 }
 
-fn material(k: usize, m: &MaterialSection) -> Result<Material<AnyEos, SceneRheology>, SceneError> {
+fn material(k: usize, m: &MaterialSection) -> Result<SceneMaterial, SceneError> {
     let key = format!("materials[{k}]");
-    let eos = match &m.eos {
-        EosSection::Linear { density, bulk_modulus } => AnyEos::LinearElastic(
-            LinearElastic::new(*density, *bulk_modulus).map_err(|e| param(&format!("{key}.eos"), e))?,
-        ),
-        EosSection::Tillotson { preset } => {
-            let p = match preset.as_str() {
-                "basalt" => TillotsonParameters::BASALT,
-                "ice" => TillotsonParameters::ICE,
-                "iron" => TillotsonParameters::IRON,
-                "granite" => TillotsonParameters::GRANITE,
-                other => {
-                    return Err(bad(format!("{key}.eos.preset"), format!("{other:?}"), "basalt, ice, iron or granite"));
-                }
-            };
-            AnyEos::Tillotson(Tillotson::new(p).map_err(|e| param(&format!("{key}.eos"), e))?)
-        }
-        EosSection::IdealGas { gamma, density } => {
-            AnyEos::IdealGas(IdealGas::new(*gamma, *density).map_err(|e| param(&format!("{key}.eos"), e))?)
-        }
-    };
-    let hooke = HookeElastic::new(m.shear_modulus).map_err(|e| param(&key, e))?;
-    let skey = format!("{key}.strength");
-    let strength = match &m.strength {
-        StrengthSection::None => AnyYield::Unlimited,
-        StrengthSection::VonMises { yield_stress, uniaxial_yield_stress, melt_energy } => {
-            let mut y = match (yield_stress, uniaxial_yield_stress) {
-                (Some(y), None) => VonMises::new(*y).map_err(|e| param(&skey, e))?,
-                (None, Some(y0)) => VonMises::from_uniaxial(*y0).map_err(|e| param(&skey, e))?,
-                _ => {
-                    return Err(bad(
-                        &skey,
-                        "both or neither of yield_stress and uniaxial_yield_stress",
-                        "exactly one: uniaxial_yield_stress (tensile Y0) or yield_stress (Y0/sqrt(3), the limit of sqrt(J2))",
-                    ));
-                }
-            };
-            if let Some(u) = melt_energy {
-                y = y.with_melt_energy(*u).map_err(|e| param(&skey, e))?;
+    let eos = AnyEos::try_from(m.eos.clone()).map_err(|e| params(&format!("{key}.eos"), e))?;
+    let rheology = match m.rheology {
+        RheologyName::Fluid => {
+            // A fluid has no shear stress: a key of a solid is a mistake.
+            if let Some(mu) = m.shear_modulus {
+                return Err(bad(format!("{key}.shear_modulus"), mu, "no shear modulus for rheology = \"fluid\""));
             }
-            AnyYield::VonMises(y)
-        }
-        StrengthSection::Collins { preset, cohesion, intact_friction, limit, damaged_friction, melt_energy } => {
-            let mut y = match (preset.as_deref(), cohesion, intact_friction, limit, damaged_friction) {
-                (Some("sugiura_basalt"), None, None, None, None) => Collins::sugiura_basalt(),
-                (Some(p), None, None, None, None) => {
-                    return Err(bad(format!("{skey}.preset"), format!("{p:?}"), "\"sugiura_basalt\""));
-                }
-                (None, Some(c), Some(mi), Some(l), Some(md)) => {
-                    Collins::new(*c, *mi, *l, *md).map_err(|e| param(&skey, e))?
-                }
-                _ => {
-                    return Err(bad(
-                        &skey,
-                        "a partial parameter set",
-                        "either preset = \"sugiura_basalt\" or all of cohesion, intact_friction, limit, damaged_friction",
-                    ));
-                }
-            };
-            if let Some(u) = melt_energy {
-                y = y.with_melt_energy(*u).map_err(|e| param(&skey, e))?;
+            if m.strength != AnyYieldParams::None {
+                return Err(bad(format!("{key}.strength"), "a yield criterion", "none for rheology = \"fluid\""));
             }
-            AnyYield::Collins(y)
-        }
-        StrengthSection::Friction { coefficient } => {
-            AnyYield::Friction(Friction::new(*coefficient).map_err(|e| param(&skey, e))?)
-        }
-    };
-    let fracture = match &m.fracture {
-        FractureSection::None => AnyFracture::None,
-        FractureSection::BenzAsphaug { weibull_k, weibull_m, .. } => {
-            let fkey = format!("{key}.fracture");
-            Weibull::new(*weibull_k, *weibull_m).map_err(|e| weibull_param(&fkey, e))?;
-            // The crack growth speed and the strain of a flaw need both
-            // moduli: name the keys the user wrote, not the model's inputs.
-            if !(eos.bulk_modulus() > 0.0) {
+            if m.fracture != FractureParams::None {
                 return Err(bad(
-                    &fkey,
-                    "\"benz_asphaug\"",
-                    "an equation of state with a bulk modulus (linear or tillotson; an ideal gas has none)",
+                    format!("{key}.fracture"),
+                    format!("{:?}", m.fracture.model()),
+                    "none for rheology = \"fluid\"",
                 ));
             }
-            if !(m.shear_modulus > 0.0) {
-                return Err(bad(format!("{key}.shear_modulus"), m.shear_modulus, "> 0 for a material that fractures"));
-            }
-            AnyFracture::BenzAsphaug(
-                BenzAsphaug::new(eos.bulk_modulus(), m.shear_modulus, eos.reference_density(), *weibull_m)
-                    .map_err(|e| weibull_param(&fkey, e))?,
-            )
+            MaterialRheology::Fluid
+        }
+        RheologyName::Solid => {
+            let Some(mu) = m.shear_modulus else {
+                return Err(bad(
+                    format!("{key}.shear_modulus"),
+                    "missing",
+                    "the shear modulus μ ≥ 0 (Pa) of a solid, or rheology = \"fluid\"",
+                ));
+            };
+            let hooke = HookeElastic::new(mu).map_err(|e| param(&key, e))?;
+            let strength = AnyYield::try_from(m.strength.clone()).map_err(|e| params(&format!("{key}.strength"), e))?;
+            let fkey = format!("{key}.fracture");
+            let fracture = match m.fracture.flaws() {
+                None => MaterialFracture::None,
+                Some(f) => {
+                    let weibull = f.weibull().map_err(|e| params(&fkey, e))?;
+                    // The crack growth speed and the strain of a flaw need
+                    // both moduli: name the keys the user wrote, not the
+                    // model's inputs.
+                    if !(eos.bulk_modulus() > 0.0) {
+                        return Err(bad(
+                            &fkey,
+                            format!("{:?}", m.fracture.model()),
+                            "an equation of state with a bulk modulus (linear or tillotson; an ideal gas has none)",
+                        ));
+                    }
+                    if !(mu > 0.0) {
+                        return Err(bad(format!("{key}.shear_modulus"), mu, "> 0 for a material that fractures"));
+                    }
+                    let (bulk, density) = (eos.bulk_modulus(), eos.reference_density());
+                    let flaws = Flaws { weibull, seed: f.seed };
+                    let named = |e: ParameterError| params(&fkey, ParamsError::from(e).renamed(weibull_key));
+                    match m.fracture {
+                        FractureParams::CrackVolume(_) => MaterialFracture::CrackVolume(
+                            CrackVolume::new(bulk, mu, density, weibull.m).map_err(named)?,
+                            flaws,
+                        ),
+                        _ => MaterialFracture::BenzAsphaug(
+                            BenzAsphaug::new(bulk, mu, density, weibull.m).map_err(named)?,
+                            flaws,
+                        ),
+                    }
+                }
+            };
+            MaterialRheology::Solid { hooke, strength, fracture }
         }
     };
-    Ok(Material::new(m.name.clone(), eos, Solid::new(hooke, strength, fracture)))
+    Ok(SceneMaterial { name: m.name.clone(), eos, rheology })
+}
+
+/// The fracture models' name of the Weibull exponent as the file's key.
+fn weibull_key(name: &'static str) -> &'static str {
+    if name == "m" { "weibull_m" } else { name }
+}
+
+/// The rheology family of the materials: one kind of fracture state per
+/// scene.
+fn family(materials: &[SceneMaterial]) -> Result<RheologyFamily, SceneError> {
+    RheologyFamily::of(materials).ok_or_else(|| {
+        let model = |m: &SceneMaterial| match m.rheology.fracture() {
+            MaterialFracture::BenzAsphaug(..) => Some("benz_asphaug"),
+            MaterialFracture::CrackVolume(..) => Some("crack_volume"),
+            _ => None,
+        };
+        // The first fracturing material, and the first that differs from it.
+        let first = materials.iter().position(|m| model(m).is_some()).unwrap_or(0);
+        let k =
+            materials.iter().position(|m| model(m).is_some() && model(m) != model(&materials[first])).unwrap_or(first);
+        bad(
+            format!("materials[{k}].fracture.model"),
+            format!("{:?}", model(&materials[k]).unwrap_or_default()),
+            format!(
+                "{:?} as materials[{first}] (the fracturing materials of a scene share one fracture model)",
+                model(&materials[first]).unwrap_or_default()
+            ),
+        )
+    })
 }
 
 fn check_body(k: usize, b: &BodySection, file: &SceneFile) -> Result<(), SceneError> {
@@ -890,7 +860,7 @@ fn check_body(k: usize, b: &BodySection, file: &SceneFile) -> Result<(), SceneEr
         if !matches!(b.shape, ShapeSection::Sphere { .. }) || file.dimension != 3 {
             return Err(bad(format!("{key}.hydrostatic"), true, "a sphere in 3D"));
         }
-        if !matches!(file.gravity, GravitySection::Direct { .. } | GravitySection::Tree { .. }) {
+        if !file.gravity.is_self_gravity() {
             return Err(bad(
                 format!("{key}.hydrostatic"),
                 true,
@@ -996,45 +966,4 @@ fn control(t: &TimeStepSection) -> Result<TimeStepControl, SceneError> {
     // (Whatever else the controller checks, under the file's keys.)
     c.validate().map_err(|e| param("time_step", e))?;
     Ok(c)
-}
-
-/// A Weibull distribution's parameter under the scene file's key
-/// (`weibull_k`, `weibull_m`), not the model's own name (`k`, `m`).
-fn weibull_param(key: &str, e: sped::math::ParameterError) -> SceneError {
-    let name = match e.name {
-        "k" => "weibull_k",
-        "m" => "weibull_m",
-        other => other,
-    };
-    SceneError::Value { key: format!("{key}.{name}"), value: e.value.to_string(), expected: e.expected.to_string() }
-}
-
-fn gravity<K: Kernel>(g: &GravitySection) -> Result<AnyGravity, SceneError> {
-    Ok(match *g {
-        GravitySection::None => AnyGravity::None,
-        GravitySection::Uniform { acceleration } => {
-            AnyGravity::Uniform(UniformGravity::new(DVec3::from_array(acceleration)).map_err(|e| param("gravity", e))?)
-        }
-        GravitySection::Direct { constant } => {
-            let mut d = DirectSum::new::<K>();
-            if let Some(c) = constant {
-                d = d.with_constant(c).map_err(|e| param("gravity", e))?;
-            }
-            AnyGravity::Direct(d)
-        }
-        GravitySection::Tree { theta, constant, reuse_fraction, max_reuse } => {
-            let mut t = BarnesHut::new::<K>(theta.unwrap_or(0.5)).map_err(|e| param("gravity", e))?;
-            if let Some(c) = constant {
-                t = t.with_constant(c).map_err(|e| param("gravity", e))?;
-            }
-            if let Some(f) = reuse_fraction {
-                t = t
-                    .with_update(UpdatePolicy::Displacement { fraction: f, max_reuse: max_reuse.unwrap_or(20) })
-                    .map_err(|e| param("gravity", e))?;
-            } else if max_reuse.is_some() {
-                return Err(bad("gravity.max_reuse", max_reuse.unwrap_or(0), "reuse_fraction to be set as well"));
-            }
-            AnyGravity::Tree(Box::new(t))
-        }
-    })
 }
