@@ -768,14 +768,23 @@ fn material(k: usize, m: &MaterialSection) -> Result<SceneMaterial, SceneError> 
                     let flaws = Flaws { weibull, seed: f.seed };
                     let named = |e: ParameterError| params(&fkey, ParamsError::from(e).renamed(weibull_key));
                     match m.fracture {
+                        FractureParams::BenzAsphaug(_) => MaterialFracture::BenzAsphaug(
+                            BenzAsphaug::new(bulk, mu, density, weibull.m).map_err(named)?,
+                            flaws,
+                        ),
                         FractureParams::CrackVolume(_) => MaterialFracture::CrackVolume(
                             CrackVolume::new(bulk, mu, density, weibull.m).map_err(named)?,
                             flaws,
                         ),
-                        _ => MaterialFracture::BenzAsphaug(
-                            BenzAsphaug::new(bulk, mu, density, weibull.m).map_err(named)?,
-                            flaws,
-                        ),
+                        // A model of a newer sped-rheology that this file
+                        // format does not build yet.
+                        _ => {
+                            return Err(bad(
+                                format!("{fkey}.model"),
+                                format!("{:?}", m.fracture.model()),
+                                "none, benz_asphaug or crack_volume",
+                            ));
+                        }
                     }
                 }
             };
