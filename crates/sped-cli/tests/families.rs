@@ -19,6 +19,9 @@ fn run(text: &str, check: bool, name: &str) -> (Scene, RunReport) {
     let text = text.replace("end_time = 2.0e-3", "end_time = 2.0e-3\nmax_steps = 3");
     let scene = Scene::parse(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
     let dir = std::env::temp_dir().join(format!("sped-families-{name}-{}", std::process::id()));
+    // An existing folder of its own: the write probe of `--check` goes into
+    // it, not into a parent that the tests running beside share.
+    std::fs::create_dir_all(&dir).unwrap();
     let opts = RunOptions {
         quiet: true,
         output_dir: Some(dir.clone()),

@@ -116,17 +116,20 @@ fn materials() -> impl Strategy<Value = String> {
         )),
         float(0.0, 1.0).prop_map(|c| format!("strength = {{ model = \"friction\", coefficient = {c} }}\n")),
     ];
+    let model = name(&["benz_asphaug", "benz_asphaug", "crack_volume"], "griffith");
     let fracture = prop_oneof![
         2 => Just(String::new()),
-        1 => (float(1e30, 1e40), float(1.0, 12.0), 0..100u64).prop_map(|(k, m, seed)| format!(
-            "fracture = {{ model = \"benz_asphaug\", weibull_k = {k}, weibull_m = {m}, seed = {seed} }}\n"
+        1 => (model, float(1e30, 1e40), float(1.0, 12.0), 0..100u64).prop_map(|(model, k, m, seed)| format!(
+            "fracture = {{ model = \"{model}\", weibull_k = {k}, weibull_m = {m}, seed = {seed} }}\n"
         )),
     ];
-    (eos, float(1e5, 5e10), strength, fracture).prop_map(|(eos, g, strength, fracture)| {
+    // The second material: a solid without shear stiffness or a fluid.
+    let fluid = prop_oneof![Just("shear_modulus = 0.0"), Just("rheology = \"fluid\"")];
+    (eos, float(1e5, 5e10), strength, fracture, fluid).prop_map(|(eos, g, strength, fracture, fluid)| {
         format!(
             "[[materials]]\nname = \"rock\"\neos = {eos}\nshear_modulus = {g}\n{strength}{fracture}\n\
              [[materials]]\nname = \"fluid\"\neos = {{ model = \"linear\", density = 1000.0, bulk_modulus = 2.2e9 }}\n\
-             shear_modulus = 0.0\n"
+             {fluid}\n"
         )
     })
 }
