@@ -18,13 +18,17 @@
 mod ideal_gas;
 mod linear;
 mod p_alpha;
+#[cfg(feature = "serde")]
+mod serde_params;
 pub mod state;
 mod tillotson;
 
 pub use ideal_gas::IdealGas;
 pub use linear::LinearElastic;
 pub use p_alpha::{Compaction, PAlpha};
-pub use sped_math::{ModelState, ParameterError};
+#[cfg(feature = "serde")]
+pub use serde_params::{AnyEosParams, IdealGasParams, LinearElasticParams, TILLOTSON_PRESETS, TillotsonParams};
+pub use sped_math::{ModelState, ParameterError, ParamsError};
 pub use state::{EosState, StatePair};
 pub use tillotson::{Tillotson, TillotsonParameters};
 
@@ -92,6 +96,8 @@ pub trait EquationOfState: Clone + Debug + Send + Sync + 'static {
 /// # Ok::<(), sped_eos::ParameterError>(())
 /// ```
 #[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(try_from = "AnyEosParams", into = "AnyEosParams"))]
 #[non_exhaustive]
 pub enum AnyEos {
     /// [`LinearElastic`].
