@@ -1,8 +1,14 @@
-//! Observers: code called every N steps or every Δt of simulated time.
+//! Observers: code called every N steps or every Δt of simulated time, and
+//! the observers that write snapshot series ([`Snapshots`], and with the
+//! feature `hdf5` `Hdf5Snapshots`) with the files of [`sped_io`]; and the
+//! checkpoint policy of [`crate::Simulation::checkpoint_every`].
 
-use crate::diagnostics::Conserved;
-use crate::particles::Particles;
 use sped_integrators::Criterion;
+use sped_io::snapshot::{FieldSet, Format, SnapshotOptions, write_pvd, write_snapshot, xml_attr};
+use sped_rheology::RheologyState;
+use sped_sph::diagnostics::Conserved;
+use sped_sph::particles::Particles;
+use std::path::PathBuf;
 
 /// What an observer is told about the step just finished.
 #[derive(Copy, Clone, Debug)]
@@ -152,5 +158,326 @@ impl<S> Observer<S> for Progress {
     fn finish(&mut self, _obs: &Observation<'_, S>) -> Result<(), String> {
         self.clear();
         Ok(())
+    }
+}
+
+/// Output formats of [`Snapshots`].
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct Formats {
+    /// Write CSV.
+    pub csv: bool,
+    /// Write VTU.
+    pub vtu: bool,
+}
+
+/// An observer that writes numbered snapshots `PREFIX_NNNNN.{csv,vtu}`.
+///
+/// ```
+/// use sped_core::snapshot::{Format, SnapshotOptions, write_snapshot};
+/// use sped_core::{FieldSet, Formats, Observer, Particles, ParticleInit, Snapshots, SnapshotTable};
+/// use sped_math::DVec3;
+/// let dir = std::env::temp_dir().join(format!("sped-doc-snapshots-{}", std::process::id()));
+/// let mut particles: Particles<()> = Particles::new();
+/// particles.push(ParticleInit::new(DVec3::new(1.0, 2.0, 3.0), 1.0, 1000.0, 0.1, 0));
+/// let density = FieldSet::only::<()>(&["density"])?;
+/// let options = SnapshotOptions { fields: Some(&density), ..Default::default() };
+/// write_snapshot(&dir.join("a.csv"), Format::Csv, &particles, 0.5, &options)?;
+/// let table = SnapshotTable::read_csv(&dir.join("a.csv"))?;
+/// assert_eq!((table.time, table.column("density").unwrap()), (0.5, &[1000.0][..]));
+/// // As an observer: `sim.observe(Schedule::Time(dt), Snapshots::new(&dir, "run", Formats { csv: false, vtu: true }))`.
+/// let snapshots = Snapshots::new(&dir, "run", Formats { csv: false, vtu: true });
+/// assert_eq!(<Snapshots as Observer<()>>::name(&snapshots), "snapshots");
+/// std::fs::remove_dir_all(&dir)?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug)]
+pub struct Snapshots {
+    dir: PathBuf,
+    prefix: String,
+    formats: Formats,
+    count: usize,
+    written: Vec<PathBuf>,
+    series: Vec<(f64, String)>,
+    fields: FieldSet,
+    gate: FrameGate,
+}
+
+impl Snapshots {
+    /// Snapshots into `dir` with file prefix `prefix`. With VTU on, a
+    /// `<prefix>.pvd` time-series index beside them is rewritten (atomically)
+    /// after every snapshot, so ParaView opens the run as one animation.
+    pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>, formats: Formats) -> Self {
+        Self {
+            dir: dir.into(),
+            prefix: prefix.into(),
+            formats,
+            count: 0,
+            written: Vec::new(),
+            series: Vec::new(),
+            fields: FieldSet::all(),
+            gate: FrameGate::default(),
+        }
+    }
+
+    /// Write only these fields (see [`FieldSet::only`]).
+    pub fn with_fields(mut self, fields: FieldSet) -> Self {
+        self.fields = fields;
+        self
+    }
+
+    /// Continue the series of an earlier run that is being resumed at
+    /// simulated time `time`: the entries of the existing `.pvd` index
+    /// before `time` are kept (those at or after it came after the
+    /// checkpoint and will be written again), and numbering goes on after
+    /// them; the resumed run's first observation, at `time` itself, is not
+    /// written (the uninterrupted run had no frame there). Without an index
+    /// the series starts afresh.
+    pub fn continue_series(mut self, time: f64) -> Self {
+        self.gate.skip_time = Some(time);
+        let Ok(text) = std::fs::read_to_string(self.pvd_path()) else { return self };
+        for line in text.lines() {
+            if let (Some(t), Some(file)) = (xml_attr(line, "timestep"), xml_attr(line, "file")) {
+                if let Ok(t) = t.parse::<f64>() {
+                    if t < time {
+                        self.series.push((t, file));
+                    }
+                }
+            }
+        }
+        self.count = self.series.len();
+        self
+    }
+
+    /// Path of the `.pvd` index.
+    pub fn pvd_path(&self) -> PathBuf {
+        self.dir.join(format!("{}.pvd", self.prefix))
+    }
+
+    /// Paths written so far.
+    pub fn written(&self) -> &[PathBuf] {
+        &self.written
+    }
+}
+
+impl<S: RheologyState> Observer<S> for Snapshots {
+    fn name(&self) -> &str {
+        "snapshots"
+    }
+    fn observe(&mut self, obs: &Observation<'_, S>) -> Result<(), String> {
+        if !self.gate.admit(obs.info.step, obs.info.time) {
+            return Ok(());
+        }
+        let base = self.dir.join(format!("{}_{:05}", self.prefix, self.count));
+        self.count += 1;
+        let t = obs.info.time;
+        if self.formats.csv {
+            let p = base.with_extension("csv");
+            let options = SnapshotOptions { fields: Some(&self.fields), extra: &[] };
+            write_snapshot(&p, Format::Csv, obs.particles, t, &options).map_err(|e| format!("{}: {e}", p.display()))?;
+            self.written.push(p);
+        }
+        if self.formats.vtu {
+            let p = base.with_extension("vtu");
+            let options = SnapshotOptions { fields: Some(&self.fields), extra: &[] };
+            write_snapshot(&p, Format::Vtu, obs.particles, t, &options).map_err(|e| format!("{}: {e}", p.display()))?;
+            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            self.written.push(p);
+            self.series.push((t, name));
+            let pvd = self.pvd_path();
+            write_pvd(&pvd, &self.series).map_err(|e| format!("{}: {e}", pvd.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// Which observations a snapshot series writes: one frame per step (the
+/// schedule and the end of a run can both ask for the last step), and not
+/// the first observation of a resumed run, at its resume time (the
+/// uninterrupted run had no frame there).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct FrameGate {
+    last_step: Option<u64>,
+    pub(crate) skip_time: Option<f64>,
+}
+
+impl FrameGate {
+    /// True when the frame of `step` at `time` is to be written.
+    pub(crate) fn admit(&mut self, step: u64, time: f64) -> bool {
+        if self.last_step == Some(step) {
+            return false;
+        }
+        self.last_step = Some(step);
+        self.skip_time.take() != Some(time)
+    }
+}
+
+/// An observer writing HDF5 frames and their XDMF index (see
+/// [`sped_io::hdf5_output`]).
+#[cfg(feature = "hdf5")]
+#[derive(Debug)]
+pub struct Hdf5Snapshots {
+    dir: PathBuf,
+    prefix: String,
+    fields: FieldSet,
+    frames: Vec<(f64, String, usize, sped_io::hdf5_output::Layout)>,
+    gate: FrameGate,
+}
+
+#[cfg(feature = "hdf5")]
+impl Hdf5Snapshots {
+    /// Frames into `dir` named `PREFIX_NNNNN.h5`, indexed by `PREFIX.xmf`.
+    pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>) -> Self {
+        Self {
+            dir: dir.into(),
+            prefix: prefix.into(),
+            fields: FieldSet::all(),
+            frames: Vec::new(),
+            gate: FrameGate::default(),
+        }
+    }
+
+    /// Write only these fields.
+    pub fn with_fields(mut self, fields: FieldSet) -> Self {
+        self.fields = fields;
+        self
+    }
+
+    /// Continue the series of a run resumed at simulated time `time`, as
+    /// [`crate::Snapshots::continue_series`] does: the frames of the
+    /// existing index before `time` are kept, numbering goes on after them,
+    /// and the first observation (at `time`) is not written again.
+    pub fn continue_series(mut self, time: f64) -> Self {
+        self.gate.skip_time = Some(time);
+        let Ok(text) = std::fs::read_to_string(self.xdmf_path()) else { return self };
+
+        let mut current: Option<(f64, String, usize, sped_io::hdf5_output::Layout)> = None;
+        let mut name = String::new();
+        for line in text.lines().map(str::trim) {
+            if let Some(t) = xml_attr(line, "Value").filter(|_| line.starts_with("<Time")) {
+                current = t.parse().ok().map(|t| (t, String::new(), 0, Vec::new()));
+            } else if line.starts_with("<Topology") {
+                if let (Some(c), Some(n)) = (current.as_mut(), xml_attr(line, "NumberOfElements")) {
+                    c.2 = n.parse().unwrap_or(0);
+                }
+            } else if line.starts_with("<Attribute") {
+                name = xml_attr(line, "Name").unwrap_or_default();
+            } else if line.starts_with("<DataItem") {
+                let Some(c) = current.as_mut() else { continue };
+                let Some(body) = line.split('>').nth(1).and_then(|b| b.split('<').next()) else { continue };
+                let Some((file, dataset)) = body.rsplit_once(":/") else { continue };
+                let comps = if xml_attr(line, "Dimensions").is_some_and(|d| d.ends_with(" 3")) { 3 } else { 1 };
+                if dataset == "position" {
+                    c.1 = file.to_string();
+                    c.3.push(("position".into(), 3));
+                } else if dataset == name {
+                    c.3.push((name.clone(), comps));
+                }
+            } else if line.starts_with("</Grid>") {
+                if let Some(c) = current.take() {
+                    if c.0 < time && !c.1.is_empty() {
+                        self.frames.push(c);
+                    }
+                }
+            }
+        }
+        self
+    }
+
+    /// Path of the XDMF index.
+    pub fn xdmf_path(&self) -> PathBuf {
+        self.dir.join(format!("{}.xmf", self.prefix))
+    }
+}
+
+#[cfg(feature = "hdf5")]
+impl<S: RheologyState> Observer<S> for Hdf5Snapshots {
+    fn name(&self) -> &str {
+        "hdf5_snapshots"
+    }
+    fn observe(&mut self, obs: &Observation<'_, S>) -> Result<(), String> {
+        if !self.gate.admit(obs.info.step, obs.info.time) {
+            return Ok(());
+        }
+        let name = format!("{}_{:05}.h5", self.prefix, self.frames.len());
+        let layout =
+            sped_io::hdf5_output::write_hdf5_fields(&self.dir.join(&name), obs.particles, obs.info.time, &self.fields)?;
+        self.frames.push((obs.info.time, name, obs.particles.len(), layout));
+        let xmf = self.xdmf_path();
+        sped_io::hdf5_output::write_xdmf(&xmf, &self.frames).map_err(|e| format!("{}: {e}", xmf.display()))
+    }
+}
+
+/// When [`crate::Simulation::checkpoint_every`] writes a checkpoint (and
+/// always at the end of each run).
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum CheckpointEvery {
+    /// Every `n` steps.
+    Steps(u64),
+    /// Every `dt` of simulated time (the first step that crosses each multiple).
+    SimulatedTime(f64),
+    /// After at least this many wall-clock seconds since the last one (for
+    /// queue limits on shared machines).
+    WallSeconds(f64),
+}
+
+/// The checkpoint policy a simulation carries.
+#[derive(Clone, Debug)]
+pub(crate) struct Checkpointing {
+    pub path: std::path::PathBuf,
+    pub every: CheckpointEvery,
+    pub user_data: Vec<u8>,
+    pub last_wall: std::time::Instant,
+}
+
+impl Checkpointing {
+    pub(crate) fn due(&self, step: u64, t0: f64, t1: f64) -> bool {
+        match self.every {
+            CheckpointEvery::Steps(n) => n > 0 && step % n == 0,
+            CheckpointEvery::SimulatedTime(dt) => dt > 0.0 && (t1 / dt).floor() > (t0 / dt).floor(),
+            CheckpointEvery::WallSeconds(s) => self.last_wall.elapsed().as_secs_f64() >= s,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_resumed_series_keeps_the_frames_before_the_resume_time() {
+        let dir = std::env::temp_dir().join(format!("sped-snap-resume-{}", std::process::id()));
+        // A resumed series keeps the frames before the resume time only.
+        write_pvd(
+            &dir.join("run.pvd"),
+            &[(0.0, "run_00000.vtu".into()), (1.0, "run_00001.vtu".into()), (2.0, "run_00002.vtu".into())],
+        )
+        .unwrap();
+        let s = Snapshots::new(&dir, "run", Formats { csv: false, vtu: true }).continue_series(1.5);
+        assert_eq!(s.series.len(), 2);
+        assert_eq!(s.count, 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(feature = "hdf5")]
+    #[test]
+    fn a_resumed_hdf5_series_keeps_the_frames_before_the_resume_time() {
+        use sped_io::hdf5_output::{write_hdf5_fields, write_xdmf};
+        use sped_math::DVec3;
+        use sped_sph::particles::ParticleInit;
+        let mut p: Particles<()> = Particles::new();
+        for k in 0..4 {
+            p.push(ParticleInit::new(DVec3::new(k as f64, 2.0 * k as f64, 0.5), 1.0, 2.0 + k as f64, 0.5, 0));
+        }
+        let dir = std::env::temp_dir().join(format!("sped-h5-resume-{}", std::process::id()));
+        // A resumed series keeps the frames before the resume time, with
+        // their layouts, and numbers on after them.
+        let layout = write_hdf5_fields(&dir.join("f_00000.h5"), &p, 1.25, &FieldSet::all()).unwrap();
+        let layout2 = write_hdf5_fields(&dir.join("f_00001.h5"), &p, 2.5, &FieldSet::all()).unwrap();
+        let frames = vec![(1.25, "f_00000.h5".to_string(), 4, layout), (2.5, "f_00001.h5".to_string(), 4, layout2)];
+        write_xdmf(&dir.join("f.xmf"), &frames).unwrap();
+        let resumed = Hdf5Snapshots::new(&dir, "f").continue_series(2.0);
+        assert_eq!(resumed.frames, frames[..1]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

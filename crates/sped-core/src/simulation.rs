@@ -8,7 +8,6 @@ use crate::neighbours::{CellList, NeighbourSearch};
 use crate::observer::{Observation, Observer, Schedule, StepInfo};
 use crate::particles::{Particles, material_morton_order};
 use crate::scheme::{MaterialStateOf, Models, Scheme, StateOf};
-use crate::system::SphSystem;
 use crate::terms::{PairTerm, StandardTerms};
 use sped_eos::EquationOfState;
 use sped_gravity::{Gravity, NoGravity};
@@ -16,6 +15,7 @@ use sped_integrators::{Criterion, Integrator, Leapfrog, System, TimeStepControl}
 use sped_kernels::Kernel;
 use sped_math::{DVec3, Dimension};
 use sped_rheology::{Rheology, RheologyState};
+use sped_sph::SphSystem;
 use std::marker::PhantomData;
 use std::time::Instant;
 
@@ -349,7 +349,7 @@ where
         if let Some(limit) = self.energy_guard {
             sped_math::error::require_positive("SimulationBuilder", "energy_guard", limit)?;
         }
-        let expected = header_of::<Models<D, K, E, R, G, I, N, T>>(
+        let expected = crate::checkpoint::header_of::<Models<D, K, E, R, G, I, N, T>>(
             &self.materials,
             &self.config,
             &terms_fingerprint,
@@ -361,7 +361,7 @@ where
         let h = &checkpoint.header;
         let mismatch = |what: &str, got: String, want: String| {
             Err(SpedError::Checkpoint {
-                path: checkpoint.source.clone(),
+                path: checkpoint.source().to_string(),
                 message: format!("the checkpoint was written with {what} {got}; this simulation has {want}"),
             })
         };
@@ -403,7 +403,7 @@ where
             terms,
         );
         let bad = |e: sped_math::bytes::DecodeError| SpedError::Checkpoint {
-            path: checkpoint.source.clone(),
+            path: checkpoint.source().to_string(),
             message: e.to_string(),
         };
         let mut d = sped_math::bytes::Decoder::new(&checkpoint.state);
@@ -434,7 +434,7 @@ where
         }
         if start != n {
             return Err(SpedError::Checkpoint {
-                path: checkpoint.source.clone(),
+                path: checkpoint.source().to_string(),
                 message: format!("particle {start} has material {} out of order or out of range", material[start]),
             });
         }
@@ -457,32 +457,6 @@ where
             step,
             terms_fingerprint,
         })
-    }
-}
-
-/// The header a simulation of the scheme `S` and these parameters writes.
-fn header_of<S: Scheme>(
-    materials: &[Material<S::Eos, S::Rheology>],
-    config: &SphConfig,
-    terms: &str,
-    gravity: &S::Gravity,
-    particles: usize,
-    time: f64,
-    step: u64,
-) -> crate::checkpoint::CheckpointHeader {
-    crate::checkpoint::CheckpointHeader {
-        dimension: S::Dim::DIM as u32,
-        kernel: S::Kernel::NAME.to_string(),
-        eos: S::Eos::NAME.to_string(),
-        rheology: S::Rheology::stable_name(),
-        gravity: gravity.name().to_string(),
-        integrator: S::Integrator::NAME.to_string(),
-        search: S::Search::NAME.to_string(),
-        fingerprint: sped_math::bytes::fnv1a(format!("{materials:?}{config:?}{terms}").as_bytes()),
-        particles,
-        materials: materials.len(),
-        time,
-        step,
     }
 }
 
@@ -545,7 +519,7 @@ pub struct Simulation<S: Scheme> {
     energy_guard: Option<f64>,
     wall_seconds: f64,
     dirty: bool,
-    checkpointing: Option<crate::checkpoint::Checkpointing>,
+    checkpointing: Option<crate::observer::Checkpointing>,
     /// The clock: simulated time and steps taken (the simulation alone
     /// advances them).
     time: f64,
@@ -698,11 +672,11 @@ impl<S: Scheme> Simulation<S> {
     pub fn checkpoint_every(
         &mut self,
         path: impl Into<std::path::PathBuf>,
-        every: crate::checkpoint::CheckpointEvery,
+        every: crate::observer::CheckpointEvery,
         user_data: Vec<u8>,
     ) -> &mut Self {
         self.checkpointing =
-            Some(crate::checkpoint::Checkpointing { path: path.into(), every, user_data, last_wall: Instant::now() });
+            Some(crate::observer::Checkpointing { path: path.into(), every, user_data, last_wall: Instant::now() });
         self
     }
 
@@ -922,7 +896,7 @@ impl<S: Scheme> Simulation<S> {
     /// (e.g. the scene file the run came from); see [`crate::checkpoint`].
     pub fn checkpoint_bytes(&self, user_data: &[u8]) -> Vec<u8> {
         let p = &self.system;
-        let header = header_of::<S>(
+        let header = crate::checkpoint::header_of::<S>(
             p.materials(),
             p.config(),
             &self.terms_fingerprint,

@@ -1,5 +1,5 @@
 //! Checkpoints: the whole state of a run in a versioned binary file, from
-//! which [`crate::SimulationBuilder::resume`] continues bit for bit.
+//! which `sped_core::SimulationBuilder::resume` continues bit for bit.
 //!
 //! # Format (version 2, little-endian)
 //! ```text
@@ -17,10 +17,10 @@
 //! controller with its memory, the conserved totals at the start (for the
 //! energy guard and error reports), the last step and its criterion, and
 //! the gravity and integrator models' carried state. Its hash is
-//! [`crate::Simulation::state_digest`].
+//! `sped_core::Simulation::state_digest`.
 //!
 //! Nothing else is needed because the neighbour lists are kept in a
-//! canonical order ([`crate::neighbours`]), so the lists rebuilt on resume
+//! canonical order ([`sped_sph::neighbours`]), so the lists rebuilt on resume
 //! give the same sums, and because the runs have no random draws after the
 //! scene is built (flaws are dealt into the particles' rheology state,
 //! which is stored).
@@ -30,47 +30,20 @@
 //! short or altered fails its checksum and is rejected with
 //! [`SpedError::Checkpoint`].
 
-use crate::diagnostics::{Conserved, StageTimes};
-use crate::error::SpedError;
-use crate::particles::Particles;
-use sped_integrators::StepLimit;
-use sped_math::SymTensor;
+use sped_eos::EquationOfState;
+use sped_gravity::Gravity;
+use sped_integrators::Integrator;
+use sped_kernels::Kernel;
+use sped_math::Dimension;
 use sped_math::bytes::{DecodeError, Decoder, Encoder, fnv1a};
-use sped_rheology::RheologyState;
+use sped_rheology::Rheology;
+use sped_sph::config::SphConfig;
+use sped_sph::diagnostics::{Conserved, StageTimes};
+use sped_sph::error::SpedError;
+use sped_sph::material::Material;
+use sped_sph::neighbours::NeighbourSearch;
+use sped_sph::scheme::Scheme;
 use std::path::Path;
-
-/// When [`crate::Simulation::checkpoint_every`] writes a checkpoint (and
-/// always at the end of each run).
-#[derive(Copy, Clone, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum CheckpointEvery {
-    /// Every `n` steps.
-    Steps(u64),
-    /// Every `dt` of simulated time (the first step that crosses each multiple).
-    SimulatedTime(f64),
-    /// After at least this many wall-clock seconds since the last one (for
-    /// queue limits on shared machines).
-    WallSeconds(f64),
-}
-
-/// The checkpoint policy a simulation carries.
-#[derive(Clone, Debug)]
-pub(crate) struct Checkpointing {
-    pub path: std::path::PathBuf,
-    pub every: CheckpointEvery,
-    pub user_data: Vec<u8>,
-    pub last_wall: std::time::Instant,
-}
-
-impl Checkpointing {
-    pub(crate) fn due(&self, step: u64, t0: f64, t1: f64) -> bool {
-        match self.every {
-            CheckpointEvery::Steps(n) => n > 0 && step % n == 0,
-            CheckpointEvery::SimulatedTime(dt) => dt > 0.0 && (t1 / dt).floor() > (t0 / dt).floor(),
-            CheckpointEvery::WallSeconds(s) => self.last_wall.elapsed().as_secs_f64() >= s,
-        }
-    }
-}
 
 /// File signature.
 pub const MAGIC: &[u8; 8] = b"SPEDCKPT";
@@ -113,14 +86,23 @@ pub struct CheckpointHeader {
 pub struct Checkpoint {
     /// The header.
     pub header: CheckpointHeader,
-    pub(crate) state: Vec<u8>,
-    pub(crate) wall_seconds: f64,
-    pub(crate) stage_times: StageTimes,
-    pub(crate) neighbour_rebuilds: u64,
+    /// The run's state (read by sped-core's resume).
+    #[doc(hidden)]
+    pub state: Vec<u8>,
+    /// The run's wall seconds (read by sped-core's resume).
+    #[doc(hidden)]
+    pub wall_seconds: f64,
+    /// The run's stage times (read by sped-core's resume).
+    #[doc(hidden)]
+    pub stage_times: StageTimes,
+    /// The run's neighbour rebuilds (read by sped-core's resume).
+    #[doc(hidden)]
+    pub neighbour_rebuilds: u64,
     user: Vec<u8>,
     /// The file it was read from (`<memory>` for [`Checkpoint::from_bytes`]),
     /// named by the errors of a resume that does not fit it.
-    pub(crate) source: String,
+    // Set by Checkpoint::read.
+    source: String,
 }
 
 impl Checkpoint {
@@ -208,14 +190,44 @@ impl Checkpoint {
     }
 
     /// The hash of the state block (equal to the writer's
-    /// [`crate::Simulation::state_digest`]).
+    /// `sped_core::Simulation::state_digest`).
     pub fn state_digest(&self) -> u64 {
         fnv1a(&self.state)
     }
 }
 
+/// The header a simulation of the scheme `S` and these parameters writes.
+// Used by sped-core's checkpoint writer and resume.
+#[doc(hidden)]
+pub fn header_of<S: Scheme>(
+    materials: &[Material<S::Eos, S::Rheology>],
+    config: &SphConfig,
+    terms: &str,
+    gravity: &S::Gravity,
+    particles: usize,
+    time: f64,
+    step: u64,
+) -> CheckpointHeader {
+    CheckpointHeader {
+        dimension: S::Dim::DIM as u32,
+        kernel: S::Kernel::NAME.to_string(),
+        eos: S::Eos::NAME.to_string(),
+        rheology: S::Rheology::stable_name(),
+        gravity: gravity.name().to_string(),
+        integrator: S::Integrator::NAME.to_string(),
+        search: S::Search::NAME.to_string(),
+        fingerprint: sped_math::bytes::fnv1a(format!("{materials:?}{config:?}{terms}").as_bytes()),
+        particles,
+        materials: materials.len(),
+        time,
+        step,
+    }
+}
+
 /// Assemble a checkpoint file from its parts.
-pub(crate) fn assemble(
+// Used by sped-core's checkpoint writer.
+#[doc(hidden)]
+pub fn assemble(
     header: &CheckpointHeader,
     state: &[u8],
     wall_seconds: f64,
@@ -250,28 +262,9 @@ pub(crate) fn assemble(
     out
 }
 
-pub(crate) fn encode_sym(out: &mut Encoder, s: &SymTensor) {
-    for v in s.to_array() {
-        out.f64(v);
-    }
-}
-
-pub(crate) fn decode_sym(d: &mut Decoder<'_>) -> Result<SymTensor, DecodeError> {
-    Ok(SymTensor { xx: d.f64()?, yy: d.f64()?, zz: d.f64()?, xy: d.f64()?, xz: d.f64()?, yz: d.f64()? })
-}
-
-pub(crate) fn encode_step_limit(out: &mut Encoder, l: StepLimit) {
-    out.f64(l.value);
-    out.u64(l.particle as u64);
-}
-
-pub(crate) fn decode_step_limit(d: &mut Decoder<'_>) -> Result<StepLimit, DecodeError> {
-    let value = d.f64()?;
-    let particle = d.u64()?;
-    Ok(StepLimit { value, particle: usize::try_from(particle).unwrap_or(usize::MAX) })
-}
-
-pub(crate) fn encode_conserved(out: &mut Encoder, c: &Conserved) {
+// Used by sped-core's checkpoint writer.
+#[doc(hidden)]
+pub fn encode_conserved(out: &mut Encoder, c: &Conserved) {
     out.f64(c.mass);
     out.vec3(c.momentum);
     out.vec3(c.angular_momentum);
@@ -280,7 +273,9 @@ pub(crate) fn encode_conserved(out: &mut Encoder, c: &Conserved) {
     }
 }
 
-pub(crate) fn decode_conserved(d: &mut Decoder<'_>) -> Result<Conserved, DecodeError> {
+// Used by sped-core's resume.
+#[doc(hidden)]
+pub fn decode_conserved(d: &mut Decoder<'_>) -> Result<Conserved, DecodeError> {
     Ok(Conserved {
         mass: d.f64()?,
         momentum: d.vec3()?,
@@ -291,13 +286,4 @@ pub(crate) fn decode_conserved(d: &mut Decoder<'_>) -> Result<Conserved, DecodeE
         momentum_scale: d.f64()?,
         angular_momentum_scale: d.f64()?,
     })
-}
-
-/// Every field of the store, field by field.
-pub(crate) fn decode_particles<S: RheologyState>(d: &mut Decoder<'_>, n: usize) -> Result<Particles<S>, DecodeError> {
-    // Refuse before allocating if the block cannot hold n particles.
-    if d.remaining() / 200 < n {
-        return Err(d.error(format!("{} bytes cannot hold {n} particles", d.remaining())));
-    }
-    Particles::decode(d, n)
 }

@@ -9,14 +9,13 @@
 //! atomically after each frame, and each `.h5` is written under a
 //! temporary name and renamed.
 
-use crate::observer::{Observation, Observer};
-use crate::particles::Particles;
-use crate::snapshot::{FieldSet, FrameGate, write_atomic, xml_attr};
+use crate::snapshot::{FieldSet, write_atomic};
 use sped_rheology::RheologyState;
-use std::path::{Path, PathBuf};
+use sped_sph::particles::Particles;
+use std::path::Path;
 
 /// The datasets of one frame: name and components per particle.
-type Layout = Vec<(String, usize)>;
+pub type Layout = Vec<(String, usize)>;
 
 /// Write one frame; returns the datasets written (for the XDMF index).
 pub fn write_hdf5_fields<S: RheologyState>(
@@ -48,7 +47,7 @@ fn write_frame<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64, field
     vector(&mut layout, "position", &p.position)?;
     // Every selected field in the store's order: vectors as one n × 3
     // dataset, scalars and tensors as one dataset per component.
-    for f in p.snapshot_fields(fields) {
+    for f in p.snapshot_fields(|name| fields.includes(name)) {
         if let Some(v) = f.vectors {
             vector(&mut layout, f.info.name, v)?;
             continue;
@@ -96,103 +95,11 @@ pub fn write_xdmf(path: &Path, frames: &[(f64, String, usize, Layout)]) -> std::
     })
 }
 
-/// An observer writing HDF5 frames and their XDMF index (see the module
-/// documentation).
-#[derive(Debug)]
-pub struct Hdf5Snapshots {
-    dir: PathBuf,
-    prefix: String,
-    fields: FieldSet,
-    frames: Vec<(f64, String, usize, Layout)>,
-    gate: FrameGate,
-}
-
-impl Hdf5Snapshots {
-    /// Frames into `dir` named `PREFIX_NNNNN.h5`, indexed by `PREFIX.xmf`.
-    pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>) -> Self {
-        Self {
-            dir: dir.into(),
-            prefix: prefix.into(),
-            fields: FieldSet::all(),
-            frames: Vec::new(),
-            gate: FrameGate::default(),
-        }
-    }
-
-    /// Write only these fields.
-    pub fn with_fields(mut self, fields: FieldSet) -> Self {
-        self.fields = fields;
-        self
-    }
-
-    /// Continue the series of a run resumed at simulated time `time`, as
-    /// [`crate::Snapshots::continue_series`] does: the frames of the
-    /// existing index before `time` are kept, numbering goes on after them,
-    /// and the first observation (at `time`) is not written again.
-    pub fn continue_series(mut self, time: f64) -> Self {
-        self.gate.skip_time = Some(time);
-        let Ok(text) = std::fs::read_to_string(self.xdmf_path()) else { return self };
-
-        let mut current: Option<(f64, String, usize, Layout)> = None;
-        let mut name = String::new();
-        for line in text.lines().map(str::trim) {
-            if let Some(t) = xml_attr(line, "Value").filter(|_| line.starts_with("<Time")) {
-                current = t.parse().ok().map(|t| (t, String::new(), 0, Vec::new()));
-            } else if line.starts_with("<Topology") {
-                if let (Some(c), Some(n)) = (current.as_mut(), xml_attr(line, "NumberOfElements")) {
-                    c.2 = n.parse().unwrap_or(0);
-                }
-            } else if line.starts_with("<Attribute") {
-                name = xml_attr(line, "Name").unwrap_or_default();
-            } else if line.starts_with("<DataItem") {
-                let Some(c) = current.as_mut() else { continue };
-                let Some(body) = line.split('>').nth(1).and_then(|b| b.split('<').next()) else { continue };
-                let Some((file, dataset)) = body.rsplit_once(":/") else { continue };
-                let comps = if xml_attr(line, "Dimensions").is_some_and(|d| d.ends_with(" 3")) { 3 } else { 1 };
-                if dataset == "position" {
-                    c.1 = file.to_string();
-                    c.3.push(("position".into(), 3));
-                } else if dataset == name {
-                    c.3.push((name.clone(), comps));
-                }
-            } else if line.starts_with("</Grid>") {
-                if let Some(c) = current.take() {
-                    if c.0 < time && !c.1.is_empty() {
-                        self.frames.push(c);
-                    }
-                }
-            }
-        }
-        self
-    }
-
-    /// Path of the XDMF index.
-    pub fn xdmf_path(&self) -> PathBuf {
-        self.dir.join(format!("{}.xmf", self.prefix))
-    }
-}
-
-impl<S: RheologyState> Observer<S> for Hdf5Snapshots {
-    fn name(&self) -> &str {
-        "hdf5_snapshots"
-    }
-    fn observe(&mut self, obs: &Observation<'_, S>) -> Result<(), String> {
-        if !self.gate.admit(obs.info.step, obs.info.time) {
-            return Ok(());
-        }
-        let name = format!("{}_{:05}.h5", self.prefix, self.frames.len());
-        let layout = write_hdf5_fields(&self.dir.join(&name), obs.particles, obs.info.time, &self.fields)?;
-        self.frames.push((obs.info.time, name, obs.particles.len(), layout));
-        let xmf = self.xdmf_path();
-        write_xdmf(&xmf, &self.frames).map_err(|e| format!("{}: {e}", xmf.display()))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::particles::ParticleInit;
     use sped_math::DVec3;
+    use sped_sph::particles::ParticleInit;
 
     #[test]
     fn frames_read_back_and_are_indexed() {
@@ -219,14 +126,6 @@ mod tests {
         let xmf = std::fs::read_to_string(dir.join("f.xmf")).unwrap();
         assert!(xmf.contains("f_00000.h5:/position") && xmf.contains(r#"Name="density""#));
         assert!(xmf.contains(r#"CollectionType="Temporal""#));
-        // A resumed series keeps the frames before the resume time, with
-        // their layouts, and numbers on after them.
-        let layout = write_hdf5_fields(&dir.join("f_00001.h5"), &p, 2.5, &FieldSet::all()).unwrap();
-        let frames =
-            vec![(1.25, "f_00000.h5".to_string(), 4, layout.clone()), (2.5, "f_00001.h5".to_string(), 4, layout)];
-        write_xdmf(&dir.join("f.xmf"), &frames).unwrap();
-        let resumed = Hdf5Snapshots::new(&dir, "f").continue_series(2.0);
-        assert_eq!(resumed.frames, frames[..1]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,13 +1,12 @@
 //! Snapshots of every particle field as CSV and VTU (ParaView), written
 //! atomically: to a temporary file in the same directory, then renamed.
 
-use crate::observer::{Observation, Observer};
-use crate::particles::Particles;
 use sped_math::{DVec3, SymTensor};
 use sped_rheology::RheologyState;
+use sped_sph::particles::Particles;
 use std::fs;
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Write `contents` to `path` atomically: readers see the old file or the
 /// complete new one, never a partial write.
@@ -45,12 +44,15 @@ impl FieldSet {
     /// Only `names` (and positions), checked against the fields a particle
     /// store with rheology state `S` has: an unknown name is an error that
     /// lists the known ones.
-    pub fn only<S: RheologyState>(names: &[&str]) -> Result<Self, crate::SpedError> {
-        let known: Vec<&str> =
-            crate::particles::FIELDS.iter().map(|f| f.snapshot).chain((0..S::FIELD_COUNT).map(S::field_name)).collect();
+    pub fn only<S: RheologyState>(names: &[&str]) -> Result<Self, sped_sph::SpedError> {
+        let known: Vec<&str> = sped_sph::particles::FIELDS
+            .iter()
+            .map(|f| f.snapshot)
+            .chain((0..S::FIELD_COUNT).map(S::field_name))
+            .collect();
         for n in names {
             if !known.contains(n) {
-                return Err(crate::SpedError::Configuration(format!(
+                return Err(sped_sph::SpedError::Configuration(format!(
                     "snapshot field `{n}` is unknown; expected one of: {}",
                     known.join(", ")
                 )));
@@ -136,7 +138,7 @@ fn write_csv<S: RheologyState>(
 ) -> std::io::Result<()> {
     // The positions, then every selected field's components in the
     // store's order, then the extra columns.
-    let selected = p.snapshot_fields(fields);
+    let selected = p.snapshot_fields(|name| fields.includes(name));
     let mut cols: Vec<(String, &[f64])> = Vec::new();
     for f in &selected {
         for (name, values) in f.columns.iter().zip(&f.components) {
@@ -174,7 +176,7 @@ fn write_vtu<S: RheologyState>(
 ) -> std::io::Result<()> {
     // Every selected field as its kind of array (in the store's order), then
     // the extra columns.
-    let selected = p.snapshot_fields(fields);
+    let selected = p.snapshot_fields(|name| fields.includes(name));
     let mut extras = Vec::new();
     push_extra(&mut extras, extra, p.len())?;
     let (mut scalars, mut vectors, mut tensors) = (Vec::new(), Vec::new(), Vec::new());
@@ -321,133 +323,6 @@ fn check_lengths(n: usize, data: &PointData<'_>) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Output formats of [`Snapshots`].
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub struct Formats {
-    /// Write CSV.
-    pub csv: bool,
-    /// Write VTU.
-    pub vtu: bool,
-}
-
-/// An observer that writes numbered snapshots `PREFIX_NNNNN.{csv,vtu}`.
-///
-/// ```
-/// use sped_core::snapshot::{Format, SnapshotOptions, write_snapshot};
-/// use sped_core::{FieldSet, Formats, Observer, Particles, ParticleInit, Snapshots, SnapshotTable};
-/// use sped_math::DVec3;
-/// let dir = std::env::temp_dir().join(format!("sped-doc-snapshots-{}", std::process::id()));
-/// let mut particles: Particles<()> = Particles::new();
-/// particles.push(ParticleInit::new(DVec3::new(1.0, 2.0, 3.0), 1.0, 1000.0, 0.1, 0));
-/// let density = FieldSet::only::<()>(&["density"])?;
-/// let options = SnapshotOptions { fields: Some(&density), ..Default::default() };
-/// write_snapshot(&dir.join("a.csv"), Format::Csv, &particles, 0.5, &options)?;
-/// let table = SnapshotTable::read_csv(&dir.join("a.csv"))?;
-/// assert_eq!((table.time, table.column("density").unwrap()), (0.5, &[1000.0][..]));
-/// // As an observer: `sim.observe(Schedule::Time(dt), Snapshots::new(&dir, "run", Formats { csv: false, vtu: true }))`.
-/// let snapshots = Snapshots::new(&dir, "run", Formats { csv: false, vtu: true });
-/// assert_eq!(<Snapshots as Observer<()>>::name(&snapshots), "snapshots");
-/// std::fs::remove_dir_all(&dir)?;
-/// # Ok::<(), Box<dyn std::error::Error>>(())
-/// ```
-#[derive(Debug)]
-pub struct Snapshots {
-    dir: PathBuf,
-    prefix: String,
-    formats: Formats,
-    count: usize,
-    written: Vec<PathBuf>,
-    series: Vec<(f64, String)>,
-    fields: FieldSet,
-    gate: FrameGate,
-}
-
-impl Snapshots {
-    /// Snapshots into `dir` with file prefix `prefix`. With VTU on, a
-    /// `<prefix>.pvd` time-series index beside them is rewritten (atomically)
-    /// after every snapshot, so ParaView opens the run as one animation.
-    pub fn new(dir: impl Into<PathBuf>, prefix: impl Into<String>, formats: Formats) -> Self {
-        Self {
-            dir: dir.into(),
-            prefix: prefix.into(),
-            formats,
-            count: 0,
-            written: Vec::new(),
-            series: Vec::new(),
-            fields: FieldSet::all(),
-            gate: FrameGate::default(),
-        }
-    }
-
-    /// Write only these fields (see [`FieldSet::only`]).
-    pub fn with_fields(mut self, fields: FieldSet) -> Self {
-        self.fields = fields;
-        self
-    }
-
-    /// Continue the series of an earlier run that is being resumed at
-    /// simulated time `time`: the entries of the existing `.pvd` index
-    /// before `time` are kept (those at or after it came after the
-    /// checkpoint and will be written again), and numbering goes on after
-    /// them; the resumed run's first observation, at `time` itself, is not
-    /// written (the uninterrupted run had no frame there). Without an index
-    /// the series starts afresh.
-    pub fn continue_series(mut self, time: f64) -> Self {
-        self.gate.skip_time = Some(time);
-        let Ok(text) = fs::read_to_string(self.pvd_path()) else { return self };
-        for line in text.lines() {
-            if let (Some(t), Some(file)) = (xml_attr(line, "timestep"), xml_attr(line, "file")) {
-                if let Ok(t) = t.parse::<f64>() {
-                    if t < time {
-                        self.series.push((t, file));
-                    }
-                }
-            }
-        }
-        self.count = self.series.len();
-        self
-    }
-
-    /// Path of the `.pvd` index.
-    pub fn pvd_path(&self) -> PathBuf {
-        self.dir.join(format!("{}.pvd", self.prefix))
-    }
-
-    /// Paths written so far.
-    pub fn written(&self) -> &[PathBuf] {
-        &self.written
-    }
-}
-
-impl<S: RheologyState> Observer<S> for Snapshots {
-    fn name(&self) -> &str {
-        "snapshots"
-    }
-    fn observe(&mut self, obs: &Observation<'_, S>) -> Result<(), String> {
-        if !self.gate.admit(obs.info.step, obs.info.time) {
-            return Ok(());
-        }
-        let base = self.dir.join(format!("{}_{:05}", self.prefix, self.count));
-        self.count += 1;
-        let t = obs.info.time;
-        if self.formats.csv {
-            let p = base.with_extension("csv");
-            write_csv(&p, obs.particles, t, &self.fields, &[]).map_err(|e| format!("{}: {e}", p.display()))?;
-            self.written.push(p);
-        }
-        if self.formats.vtu {
-            let p = base.with_extension("vtu");
-            write_vtu(&p, obs.particles, t, &self.fields, &[]).map_err(|e| format!("{}: {e}", p.display()))?;
-            let name = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            self.written.push(p);
-            self.series.push((t, name));
-            let pvd = self.pvd_path();
-            write_pvd(&pvd, &self.series).map_err(|e| format!("{}: {e}", pvd.display()))?;
-        }
-        Ok(())
-    }
-}
-
 /// A snapshot read back from CSV: its time and named columns.
 #[derive(Clone, Debug, Default)]
 pub struct SnapshotTable {
@@ -509,29 +384,10 @@ impl SnapshotTable {
     }
 }
 
-/// Which observations a snapshot series writes: one frame per step (the
-/// schedule and the end of a run can both ask for the last step), and not
-/// the first observation of a resumed run, at its resume time (the
-/// uninterrupted run had no frame there).
-#[derive(Clone, Debug, Default)]
-pub(crate) struct FrameGate {
-    last_step: Option<u64>,
-    pub(crate) skip_time: Option<f64>,
-}
-
-impl FrameGate {
-    /// True when the frame of `step` at `time` is to be written.
-    pub(crate) fn admit(&mut self, step: u64, time: f64) -> bool {
-        if self.last_step == Some(step) {
-            return false;
-        }
-        self.last_step = Some(step);
-        self.skip_time.take() != Some(time)
-    }
-}
-
 /// The value of attribute `key` on one line of XML (`key="value"`).
-pub(crate) fn xml_attr(line: &str, key: &str) -> Option<String> {
+// Used by sped-core's observers (resuming a series).
+#[doc(hidden)]
+pub fn xml_attr(line: &str, key: &str) -> Option<String> {
     let key = format!("{key}=\"");
     let start = line.find(&key)? + key.len();
     let len = line[start..].find('"')?;
@@ -556,8 +412,8 @@ pub fn write_pvd(path: &Path, series: &[(f64, String)]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::particles::ParticleInit;
     use sped_math::DVec3;
+    use sped_sph::particles::ParticleInit;
 
     #[test]
     fn csv_and_vtu_are_complete() {
@@ -603,15 +459,6 @@ mod tests {
         assert_eq!(table.column("x").unwrap(), &[0.0, 1.0, 2.0]);
         assert_eq!(table.column("density").unwrap(), &[2.0, 2.0, 2.0]);
         assert!(table.column("damage").is_none());
-        // A resumed series keeps the frames before the resume time only.
-        write_pvd(
-            &dir.join("run.pvd"),
-            &[(0.0, "run_00000.vtu".into()), (1.0, "run_00001.vtu".into()), (2.0, "run_00002.vtu".into())],
-        )
-        .unwrap();
-        let s = Snapshots::new(&dir, "run", Formats { csv: false, vtu: true }).continue_series(1.5);
-        assert_eq!(s.series.len(), 2);
-        assert_eq!(s.count, 2);
         let err = FieldSet::only::<()>(&["damage"]).unwrap_err().to_string();
         assert!(err.contains("`damage`") && err.contains("density"), "{err}");
         fs::remove_dir_all(&dir).unwrap();

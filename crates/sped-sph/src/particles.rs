@@ -100,7 +100,7 @@ pub enum Requirement {
 pub struct FieldInfo {
     /// The store's field (and the VTU array's name).
     pub name: &'static str,
-    /// The name a snapshot's field selection uses ([`crate::FieldSet`]).
+    /// The name a snapshot's field selection uses (`sped_io::FieldSet`).
     pub snapshot: &'static str,
     /// The CSV columns, one per component (`x, y, z`; `vx, vy, vz`; `s_xx`,
     /// …); empty for a model state's field (one column, its name).
@@ -113,7 +113,7 @@ pub struct FieldInfo {
     pub presence: Presence,
     /// What an initial value must be.
     pub requirement: Requirement,
-    /// Whether the state digest ([`crate::Simulation::state_hash`]) covers it.
+    /// Whether the state digest (`sped_core::Simulation::state_hash`) covers it.
     pub hashed: bool,
 }
 
@@ -409,7 +409,9 @@ macro_rules! particle_store {
 
             /// Feed particle `i`'s hashed fields, in order, then its
             /// rheology state, into the digest `h`.
-            pub(crate) fn hash_particle(&self, i: usize, h: &mut u64) {
+            // Used by sped-core's state digest.
+            #[doc(hidden)]
+            pub fn hash_particle(&self, i: usize, h: &mut u64) {
                 $(
                     if $hashed {
                         let v = &self.$name[i];
@@ -420,14 +422,16 @@ macro_rules! particle_store {
                 crate::diagnostics::hash_f64(h, (0..S::FIELD_COUNT).map(|k| st.field(k)));
             }
 
-            /// Every field selected in `fields` but the positions, in the
-            /// table's order: its info, its components per particle, and
-            /// its values as vectors or tensors where it is one.
-            pub(crate) fn snapshot_fields(&self, fields: &crate::FieldSet) -> Vec<SnapshotField<'_>> {
+            /// Every field whose snapshot name `includes` accepts but the
+            /// positions, in the table's order: its info, its components per
+            /// particle, and its values as vectors or tensors where it is one.
+            // Used by sped-io's snapshot writers.
+            #[doc(hidden)]
+            pub fn snapshot_fields(&self, includes: impl Fn(&str) -> bool) -> Vec<SnapshotField<'_>> {
                 let mut out = Vec::new();
                 let mut row = 0;
                 $(
-                    if stringify!($name) != "position" && fields.includes($snapshot) {
+                    if stringify!($name) != "position" && includes($snapshot) {
                         let values = &self.$name;
                         out.push(SnapshotField {
                             info: FIELDS[row],
@@ -443,7 +447,7 @@ macro_rules! particle_store {
                 )*
                 debug_assert_eq!(row, FIELDS.len());
                 for (k, name) in (0..S::FIELD_COUNT).map(|k| (k, S::field_name(k))) {
-                    if fields.includes(name) {
+                    if includes(name) {
                         out.push(SnapshotField {
                             info: FieldInfo {
                                 name,
@@ -469,8 +473,10 @@ macro_rules! particle_store {
 }
 
 /// One field of a snapshot ([`Particles::snapshot_fields`]).
+// Used by sped-io's snapshot writers.
+#[doc(hidden)]
 #[derive(Clone, Debug)]
-pub(crate) struct SnapshotField<'a> {
+pub struct SnapshotField<'a> {
     /// The field's table entry.
     pub info: FieldInfo,
     /// Its column names, one per component.
@@ -632,7 +638,7 @@ mod tests {
         assert_eq!(names.len(), FIELDS.len(), "one snapshot name per field");
         // Every field is in the snapshot with its columns, in the table's
         // order (the positions are the points).
-        let all = p.snapshot_fields(&crate::FieldSet::all());
+        let all = p.snapshot_fields(|_| true);
         assert_eq!(all.len(), FIELDS.len() - 1);
         for (f, info) in all.iter().zip(&FIELDS[1..]) {
             assert_eq!(f.info, *info);

@@ -128,8 +128,8 @@ enum Smoothing {
 /// self-gravitating sphere in equilibrium).
 ///
 /// ```
-/// use sped_core::scene::Body;
-/// use sped_core::Particles;
+/// use sped_sph::scene::Body;
+/// use sped_sph::Particles;
 /// use sped_math::{D3, DVec3};
 /// let mut particles = Particles::<()>::new();
 /// let ball = Body::sphere(DVec3::ZERO, 1.0).spacing(0.1).density(2700.0).velocity(DVec3::X * 5.0);

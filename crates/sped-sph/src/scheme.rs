@@ -2,9 +2,9 @@
 //!
 //! A [`Scheme`] names the dimension, kernel, equation of state, rheology,
 //! gravity, integrator, neighbour search and pair terms of a scene, so that
-//! [`crate::SphSystem`] and [`crate::Simulation`] carry one type parameter
+//! [`crate::SphSystem`] and `sped_core::Simulation` carry one type parameter
 //! and one bound. [`Models`] is the scheme of eight given types;
-//! [`crate::SimulationBuilder`] assembles it as its methods choose each
+//! `sped_core::SimulationBuilder` assembles it as its methods choose each
 //! model, and `build` returns a `Simulation<Models<…>>`.
 
 use crate::neighbours::{CellList, NeighbourSearch};

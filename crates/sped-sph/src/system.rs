@@ -141,7 +141,7 @@ struct ListState {
     rebuilds: u64,
 }
 
-/// The SPH system a [`crate::Simulation`] integrates.
+/// The SPH system a `sped_core::Simulation` integrates.
 #[derive(Debug)]
 pub struct SphSystem<S: Scheme> {
     particles: Particles<StateOf<S>>,
@@ -195,7 +195,9 @@ pub struct SphSystem<S: Scheme> {
 }
 
 impl<S: Scheme> SphSystem<S> {
-    pub(crate) fn new(
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn new(
         particles: Particles<StateOf<S>>,
         materials: Vec<Material<S::Eos, S::Rheology>>,
         ranges: Vec<Range<usize>>,
@@ -246,8 +248,10 @@ impl<S: Scheme> SphSystem<S> {
     }
 
     /// The particles, to change between evaluations (the caller then
-    /// invalidates what depends on them: [`crate::Simulation::particles_mut`]).
-    pub(crate) fn particles_mut(&mut self) -> &mut Particles<StateOf<S>> {
+    /// invalidates what depends on them: `sped_core::Simulation::particles_mut`).
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn particles_mut(&mut self) -> &mut Particles<StateOf<S>> {
         &mut self.particles
     }
 
@@ -308,7 +312,9 @@ impl<S: Scheme> SphSystem<S> {
 
     /// After a resume: the material ranges of the restored (sorted) store
     /// and the stage times of the earlier sittings.
-    pub(crate) fn restored(&mut self, ranges: Vec<Range<usize>>, stage_times: crate::diagnostics::StageTimes) {
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn restored(&mut self, ranges: Vec<Range<usize>>, stage_times: crate::diagnostics::StageTimes) {
         self.ranges = ranges;
         self.stage_times = stage_times;
     }
@@ -372,7 +378,9 @@ impl<S: Scheme> SphSystem<S> {
     }
 
     /// Bytes held by the store, the work arrays and the neighbour search.
-    pub(crate) fn bytes(&self) -> usize {
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn bytes(&self) -> usize {
         fn b<T>(v: &Vec<T>) -> usize {
             v.capacity() * std::mem::size_of::<T>()
         }
@@ -429,12 +437,16 @@ impl<S: Scheme> SphSystem<S> {
     /// Restore the rebuild counter (a diagnostic kept out of the state
     /// digest: a resumed run rebuilds its lists at once, which changes
     /// nothing else).
-    pub(crate) fn set_neighbour_rebuilds(&mut self, n: u64) {
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn set_neighbour_rebuilds(&mut self, n: u64) {
         self.lists.rebuilds = n;
     }
 
     /// Force a neighbour rebuild at the next evaluation (after a permutation).
-    pub(crate) fn invalidate_neighbours(&mut self) {
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn invalidate_neighbours(&mut self) {
         self.lists.valid = false;
     }
 
@@ -687,7 +699,9 @@ impl<S: Scheme> SphSystem<S> {
     /// left it. `None` when self-gravity has none cached (a step that
     /// reused the field): the guard then waits for the next step rather
     /// than pay for an evaluation of its own.
-    pub(crate) fn guard_energy(&self) -> Option<f64> {
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn guard_energy(&self) -> Option<f64> {
         let p = &self.particles;
         let potential = match self.gravity.last_potential_energy() {
             Some(e) => e,

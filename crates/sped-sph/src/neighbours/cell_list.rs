@@ -11,7 +11,7 @@ use sped_math::{DVec3, Dimension};
 /// reused, so a rebuild allocates nothing once the sizes have settled.
 ///
 /// ```
-/// use sped_core::{CellList, KdTree, NeighbourSearch, Periodicity};
+/// use sped_sph::{CellList, KdTree, NeighbourSearch, Periodicity};
 /// use sped_math::{D3, DVec3};
 /// let x: Vec<DVec3> = (0..27).map(|k| DVec3::new((k % 3) as f64, (k / 3 % 3) as f64, (k / 9) as f64)).collect();
 /// let (mut cells, mut tree) = (CellList::default(), KdTree::default());
@@ -20,7 +20,7 @@ use sped_math::{DVec3, Dimension};
 /// // The centre of the 3×3×3 lattice has its 6 face neighbours, in ascending order.
 /// assert_eq!(cells.lists().of(13), &[4, 10, 12, 14, 16, 22]);
 /// assert_eq!(cells.lists().of(13), tree.lists().of(13));
-/// # Ok::<(), sped_core::SpedError>(())
+/// # Ok::<(), sped_sph::SpedError>(())
 /// ```
 #[derive(Debug, Default, Clone)]
 pub struct CellList {

@@ -2,10 +2,12 @@
 //! steps, written and read back in a fixed order.
 
 use super::{Neighbour, OwnTerms, Pass1, Pass2, SphSystem};
+use crate::particles::Particles;
 use crate::scheme::{Scheme, StateOf};
 use sped_gravity::Gravity;
-use sped_math::Tensor3;
+use sped_integrators::StepLimit;
 use sped_math::bytes::{DecodeError, Decoder, Encoder};
+use sped_math::{SymTensor, Tensor3};
 use sped_rheology::RheologyState;
 
 impl<S: Scheme> SphSystem<S> {
@@ -15,8 +17,9 @@ impl<S: Scheme> SphSystem<S> {
     /// start each step from them, and they were taken at the predicted
     /// state, so they cannot be recomputed from the stored one), the
     /// step limits, the counters and the gravity model's carried state.
-    pub(crate) fn encode_state(&self, out: &mut Encoder) {
-        use crate::checkpoint::{encode_step_limit, encode_sym};
+    // Used by sped-core's checkpoints and resume.
+    #[doc(hidden)]
+    pub fn encode_state(&self, out: &mut Encoder) {
         out.u64(self.evaluations);
         out.vec3(self.gravity_torque);
         out.vec3(self.gravity_angular_impulse);
@@ -56,8 +59,9 @@ impl<S: Scheme> SphSystem<S> {
     /// Read back what [`SphSystem::encode_state`] wrote into a system
     /// built for `n` particles; the neighbour lists are left invalid and
     /// are rebuilt at the next evaluation.
-    pub(crate) fn restore_state(&mut self, input: &mut Decoder<'_>, n: usize) -> Result<(), DecodeError> {
-        use crate::checkpoint::{decode_particles, decode_step_limit, decode_sym};
+    // Used by sped-core's checkpoints and resume.
+    #[doc(hidden)]
+    pub fn restore_state(&mut self, input: &mut Decoder<'_>, n: usize) -> Result<(), DecodeError> {
         self.evaluations = input.u64()?;
         self.gravity_torque = input.vec3()?;
         self.gravity_angular_impulse = input.vec3()?;
@@ -106,4 +110,34 @@ impl<S: Scheme> SphSystem<S> {
         self.lists.valid = false;
         Ok(())
     }
+}
+
+fn encode_sym(out: &mut Encoder, s: &SymTensor) {
+    for v in s.to_array() {
+        out.f64(v);
+    }
+}
+
+fn decode_sym(d: &mut Decoder<'_>) -> Result<SymTensor, DecodeError> {
+    Ok(SymTensor { xx: d.f64()?, yy: d.f64()?, zz: d.f64()?, xy: d.f64()?, xz: d.f64()?, yz: d.f64()? })
+}
+
+fn encode_step_limit(out: &mut Encoder, l: StepLimit) {
+    out.f64(l.value);
+    out.u64(l.particle as u64);
+}
+
+fn decode_step_limit(d: &mut Decoder<'_>) -> Result<StepLimit, DecodeError> {
+    let value = d.f64()?;
+    let particle = d.u64()?;
+    Ok(StepLimit { value, particle: usize::try_from(particle).unwrap_or(usize::MAX) })
+}
+
+/// Every field of the store, field by field.
+fn decode_particles<S: RheologyState>(d: &mut Decoder<'_>, n: usize) -> Result<Particles<S>, DecodeError> {
+    // Refuse before allocating if the block cannot hold n particles.
+    if d.remaining() / 200 < n {
+        return Err(d.error(format!("{} bytes cannot hold {n} particles", d.remaining())));
+    }
+    Particles::decode(d, n)
 }

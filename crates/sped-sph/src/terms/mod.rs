@@ -42,7 +42,7 @@ use sped_math::{DVec3, Dimension, ParameterError, SymTensor, Tensor3};
 use std::fmt::Debug;
 
 /// The standard terms, switched by [`crate::SphConfig`]'s `viscosity`,
-/// `artificial_stress` and `xsph` (what [`crate::SimulationBuilder`] uses
+/// `artificial_stress` and `xsph` (what `sped_core::SimulationBuilder` uses
 /// unless given terms of its own).
 pub type StandardTerms = (Option<ArtificialViscosity>, Option<ArtificialStress>, Option<Xsph>);
 
