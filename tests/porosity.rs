@@ -5,9 +5,12 @@
 
 use sped::prelude::*;
 
+/// The porous material: P–α over a linear-elastic matrix, no strength.
+type Porous = Material<PAlpha<LinearElastic>, Fluid>;
+
 /// A porous block (α0 = 1.5 over a soft matrix, pores crushing between 1
 /// and 100 MPa) with no strength, 10³ particles.
-fn porous_block() -> (Vec<Material<PAlpha<LinearElastic>, Fluid>>, Particles<StatePair<Compaction, ()>>) {
+fn porous_block() -> (Vec<Porous>, Particles<StatePair<Compaction, ()>>) {
     let matrix = LinearElastic::new(1500.0, 1e9).expect("valid");
     let eos = PAlpha::new(matrix, 1.5, 1e6, 1e8).expect("valid");
     let dx = 0.1;

@@ -356,7 +356,7 @@ mod tests {
     #[test]
     fn a_non_porous_body_is_its_matrix() {
         let m = Tillotson::new(TillotsonParameters::BASALT).expect("preset");
-        let eos = PAlpha::new(m.clone(), 1.0, 0.0, 1e8).expect("valid");
+        let eos = PAlpha::new(m, 1.0, 0.0, 1e8).expect("valid");
         let mut s = Compaction::default();
         for rho in [2500.0, 2700.0, 3200.0] {
             assert_eq!(eos.evaluate_with(rho, 1e5, &mut s), m.evaluate(rho, 1e5));
