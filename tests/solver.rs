@@ -182,11 +182,11 @@ fn resumed_runs_are_bit_identical() {
         assert_eq!(ck.state_digest(), first.state_digest());
         assert_eq!(ck.header.step, n1);
         drop(first);
-        let mut resumed = stretched_rock_scene(50.0, 3, false).integrator(integrator).resume(&ck).unwrap();
+        let mut resumed = stretched_rock_scene(50.0, 3, false).integrator(integrator.clone()).resume(&ck).unwrap();
         assert_eq!(resumed.step_count(), n1);
         resumed.run_steps(n2).unwrap();
         assert_eq!(resumed.state_hash(), straight.state_hash());
-        assert_eq!(resumed.state_digest(), straight.state_digest(), "{}", I::NAME);
+        assert_eq!(resumed.state_digest(), straight.state_digest(), "{}", integrator.name());
         assert_eq!(resumed.time().to_bits(), straight.time().to_bits());
         let damaged = resumed.particles().rheology_state.iter().filter(|s| s.damage() > 0.0).count();
         assert!(damaged > 0, "the check must cover a state with damage");

@@ -6,15 +6,18 @@
 //! material is a fluid.
 
 use sped::prelude::*;
-use sped::rheology::{CrackState, CrackVolume, CrackVolumeOrNone, FractureModel, RheologyState};
+use sped::rheology::{CrackState, CrackVolume, FractureModel, RheologyState};
 
 /// A material of a scene file, its models built and checked.
 #[derive(Clone, Debug)]
 pub struct SceneMaterial {
     /// Name the bodies refer to.
     pub name: String,
-    /// Equation of state.
+    /// Equation of state (of the matrix, for a porous material).
     pub eos: AnyEos,
+    /// The porous body of matrix `eos` (`porosity` in the file), `None`
+    /// without pores.
+    pub porous: Option<PAlpha<AnyEos>>,
     /// Stress model.
     pub rheology: MaterialRheology,
 }
@@ -88,10 +91,10 @@ pub enum RheologyFamily {
     /// fracture: `Solid<AnyYield, NoFracture>`, no state.
     Solid,
     /// Some material with Benz & Asphaug fracture:
-    /// `Solid<AnyYield, AnyFracture>`, a [`DamageState`] per particle.
+    /// `Solid<AnyYield, Option<BenzAsphaug>>`, a [`DamageState`] per particle.
     BenzAsphaug,
     /// Some material with crack-volume fracture:
-    /// `Solid<AnyYield, CrackVolumeOrNone>`, a [`CrackState`] per particle.
+    /// `Solid<AnyYield, Option<CrackVolume>>`, a [`CrackState`] per particle.
     CrackVolume,
 }
 
@@ -136,6 +139,27 @@ pub trait FamilyRheology: Rheology {
     fn flawed(flaws: DamageState) -> Self::State;
 }
 
+/// An EOS type of the command: [`AnyEos`] when no material of the scene is
+/// porous (no EOS state), `PAlpha<AnyEos>` when some is (a [`Compaction`]
+/// per particle; the others are bodies without pores, exactly their
+/// matrix).
+pub trait FamilyEos: EquationOfState {
+    /// Material `m`'s EOS as this type; `None` when it needs the other.
+    fn of(m: &SceneMaterial) -> Option<Self>;
+}
+
+impl FamilyEos for AnyEos {
+    fn of(m: &SceneMaterial) -> Option<Self> {
+        m.porous.is_none().then(|| m.eos.clone())
+    }
+}
+
+impl FamilyEos for PAlpha<AnyEos> {
+    fn of(m: &SceneMaterial) -> Option<Self> {
+        Some(m.porous.clone().unwrap_or_else(|| PAlpha::without_pores(m.eos.clone())))
+    }
+}
+
 /// A fluid among solids: a solid without shear stiffness or strength.
 fn shearless<F: FractureModel>(none: F) -> Option<Solid<AnyYield, F>> {
     Some(Solid::new(HookeElastic::new(0.0).ok()?, AnyYield::Unlimited, none))
@@ -163,14 +187,14 @@ impl FamilyRheology for Solid<AnyYield, NoFracture> {
     fn flawed(_: DamageState) {}
 }
 
-impl FamilyRheology for Solid<AnyYield, AnyFracture> {
+impl FamilyRheology for Solid<AnyYield, Option<BenzAsphaug>> {
     const FAMILY: RheologyFamily = RheologyFamily::BenzAsphaug;
     fn of(m: &MaterialRheology) -> Option<Self> {
         match *m {
-            MaterialRheology::Fluid => shearless(AnyFracture::None),
+            MaterialRheology::Fluid => shearless(None),
             MaterialRheology::Solid { hooke, strength, fracture } => match fracture {
-                MaterialFracture::None => Some(Solid::new(hooke, strength, AnyFracture::None)),
-                MaterialFracture::BenzAsphaug(f, _) => Some(Solid::new(hooke, strength, AnyFracture::BenzAsphaug(f))),
+                MaterialFracture::None => Some(Solid::new(hooke, strength, None)),
+                MaterialFracture::BenzAsphaug(f, _) => Some(Solid::new(hooke, strength, Some(f))),
                 MaterialFracture::CrackVolume(..) => None,
             },
         }
@@ -180,16 +204,14 @@ impl FamilyRheology for Solid<AnyYield, AnyFracture> {
     }
 }
 
-impl FamilyRheology for Solid<AnyYield, CrackVolumeOrNone> {
+impl FamilyRheology for Solid<AnyYield, Option<CrackVolume>> {
     const FAMILY: RheologyFamily = RheologyFamily::CrackVolume;
     fn of(m: &MaterialRheology) -> Option<Self> {
         match *m {
-            MaterialRheology::Fluid => shearless(CrackVolumeOrNone::None),
+            MaterialRheology::Fluid => shearless(None),
             MaterialRheology::Solid { hooke, strength, fracture } => match fracture {
-                MaterialFracture::None => Some(Solid::new(hooke, strength, CrackVolumeOrNone::None)),
-                MaterialFracture::CrackVolume(f, _) => {
-                    Some(Solid::new(hooke, strength, CrackVolumeOrNone::CrackVolume(f)))
-                }
+                MaterialFracture::None => Some(Solid::new(hooke, strength, None)),
+                MaterialFracture::CrackVolume(f, _) => Some(Solid::new(hooke, strength, Some(f))),
                 MaterialFracture::BenzAsphaug(..) => None,
             },
         }

@@ -2,11 +2,11 @@
 //! here, to a simulation compiled for them.
 
 use crate::error::CliError;
-use crate::family::{FamilyRheology, RheologyFamily};
+use crate::family::{FamilyEos, FamilyRheology, RheologyFamily};
 use crate::scene_file::{IntegratorName, KernelName, Scene};
 use serde_json::json;
 use sped::prelude::*;
-use sped::rheology::CrackVolumeOrNone;
+use sped::rheology::CrackVolume;
 use std::path::{Path, PathBuf};
 
 /// How to run.
@@ -269,64 +269,71 @@ pub fn run_user_data(scene: &Scene, output_dir: &Path) -> Vec<u8> {
 
 /// Run `scene`, or continue it from `checkpoint`.
 pub fn run_scene(scene: &Scene, options: &RunOptions, checkpoint: Option<&Checkpoint>) -> Result<RunReport, CliError> {
+    // One simulation per dimension and kernel (static dispatch in the pair
+    // loops); the integrator is chosen per step ([`AnyIntegrator`]).
+    let integrator = match scene.file.integrator {
+        IntegratorName::Leapfrog => AnyIntegrator::from(Leapfrog),
+        IntegratorName::MidpointRk2 => AnyIntegrator::from(MidpointRk2),
+    };
     macro_rules! dispatch {
-        ($(($d:literal, $dim:ty, $k:ident, $kernel:ty, $i:ident, $integ:ty)),* $(,)?) => {
-            match (scene.file.dimension, scene.file.kernel, scene.file.integrator) {
-                $(($d, KernelName::$k, IntegratorName::$i) => family::<$dim, $kernel, $integ>(scene, options, checkpoint),)*
-                (d, _, _) => Err(CliError::Usage(format!("dimension {d} is not supported"))),
+        ($(($d:literal, $dim:ty, $k:ident, $kernel:ty)),* $(,)?) => {
+            match (scene.file.dimension, scene.file.kernel) {
+                $(($d, KernelName::$k) => family::<$dim, $kernel>(scene, options, checkpoint, integrator),)*
+                (d, _) => Err(CliError::Usage(format!("dimension {d} is not supported"))),
             }
         };
     }
     dispatch!(
-        (2, D2, CubicSpline, CubicSpline, Leapfrog, Leapfrog),
-        (2, D2, CubicSpline, CubicSpline, MidpointRk2, MidpointRk2),
-        (2, D2, WendlandC2, WendlandC2, Leapfrog, Leapfrog),
-        (2, D2, WendlandC2, WendlandC2, MidpointRk2, MidpointRk2),
-        (2, D2, WendlandC4, WendlandC4, Leapfrog, Leapfrog),
-        (2, D2, WendlandC4, WendlandC4, MidpointRk2, MidpointRk2),
-        (2, D2, Gaussian, Gaussian, Leapfrog, Leapfrog),
-        (2, D2, Gaussian, Gaussian, MidpointRk2, MidpointRk2),
-        (3, D3, CubicSpline, CubicSpline, Leapfrog, Leapfrog),
-        (3, D3, CubicSpline, CubicSpline, MidpointRk2, MidpointRk2),
-        (3, D3, WendlandC2, WendlandC2, Leapfrog, Leapfrog),
-        (3, D3, WendlandC2, WendlandC2, MidpointRk2, MidpointRk2),
-        (3, D3, WendlandC4, WendlandC4, Leapfrog, Leapfrog),
-        (3, D3, WendlandC4, WendlandC4, MidpointRk2, MidpointRk2),
-        (3, D3, Gaussian, Gaussian, Leapfrog, Leapfrog),
-        (3, D3, Gaussian, Gaussian, MidpointRk2, MidpointRk2),
+        (2, D2, CubicSpline, CubicSpline),
+        (2, D2, WendlandC2, WendlandC2),
+        (2, D2, WendlandC4, WendlandC4),
+        (2, D2, Gaussian, Gaussian),
+        (3, D3, CubicSpline, CubicSpline),
+        (3, D3, WendlandC2, WendlandC2),
+        (3, D3, WendlandC4, WendlandC4),
+        (3, D3, Gaussian, Gaussian),
     )
 }
 
 /// The rheology type of the scene's family ([`RheologyFamily`]), chosen
-/// once: each family is one instantiation of [`go`] per dimension, kernel
-/// and integrator. A scene without fracture carries no per-particle state.
+/// once: each family is one instantiation of [`go`] per dimension and
+/// kernel. A scene without fracture carries no per-particle state.
 /// [`go`] is generic over the EOS as well, so that a family with another
 /// EOS type is one more line here.
-fn family<D: Dimension, K: Kernel, I: Integrator + Default>(
+fn family<D: Dimension, K: Kernel>(
     scene: &Scene,
     options: &RunOptions,
     checkpoint: Option<&Checkpoint>,
+    integrator: AnyIntegrator,
 ) -> Result<RunReport, CliError> {
-    match scene.family {
-        RheologyFamily::Fluid => go::<D, K, I, AnyEos, Fluid>(scene, options, checkpoint, scene.materials()?),
-        RheologyFamily::Solid => {
-            go::<D, K, I, AnyEos, Solid<AnyYield, NoFracture>>(scene, options, checkpoint, scene.materials()?)
+    let i = integrator;
+    match (scene.family, scene.porous) {
+        (RheologyFamily::Fluid, _) => go::<D, K, AnyEos, Fluid>(scene, options, checkpoint, i),
+        (RheologyFamily::Solid, false) => {
+            go::<D, K, AnyEos, Solid<AnyYield, NoFracture>>(scene, options, checkpoint, i)
         }
-        RheologyFamily::BenzAsphaug => {
-            go::<D, K, I, AnyEos, Solid<AnyYield, AnyFracture>>(scene, options, checkpoint, scene.materials()?)
+        (RheologyFamily::Solid, true) => {
+            go::<D, K, PAlpha<AnyEos>, Solid<AnyYield, NoFracture>>(scene, options, checkpoint, i)
         }
-        RheologyFamily::CrackVolume => {
-            go::<D, K, I, AnyEos, Solid<AnyYield, CrackVolumeOrNone>>(scene, options, checkpoint, scene.materials()?)
+        (RheologyFamily::BenzAsphaug, false) => {
+            go::<D, K, AnyEos, Solid<AnyYield, Option<BenzAsphaug>>>(scene, options, checkpoint, i)
+        }
+        (RheologyFamily::BenzAsphaug, true) => {
+            go::<D, K, PAlpha<AnyEos>, Solid<AnyYield, Option<BenzAsphaug>>>(scene, options, checkpoint, i)
+        }
+        (RheologyFamily::CrackVolume, _) => {
+            go::<D, K, AnyEos, Solid<AnyYield, Option<CrackVolume>>>(scene, options, checkpoint, i)
         }
     }
 }
 
-fn go<D: Dimension, K: Kernel, I: Integrator + Default, E: EquationOfState<State = ()>, R: FamilyRheology>(
+fn go<D: Dimension, K: Kernel, E: FamilyEos, R: FamilyRheology>(
     scene: &Scene,
     options: &RunOptions,
     checkpoint: Option<&Checkpoint>,
-    materials: Vec<Material<E, R>>,
+    integrator: AnyIntegrator,
 ) -> Result<RunReport, CliError> {
+    let materials = scene.materials::<E, R>()?;
     let file = &scene.file;
     let out = &file.output;
     let writes_into = preflight(scene, options, checkpoint)?;
@@ -336,7 +343,7 @@ fn go<D: Dimension, K: Kernel, I: Integrator + Default, E: EquationOfState<State
         .config(scene.config)
         .time_step(scene.control)
         .gravity(gravity)
-        .integrator(I::default())
+        .integrator(integrator)
         .energy_guard(scene.energy_guard());
     let mut sim = match checkpoint {
         None => builder.build()?,
@@ -357,20 +364,22 @@ fn go<D: Dimension, K: Kernel, I: Integrator + Default, E: EquationOfState<State
         (None, None) => None,
     };
     let ck_path = dir.join("checkpoint.sped");
-    let report =
-        |sim: &Simulation<Models<D, K, E, R, AnyGravity, I>>, reason, energy_error, momentum_error| RunReport {
-            particles: sim.particles().len(),
-            steps: sim.step_count(),
-            time: sim.time(),
-            wall_s: sim.wall_seconds(),
-            reason,
-            energy_error,
-            momentum_error,
-            output_dir: dir.clone(),
-            checkpoint: every.map(|_| ck_path.clone()),
-            state_digest: sim.state_digest(),
-            bytes_per_particle: sim.bytes_per_particle(),
-        };
+    let report = |sim: &Simulation<Models<D, K, E, R, AnyGravity, AnyIntegrator>>,
+                  reason,
+                  energy_error,
+                  momentum_error| RunReport {
+        particles: sim.particles().len(),
+        steps: sim.step_count(),
+        time: sim.time(),
+        wall_s: sim.wall_seconds(),
+        reason,
+        energy_error,
+        momentum_error,
+        output_dir: dir.clone(),
+        checkpoint: every.map(|_| ck_path.clone()),
+        state_digest: sim.state_digest(),
+        bytes_per_particle: sim.bytes_per_particle(),
+    };
     if options.check_only {
         return Ok(report(&sim, "checked", 0.0, 0.0));
     }

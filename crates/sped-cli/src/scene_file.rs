@@ -61,9 +61,11 @@
 //! (one of the two per scene), and [`Fluid`] when every material is a
 //! fluid.
 
-use crate::family::{FamilyRheology, Flaws, MaterialFracture, MaterialRheology, RheologyFamily, SceneMaterial};
+use crate::family::{
+    FamilyEos, FamilyRheology, Flaws, MaterialFracture, MaterialRheology, RheologyFamily, SceneMaterial,
+};
 use serde::Deserialize;
-use sped::eos::AnyEosParams;
+use sped::eos::{AnyEosParams, PorosityParams};
 use sped::gravity::AnyGravityParams;
 use sped::math::{ParameterError, ParamsError};
 use sped::prelude::*;
@@ -371,6 +373,10 @@ pub struct MaterialSection {
     /// "benz_asphaug" | "crack_volume"` with the flaws ([`FractureParams`]).
     #[serde(default)]
     pub fracture: FractureParams,
+    /// Pores of a solid (none when absent): the P–α model over the matrix
+    /// `eos` (`initial_distention`, `elastic_pressure`, `solid_pressure`;
+    /// [`PorosityParams`]).
+    pub porosity: Option<PorosityParams>,
 }
 
 /// `rheology = …` of a material.
@@ -494,6 +500,9 @@ pub struct Scene {
     pub materials: Vec<SceneMaterial>,
     /// The rheology type the scene runs with (chosen from its materials).
     pub family: RheologyFamily,
+    /// Whether some material is porous: the EOS type is then
+    /// `PAlpha<AnyEos>` for all ([`crate::family::FamilyEos`]).
+    pub porous: bool,
     /// SPH options.
     pub config: SphConfig,
     /// Time-step control.
@@ -529,6 +538,7 @@ impl Scene {
             materials.push(material(k, m)?);
         }
         let family = family(&materials)?;
+        let porous = porous(&materials, family)?;
         // The gravity model's values (its kernel, fixed when it is built,
         // checks nothing of them).
         file.gravity.build::<CubicSpline>().map_err(|e| params("gravity", e))?;
@@ -537,8 +547,8 @@ impl Scene {
         }
         let config = config(&file)?;
         let control = control(&file.time_step)?;
-        check_output(&file.output, family)?;
-        Ok(Self { text: text.to_string(), file, materials, family, config, control })
+        check_output(&file.output, family, porous)?;
+        Ok(Self { text: text.to_string(), file, materials, family, porous, config, control })
     }
 
     /// The energy guard's limit: the scene's `run.energy_guard`, else
@@ -598,14 +608,15 @@ impl Scene {
         self.file.gravity.build::<K>().map_err(|e| params("gravity", e))
     }
 
-    /// The materials as rheology type `R` of the scene's family.
-    pub fn materials<R: FamilyRheology>(&self) -> Result<Vec<Material<AnyEos, R>>, SceneError> {
+    /// The materials as EOS type `E` and rheology type `R` of the scene's
+    /// families.
+    pub fn materials<E: FamilyEos, R: FamilyRheology>(&self) -> Result<Vec<Material<E, R>>, SceneError> {
         self.materials
             .iter()
             .enumerate()
-            .map(|(k, m)| match R::of(&m.rheology) {
-                Some(r) => Ok(Material::new(m.name.clone(), m.eos.clone(), r)),
-                None => Err(bad(
+            .map(|(k, m)| match (E::of(m), R::of(&m.rheology)) {
+                (Some(e), Some(r)) => Ok(Material::new(m.name.clone(), e, r)),
+                _ => Err(bad(
                     format!("materials[{k}]"),
                     format!("{:?}", m.name),
                     format!("a material of the scene's rheology family ({:?})", R::FAMILY),
@@ -620,7 +631,7 @@ impl Scene {
     pub fn particles<D: Dimension, E: EquationOfState, R: FamilyRheology>(
         &self,
         materials: &[Material<E, R>],
-    ) -> Result<Particles<R::State>, SceneError> {
+    ) -> Result<Particles<MaterialStateOf<E, R>>, SceneError> {
         let mut particles = Particles::new();
         let g = self.file.gravity.constant().unwrap_or(0.0);
         for (k, b) in self.file.bodies.iter().enumerate() {
@@ -647,9 +658,10 @@ impl Scene {
                 }
             };
             let mut n = 0;
-            let init = |p: &mut ParticleInit<R::State>| {
+            let init = |p: &mut ParticleInit<MaterialStateOf<E, R>>| {
                 if let Some(f) = &flaws {
-                    p.rheology_state = R::flawed(f[n]);
+                    // Pores as made (the EOS state's default) beside the flaws.
+                    p.rheology_state = E::State::default().join(R::flawed(f[n]));
                 }
                 n += 1;
             };
@@ -672,7 +684,7 @@ impl Scene {
 pub const DEFAULT_ENERGY_GUARD: f64 = 1.0;
 
 /// `[output]`: every value checked at parse time, so `--check` sees it.
-fn check_output(out: &OutputSection, family: RheologyFamily) -> Result<(), SceneError> {
+fn check_output(out: &OutputSection, family: RheologyFamily, porous: bool) -> Result<(), SceneError> {
     if let Some(every) = out.every {
         if !(every.is_finite() && every > 0.0) {
             return Err(bad("output.every", every, "a finite time > 0 s"));
@@ -686,15 +698,23 @@ fn check_output(out: &OutputSection, family: RheologyFamily) -> Result<(), Scene
     }
     if let Some(fields) = &out.fields {
         let names: Vec<&str> = fields.iter().map(String::as_str).collect();
-        let checked = match family {
-            RheologyFamily::BenzAsphaug => FieldSet::only::<DamageState>(&names),
-            RheologyFamily::CrackVolume => FieldSet::only::<CrackState>(&names),
-            _ => FieldSet::only::<()>(&names),
+        let checked = match (family, porous) {
+            (RheologyFamily::BenzAsphaug, false) => FieldSet::only::<DamageState>(&names),
+            (RheologyFamily::BenzAsphaug, true) => FieldSet::only::<StatePair<Compaction, DamageState>>(&names),
+            (RheologyFamily::CrackVolume, _) => FieldSet::only::<CrackState>(&names),
+            (_, false) => FieldSet::only::<()>(&names),
+            (_, true) => FieldSet::only::<Compaction>(&names),
         };
         checked.map_err(|e| {
             let (fracture_fields, own) = (RheologyFamily::BenzAsphaug.state_fields(), family.state_fields());
             let fracture = names.iter().any(|n| fracture_fields.contains(n) && !own.contains(n));
-            let why = if fracture { " (damage, active_flaws and flaws need a material with fracture)" } else { "" };
+            let why = if fracture {
+                " (damage, active_flaws and flaws need a material with fracture)"
+            } else if !porous && names.contains(&"compaction") {
+                " (compaction needs a material with porosity)"
+            } else {
+                ""
+            };
             bad("output.fields", format!("{fields:?}"), format!("{e}{why}"))
         })?;
     }
@@ -792,7 +812,31 @@ fn material(k: usize, m: &MaterialSection) -> Result<SceneMaterial, SceneError> 
             MaterialRheology::Solid { hooke, strength, fracture }
         }
     };
-    Ok(SceneMaterial { name: m.name.clone(), eos, rheology })
+    let porous = match (&m.porosity, &rheology) {
+        (None, _) => None,
+        (Some(_), MaterialRheology::Fluid) => {
+            return Err(bad(format!("{key}.porosity"), "pores", "none for rheology = \"fluid\" (pores need a solid)"));
+        }
+        (Some(p), _) => Some(p.build(eos.clone()).map_err(|e| params(&format!("{key}.porosity"), e))?),
+    };
+    Ok(SceneMaterial { name: m.name.clone(), eos, porous, rheology })
+}
+
+/// Whether some material is porous, where the command has the families to
+/// run it: porosity with the solid families without fracture or with
+/// Benz & Asphaug's (`PAlpha<AnyEos>` is compiled for those two; a scene
+/// composed in Rust combines `PAlpha` with any rheology).
+fn porous(materials: &[SceneMaterial], family: RheologyFamily) -> Result<bool, SceneError> {
+    let Some(k) = materials.iter().position(|m| m.porous.is_some()) else { return Ok(false) };
+    match family {
+        RheologyFamily::Solid | RheologyFamily::BenzAsphaug => Ok(true),
+        _ => Err(bad(
+            format!("materials[{k}].porosity"),
+            "pores",
+            "a scene whose fracturing materials use benz_asphaug (the command runs porosity without fracture or \
+             with benz_asphaug, not with crack_volume)",
+        )),
+    }
 }
 
 /// The fracture models' name of the Weibull exponent as the file's key.

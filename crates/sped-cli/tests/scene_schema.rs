@@ -40,9 +40,9 @@ fn the_family_follows_the_materials() {
     );
     let scene = Scene::parse(&both).unwrap();
     assert_eq!(scene.family, RheologyFamily::Solid);
-    let m = scene.materials::<Solid<AnyYield, NoFracture>>().unwrap();
+    let m = scene.materials::<AnyEos, Solid<AnyYield, NoFracture>>().unwrap();
     assert_eq!(m[1].rheology.shear_modulus(), 0.0);
-    assert!(scene.materials::<Fluid>().is_err());
+    assert!(scene.materials::<AnyEos, Fluid>().is_err());
 }
 
 #[test]

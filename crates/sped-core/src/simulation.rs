@@ -354,9 +354,8 @@ where
             &self.config,
             &terms_fingerprint,
             &self.gravity,
-            checkpoint.header.particles,
-            checkpoint.header.time,
-            checkpoint.header.step,
+            &self.integrator,
+            (checkpoint.header.particles, checkpoint.header.time, checkpoint.header.step),
         );
         let h = &checkpoint.header;
         let mismatch = |what: &str, got: String, want: String| {
@@ -901,9 +900,8 @@ impl<S: Scheme> Simulation<S> {
             p.config(),
             &self.terms_fingerprint,
             p.gravity(),
-            p.particles().len(),
-            self.time,
-            self.step,
+            &self.integrator,
+            (p.particles().len(), self.time, self.step),
         );
         crate::checkpoint::assemble(
             &header,

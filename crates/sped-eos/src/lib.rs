@@ -27,7 +27,9 @@ pub use ideal_gas::IdealGas;
 pub use linear::LinearElastic;
 pub use p_alpha::{Compaction, PAlpha};
 #[cfg(feature = "serde")]
-pub use serde_params::{AnyEosParams, IdealGasParams, LinearElasticParams, TILLOTSON_PRESETS, TillotsonParams};
+pub use serde_params::{
+    AnyEosParams, IdealGasParams, LinearElasticParams, PorosityParams, TILLOTSON_PRESETS, TillotsonParams,
+};
 pub use sped_math::{ModelState, ParameterError, ParamsError};
 pub use state::{EosState, StatePair};
 pub use tillotson::{Tillotson, TillotsonParameters};

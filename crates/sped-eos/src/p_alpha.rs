@@ -114,6 +114,13 @@ impl<E: EquationOfState<State = ()>> PAlpha<E> {
         Ok(Self { matrix, initial_distention, elastic_pressure, solid_pressure })
     }
 
+    /// A body of `matrix` without pores (`α_0 = 1`): its pressure, sound
+    /// speed and energy are the matrix's exactly (a material beside porous
+    /// ones in a scene whose EOS type is `PAlpha`).
+    pub fn without_pores(matrix: E) -> Self {
+        Self { matrix, initial_distention: 1.0, elastic_pressure: 0.0, solid_pressure: 1.0 }
+    }
+
     /// The matrix's equation of state.
     pub fn matrix(&self) -> &E {
         &self.matrix
@@ -356,11 +363,16 @@ mod tests {
     #[test]
     fn a_non_porous_body_is_its_matrix() {
         let m = Tillotson::new(TillotsonParameters::BASALT).expect("preset");
-        let eos = PAlpha::new(m, 1.0, 0.0, 1e8).expect("valid");
-        let mut s = Compaction::default();
-        for rho in [2500.0, 2700.0, 3200.0] {
-            assert_eq!(eos.evaluate_with(rho, 1e5, &mut s), m.evaluate(rho, 1e5));
-            assert_eq!(s.compaction, 0.0);
+        // Bit for bit, in tension and compression, whatever the crush
+        // pressures: `P_s(1·ρ, u)/1` is `P_s(ρ, u)`.
+        for eos in [PAlpha::new(m, 1.0, 0.0, 1e8).expect("valid"), PAlpha::without_pores(m)] {
+            let mut s = Compaction::default();
+            for rho in [2500.0, 2700.0, 3200.0, 4000.0] {
+                assert_eq!(eos.evaluate_with(rho, 1e5, &mut s), m.evaluate(rho, 1e5));
+                assert_eq!(eos.pressure_with(rho, 1e5, &s).to_bits(), m.pressure(rho, 1e5).to_bits());
+                assert_eq!(s.compaction, 0.0);
+            }
+            assert_eq!(eos.reference_density(), m.reference_density());
         }
     }
 

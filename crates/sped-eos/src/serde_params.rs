@@ -16,7 +16,7 @@
 //! # Ok::<(), sped_eos::ParamsError>(())
 //! ```
 
-use crate::{AnyEos, EquationOfState, IdealGas, LinearElastic, Tillotson, TillotsonParameters};
+use crate::{AnyEos, EquationOfState, IdealGas, LinearElastic, PAlpha, Tillotson, TillotsonParameters};
 use serde::{Deserialize, Serialize};
 use sped_math::ParamsError;
 
@@ -252,6 +252,27 @@ impl From<AnyEos> for AnyEosParams {
     }
 }
 
+/// The pores of a [`PAlpha`] body, whose matrix is given apart (a scene
+/// file's material `eos`): `initial_distention` α_0 ≥ 1,
+/// `elastic_pressure` P_e ≥ 0 and `solid_pressure` P_s > P_e (Pa).
+#[derive(Copy, Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PorosityParams {
+    /// Initial distention α_0 = ρ_s/ρ ≥ 1 (porosity 1 − 1/α_0).
+    pub initial_distention: f64,
+    /// Pressure where the pores begin to crush, P_e (Pa).
+    pub elastic_pressure: f64,
+    /// Pressure where no pores are left, P_s (Pa).
+    pub solid_pressure: f64,
+}
+
+impl PorosityParams {
+    /// The porous body of matrix `matrix` (the constructor's checks).
+    pub fn build<E: EquationOfState<State = ()>>(&self, matrix: E) -> Result<PAlpha<E>, ParamsError> {
+        Ok(PAlpha::new(matrix, self.initial_distention, self.elastic_pressure, self.solid_pressure)?)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -279,6 +300,19 @@ mod tests {
         let e = read::<Tillotson>(r#"{"preset": "basalt", "alpha": -2}"#).unwrap_err();
         assert!(e.contains("alpha"), "{e}");
         assert!(read::<AnyEos>(r#"{"model": "linear", "density": 1000, "bulk_modulus": 1e9, "x": 1}"#).is_err());
+    }
+
+    #[test]
+    fn porosity_builds_through_the_constructor() {
+        let p: PorosityParams =
+            read(r#"{"initial_distention": 1.25, "elastic_pressure": 1e6, "solid_pressure": 1e8}"#).unwrap();
+        let eos = p.build(Tillotson::basalt()).unwrap();
+        assert_eq!(eos.initial_distention(), 1.25);
+        assert_eq!(eos.reference_density(), Tillotson::basalt().reference_density() / 1.25);
+        let low = PorosityParams { solid_pressure: 1e5, ..p };
+        let e = low.build(Tillotson::basalt());
+        assert!(matches!(e, Err(ParamsError::Value(ref v)) if v.name == "solid_pressure"), "{e:?}");
+        assert!(read::<PorosityParams>(r#"{"initial_distention": 1.25, "elastic_pressure": 1e6}"#).is_err());
     }
 
     #[test]

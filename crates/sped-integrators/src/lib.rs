@@ -61,9 +61,9 @@ pub trait System {
 /// so the caller can read diagnostics and choose the next step.
 pub trait Integrator: Clone + Debug + Send + Sync + 'static {
     /// Derivative evaluations per step (for cost accounting).
-    const EVALUATIONS_PER_STEP: usize;
-    /// Name for reports.
-    const NAME: &'static str;
+    fn evaluations_per_step(&self) -> usize;
+    /// The stable name checkpoints record and reports show.
+    fn name(&self) -> &'static str;
     /// Advance `system` from `time` by `dt`.
     fn step<S: System>(&mut self, system: &mut S, time: f64, dt: f64) -> Result<(), S::Error>;
 
@@ -94,15 +94,19 @@ pub trait Integrator: Clone + Debug + Send + Sync + 'static {
 ///
 /// ```
 /// use sped_integrators::{Integrator, Leapfrog, MidpointRk2};
-/// assert_eq!(Leapfrog::EVALUATIONS_PER_STEP, 1);
-/// assert_eq!(MidpointRk2::EVALUATIONS_PER_STEP, 2);
+/// assert_eq!(Leapfrog.evaluations_per_step(), 1);
+/// assert_eq!(MidpointRk2.evaluations_per_step(), 2);
 /// ```
 #[derive(Copy, Clone, Debug, Default)]
 pub struct Leapfrog;
 
 impl Integrator for Leapfrog {
-    const EVALUATIONS_PER_STEP: usize = 1;
-    const NAME: &'static str = "leapfrog";
+    fn evaluations_per_step(&self) -> usize {
+        1
+    }
+    fn name(&self) -> &'static str {
+        "leapfrog"
+    }
 
     fn step<S: System>(&mut self, s: &mut S, time: f64, dt: f64) -> Result<(), S::Error> {
         let half = 0.5 * dt;
@@ -140,8 +144,12 @@ impl Integrator for Leapfrog {
 pub struct MidpointRk2;
 
 impl Integrator for MidpointRk2 {
-    const EVALUATIONS_PER_STEP: usize = 2;
-    const NAME: &'static str = "midpoint_rk2";
+    fn evaluations_per_step(&self) -> usize {
+        2
+    }
+    fn name(&self) -> &'static str {
+        "midpoint_rk2"
+    }
 
     fn step<S: System>(&mut self, s: &mut S, time: f64, dt: f64) -> Result<(), S::Error> {
         let half = 0.5 * dt;
@@ -152,6 +160,70 @@ impl Integrator for MidpointRk2 {
         s.kick_from_saved(dt);
         s.drift_from_saved_mean(dt);
         s.derivatives(time + dt)
+    }
+}
+
+/// [`Leapfrog`] or [`MidpointRk2`], chosen at run time: a scene file names
+/// its integrator, and the command compiles one simulation for both (the
+/// choice costs one branch per step; the per-particle loops inside each
+/// scheme's operations are the system's, compiled once).
+///
+/// ```
+/// use sped_integrators::{AnyIntegrator, Integrator, MidpointRk2};
+/// let rk2 = AnyIntegrator::from(MidpointRk2);
+/// assert_eq!((rk2.name(), rk2.evaluations_per_step()), ("midpoint_rk2", 2));
+/// ```
+#[derive(Copy, Clone, Debug)]
+#[non_exhaustive]
+pub enum AnyIntegrator {
+    /// [`Leapfrog`].
+    Leapfrog(Leapfrog),
+    /// [`MidpointRk2`].
+    MidpointRk2(MidpointRk2),
+}
+
+impl From<Leapfrog> for AnyIntegrator {
+    fn from(i: Leapfrog) -> Self {
+        AnyIntegrator::Leapfrog(i)
+    }
+}
+
+impl From<MidpointRk2> for AnyIntegrator {
+    fn from(i: MidpointRk2) -> Self {
+        AnyIntegrator::MidpointRk2(i)
+    }
+}
+
+impl Integrator for AnyIntegrator {
+    fn evaluations_per_step(&self) -> usize {
+        match self {
+            AnyIntegrator::Leapfrog(i) => i.evaluations_per_step(),
+            AnyIntegrator::MidpointRk2(i) => i.evaluations_per_step(),
+        }
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            AnyIntegrator::Leapfrog(i) => i.name(),
+            AnyIntegrator::MidpointRk2(i) => i.name(),
+        }
+    }
+    fn step<S: System>(&mut self, system: &mut S, time: f64, dt: f64) -> Result<(), S::Error> {
+        match self {
+            AnyIntegrator::Leapfrog(i) => i.step(system, time, dt),
+            AnyIntegrator::MidpointRk2(i) => i.step(system, time, dt),
+        }
+    }
+    fn save_state(&self, out: &mut Encoder) {
+        match self {
+            AnyIntegrator::Leapfrog(i) => i.save_state(out),
+            AnyIntegrator::MidpointRk2(i) => i.save_state(out),
+        }
+    }
+    fn restore_state(&mut self, input: &mut Decoder<'_>) -> Result<(), DecodeError> {
+        match self {
+            AnyIntegrator::Leapfrog(i) => i.restore_state(input),
+            AnyIntegrator::MidpointRk2(i) => i.restore_state(input),
+        }
     }
 }
 
@@ -349,6 +421,22 @@ mod tests {
     fn evaluation_counts() {
         let (_, _, n1) = run(Leapfrog, 0.1);
         let (_, _, n2) = run(MidpointRk2, 0.1);
-        assert_eq!(n2 - 1, 2 * (n1 - 1));
+        // (One evaluation before the first step.)
+        assert_eq!(n1 - 1, Leapfrog.evaluations_per_step() * 63);
+        assert_eq!(n2 - 1, MidpointRk2.evaluations_per_step() * (n1 - 1));
+    }
+
+    #[test]
+    fn any_integrator_is_its_scheme_bit_for_bit() {
+        // The enum only forwards: the same states, evaluations and names.
+        for (any, (err, drift, n)) in [
+            (AnyIntegrator::from(Leapfrog), run(Leapfrog, 0.05)),
+            (AnyIntegrator::from(MidpointRk2), run(MidpointRk2, 0.05)),
+        ] {
+            let (e, d, m) = run(any, 0.05);
+            assert_eq!((e.to_bits(), d.to_bits(), m), (err.to_bits(), drift.to_bits(), n), "{}", any.name());
+        }
+        assert_eq!(AnyIntegrator::from(Leapfrog).name(), Leapfrog.name());
+        assert_eq!(AnyIntegrator::from(MidpointRk2).evaluations_per_step(), 2);
     }
 }

@@ -196,7 +196,8 @@ impl Checkpoint {
     }
 }
 
-/// The header a simulation of the scheme `S` and these parameters writes.
+/// The header a simulation of the scheme `S` and these parameters writes,
+/// `at` its number of particles, time and step.
 // Used by sped-core's checkpoint writer and resume.
 #[doc(hidden)]
 pub fn header_of<S: Scheme>(
@@ -204,17 +205,17 @@ pub fn header_of<S: Scheme>(
     config: &SphConfig,
     terms: &str,
     gravity: &S::Gravity,
-    particles: usize,
-    time: f64,
-    step: u64,
+    integrator: &S::Integrator,
+    at: (usize, f64, u64),
 ) -> CheckpointHeader {
+    let (particles, time, step) = at;
     CheckpointHeader {
         dimension: S::Dim::DIM as u32,
         kernel: S::Kernel::NAME.to_string(),
         eos: S::Eos::NAME.to_string(),
         rheology: S::Rheology::stable_name(),
         gravity: gravity.name().to_string(),
-        integrator: S::Integrator::NAME.to_string(),
+        integrator: integrator.name().to_string(),
         search: S::Search::NAME.to_string(),
         fingerprint: sped_math::bytes::fnv1a(format!("{materials:?}{config:?}{terms}").as_bytes()),
         particles,

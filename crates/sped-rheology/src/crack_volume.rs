@@ -110,7 +110,9 @@ impl CrackVolume {
 }
 
 impl FractureModel for CrackVolume {
-    const NAME: &'static str = "crack_volume";
+    fn stable_name() -> String {
+        "crack_volume".into()
+    }
     type State = CrackState;
     const ACTIVE: bool = true;
 

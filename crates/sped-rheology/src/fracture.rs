@@ -33,8 +33,10 @@ use std::fmt::Debug;
 /// A damage model: what a fracture model keeps per particle and how it
 /// evolves it.
 pub trait FractureModel: Copy + Clone + Debug + Send + Sync + 'static {
-    /// A stable name (see [`crate::Rheology::stable_name`]).
-    const NAME: &'static str;
+    /// A stable name (see [`crate::Rheology::stable_name`]): the name of
+    /// the type, which checkpoints record (a model chosen at run time, such
+    /// as `Option<F>`, composes its members' names).
+    fn stable_name() -> String;
     /// Per-particle state (`()` for none).
     type State: RheologyState;
     /// False for [`NoFracture`]: no damage code runs.
@@ -55,7 +57,7 @@ pub trait FractureModel: Copy + Clone + Debug + Send + Sync + 'static {
     /// Short name.
     fn name(&self) -> &'static str;
     /// [`FractureModel::ACTIVE`] of this value: a model chosen at run time
-    /// ([`AnyFracture`]) answers per value; for the fixed types it is the
+    /// (`Option<F>`) answers per value; for the fixed types it is the
     /// constant.
     #[inline(always)]
     fn active(&self) -> bool {
@@ -68,7 +70,9 @@ pub trait FractureModel: Copy + Clone + Debug + Send + Sync + 'static {
 pub struct NoFracture;
 
 impl FractureModel for NoFracture {
-    const NAME: &'static str = "none";
+    fn stable_name() -> String {
+        "none".into()
+    }
     type State = ();
     const ACTIVE: bool = false;
     #[inline(always)]
@@ -336,7 +340,9 @@ impl BenzAsphaug {
 }
 
 impl FractureModel for BenzAsphaug {
-    const NAME: &'static str = "benz_asphaug";
+    fn stable_name() -> String {
+        "benz_asphaug".into()
+    }
     type State = DamageState;
     const ACTIVE: bool = true;
 
@@ -370,33 +376,31 @@ impl FractureModel for BenzAsphaug {
     }
 }
 
-/// No fracture or [`BenzAsphaug`], chosen at run time (scene files). It
-/// always carries a [`DamageState`] (24 bytes per particle, zero damage and
-/// no flaws when off); a scene composed in Rust uses [`NoFracture`] instead
-/// and carries nothing.
+/// No fracture (`None`) or the model `F`, chosen per material at run time
+/// (scene files): every particle carries `F`'s state, zero damage and no
+/// flaws where its material does not fracture (24 bytes with
+/// [`BenzAsphaug`], 40 with [`crate::CrackVolume`]); a scene composed in
+/// Rust uses [`NoFracture`] for such a material and carries nothing.
 ///
 /// ```
-/// use sped_rheology::{AnyFracture, FractureModel};
-/// assert!(!AnyFracture::None.active());
+/// use sped_rheology::{BenzAsphaug, FractureModel, Weibull};
+/// assert!(!None::<BenzAsphaug>.active());
+/// let f = Some(BenzAsphaug::new(26.7e9, 22.7e9, 2700.0, Weibull::BASALT.m)?);
+/// assert!(f.active() && f.name() == "benz_asphaug");
+/// assert_eq!(Option::<BenzAsphaug>::stable_name(), "benz_asphaug_or_none");
+/// # Ok::<(), sped_rheology::ParameterError>(())
 /// ```
-#[derive(Copy, Clone, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum AnyFracture {
-    /// No damage.
-    None,
-    /// [`BenzAsphaug`].
-    BenzAsphaug(BenzAsphaug),
-}
-
-impl FractureModel for AnyFracture {
-    const NAME: &'static str = "any_fracture";
-    type State = DamageState;
-    const ACTIVE: bool = true;
+impl<F: FractureModel> FractureModel for Option<F> {
+    fn stable_name() -> String {
+        format!("{}_or_none", F::stable_name())
+    }
+    type State = F::State;
+    const ACTIVE: bool = F::ACTIVE;
     #[inline]
-    fn damage(&self, state: &DamageState) -> f64 {
+    fn damage(&self, state: &F::State) -> f64 {
         match self {
-            AnyFracture::None => 0.0,
-            AnyFracture::BenzAsphaug(f) => f.damage(state),
+            None => 0.0,
+            Some(f) => f.damage(state),
         }
     }
     #[inline]
@@ -406,22 +410,22 @@ impl FractureModel for AnyFracture {
         pressure: f64,
         deviatoric: &SymTensor,
         damage: f64,
-        state: &DamageState,
-        rate: &mut DamageState,
+        state: &F::State,
+        rate: &mut F::State,
     ) {
         match self {
-            AnyFracture::None => *rate = DamageState::default(),
-            AnyFracture::BenzAsphaug(f) => f.grow(input, pressure, deviatoric, damage, state, rate),
+            None => *rate = F::State::default(),
+            Some(f) => f.grow(input, pressure, deviatoric, damage, state, rate),
         }
     }
     fn name(&self) -> &'static str {
         match self {
-            AnyFracture::None => NoFracture.name(),
-            AnyFracture::BenzAsphaug(f) => f.name(),
+            None => NoFracture.name(),
+            Some(f) => f.name(),
         }
     }
     #[inline]
     fn active(&self) -> bool {
-        matches!(self, AnyFracture::BenzAsphaug(_))
+        self.as_ref().is_some_and(F::active)
     }
 }

@@ -23,7 +23,6 @@ mod fluid;
 pub mod fracture;
 mod hooke;
 mod hyperelastic;
-mod optional_crack;
 #[cfg(feature = "serde")]
 mod serde_params;
 mod solid;
@@ -31,10 +30,9 @@ pub mod strength;
 
 pub use crack_volume::{CrackState, CrackVolume};
 pub use fluid::Fluid;
-pub use fracture::{AnyFracture, BenzAsphaug, DamageState, FractureModel, NoFracture, Weibull, deal_flaws};
+pub use fracture::{BenzAsphaug, DamageState, FractureModel, NoFracture, Weibull, deal_flaws};
 pub use hooke::HookeElastic;
 pub use hyperelastic::StVenantKirchhoff;
-pub use optional_crack::CrackVolumeOrNone;
 #[cfg(feature = "serde")]
 pub use serde_params::{
     AnyYieldParams, CollinsParams, FlawParams, FractureParams, FrictionParams, VonMisesParams, WeibullParams,

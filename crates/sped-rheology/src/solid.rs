@@ -66,7 +66,7 @@ impl<Y: YieldCriterion, F: FractureModel> Solid<Y, F> {
 
 impl<Y: YieldCriterion, F: FractureModel> Rheology for Solid<Y, F> {
     fn stable_name() -> String {
-        format!("solid({}, {})", Y::NAME, F::NAME)
+        format!("solid({}, {})", Y::NAME, F::stable_name())
     }
     type State = F::State;
 

@@ -55,9 +55,9 @@ pub mod prelude {
     pub use sped_core::terms::{Balsara, PairTerm, StandardTerms, Xsph};
     pub use sped_core::{
         ArtificialStress, ArtificialViscosity, CellList, Checkpoint, CheckpointEvery, Conserved, DensityMode, FieldSet,
-        Formats, KdTree, KernelCorrection, Material, Models, NeighbourSearch, Observation, Observer, ParticleInit,
-        ParticleKind, Particles, Periodicity, Progress, RunSummary, Schedule, Scheme, Simulation, SimulationBuilder,
-        SmoothingMode, Snapshots, SpedError, SphConfig, StepInfo, StopReason, scene,
+        Formats, KdTree, KernelCorrection, Material, MaterialStateOf, Models, NeighbourSearch, Observation, Observer,
+        ParticleInit, ParticleKind, Particles, Periodicity, Progress, RunSummary, Schedule, Scheme, Simulation,
+        SimulationBuilder, SmoothingMode, Snapshots, SpedError, SphConfig, StepInfo, StopReason, scene,
     };
     pub use sped_eos::{
         AnyEos, Compaction, EosState, EquationOfState, IdealGas, LinearElastic, PAlpha, StatePair, Tillotson,
@@ -67,11 +67,11 @@ pub mod prelude {
         AnyGravity, BarnesHut, DirectSum, GRAVITATIONAL_CONSTANT, Gravity, Multipole, NoGravity, UniformGravity,
         UpdatePolicy,
     };
-    pub use sped_integrators::{Criterion, Integrator, Leapfrog, MidpointRk2, TimeStepControl};
+    pub use sped_integrators::{AnyIntegrator, Criterion, Integrator, Leapfrog, MidpointRk2, TimeStepControl};
     pub use sped_kernels::{CubicSpline, Gaussian, Kernel, WendlandC2, WendlandC4, smoothing_length_for_neighbours};
     pub use sped_math::{D1, D2, D3, DVec3, Dimension, SymTensor};
     pub use sped_rheology::{
-        AnyFracture, AnyYield, BenzAsphaug, Collins, DamageState, Fluid, Friction, HookeElastic, NoFracture, Rheology,
-        Solid, StVenantKirchhoff, Unlimited, VonMises, Weibull, deal_flaws,
+        AnyYield, BenzAsphaug, Collins, DamageState, Fluid, Friction, HookeElastic, NoFracture, Rheology, Solid,
+        StVenantKirchhoff, Unlimited, VonMises, Weibull, deal_flaws,
     };
 }

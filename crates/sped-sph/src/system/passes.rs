@@ -20,15 +20,17 @@
 //! sent every accumulation through memory.
 
 use super::stress_divergence::{OwnInput, correct_gradient, own_stress, pair_stress_x2};
-use super::{IDENTITY3, MIN_LEN, Neighbour, SphSystem, keeps_correction};
+use super::{IDENTITY3, MIN_LEN, Neighbour, OwnTerms, Pairs, SphSystem, keeps_correction};
 use crate::config::{DensityMode, KernelCorrection, Periodicity};
+use crate::material::Material;
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
 use crate::quadratic::Fit;
+use crate::scheme::StateOf;
 use crate::scheme::{EosStateOf, Scheme};
 use crate::terms::{Finish, Own, OwnX2, PairTerm, PairX2, Particle};
 use rayon::prelude::*;
-use sped_eos::{EosState, EquationOfState};
+use sped_eos::{EosState, EosValues, EquationOfState};
 use sped_kernels::Kernel;
 use sped_math::lanes::{CmpLt, SymTensorx2, Tensor3x2, Vec3x2, f64x2, pack};
 use sped_math::{DVec3, Dimension, SymTensor, Tensor3};
@@ -69,7 +71,7 @@ impl<S: Scheme> SphSystem<S> {
         }
         let corrections = &mut self.correction;
         let uniform_h = h.iter().all(|&x| x == h[0]);
-        let cloud = Cloud { pos, vel, h, volume, per, lengths, any, uniform_h };
+        let cloud = Cloud { pos, vel, h, volume, mass, per, lengths, any, uniform_h };
         for (m, range) in self.ranges.iter().enumerate() {
             let mat = &self.materials[m];
             let a = range.start;
@@ -105,82 +107,55 @@ impl<S: Scheme> SphSystem<S> {
                         ),
                     )| {
                         let i = a + k;
-                        let (xi, vi, hi) = (pos[i], vel[i], h[i]);
-                        // The interacting pairs and their kernel values,
-                        // then the velocity gradient and the moment matrix.
+                        // The interacting pairs and their kernel values, the
+                        // velocity gradient and the moment matrix, the fit or
+                        // the correction.
                         let slots = PairSlots { index: &mut *pj, gradient: &mut *pg, kernel: &mut *pw };
                         let c = cloud.interacting_pairs::<S::Kernel, S::Dim>(i, lists.of(i), *count, keep_w, slots);
-                        let sums = cloud.gradient_sums(i, &pj[..c], &pg[..c], correct, consistent);
-                        let (mut grad, moment, volume_gradient) = (sums.gradient, sums.moment, sums.volume_gradient);
                         *count = c as u32;
-                        if quadratic {
-                            // The fit over the interacting pairs just found
-                            // (a second loop, so other scenes pay nothing).
-                            let mut fit = Fit::new(S::Dim::DIM, 1.0 / hi);
-                            for (&j, &w) in pj[..c].iter().zip(&pw[..c]) {
-                                let j = j as usize;
-                                fit.add(-cloud.separation(xi, j), mass[j] * w, vel[j] - vi);
-                            }
-                            grad = fit.solve();
-                        }
-                        // The corrected gradient is `∇v L_i` (`L_i` symmetric).
-                        let corrected = correct_gradient::<S::Dim>(grad, &moment, correct, consistent);
-                        let grad = corrected.gradient;
-                        let rho_i = rho[i];
-                        out.density_rate = if continuity { -rho_i * grad.trace() } else { 0.0 };
-                        // The EOS updates its part of the state (a history),
-                        // the rheology its own part and that part's rate.
-                        let mut history = EosStateOf::<S>::of(state);
-                        let eos = mat.eos.evaluate_with(rho_i, u[i], &mut history);
-                        EosStateOf::<S>::set(state, history);
-                        let state = EosStateOf::<S>::rheology_mut(state);
-                        let rate = EosStateOf::<S>::rheology_mut(rate);
-                        *pressure = eos.pressure;
-                        *sound = eos.sound_speed;
-                        let input = StressInput {
-                            density: rho_i,
-                            energy: u[i],
-                            pressure: eos.pressure,
-                            sound_speed: eos.sound_speed,
-                            strain_rate: grad.symmetric(),
-                            rotation_rate: grad.antisymmetric(),
-                            smoothing_length: hi,
-                        };
-                        let resp = mat.rheology.evaluate(&input, stress, state, rate);
-                        let sigma = if S::Rheology::HAS_DEVIATORIC_STRESS {
-                            resp.deviatoric_stress - SymTensor::diagonal(resp.pressure)
+                        let sums = cloud.gradient_sums(i, &pj[..c], &pg[..c], correct, consistent);
+                        // (The fit is a second loop, so other scenes pay nothing.)
+                        let grad = if quadratic {
+                            cloud.quadratic_fit::<S::Dim>(i, &pj[..c], &pw[..c])
                         } else {
-                            SymTensor::diagonal(-resp.pressure)
+                            sums.gradient
                         };
+                        let corrected = correct_gradient::<S::Dim>(grad, &sums.moment, correct, consistent);
+                        let grad = corrected.gradient;
+                        let (rho_i, u_i, hi) = (rho[i], u[i], h[i]);
+                        out.density_rate = if continuity { -rho_i * grad.trace() } else { 0.0 };
+                        // The EOS and the rheology, then the stress the
+                        // momentum equation reads.
+                        let r = respond::<S>(mat, rho_i, u_i, hi, &grad, stress, state, rate);
+                        (*pressure, *sound) = (r.eos.pressure, r.eos.sound_speed);
+                        out.stress_rate = r.stress_rate;
                         let gs = if gravity_stress.is_empty() { 0.0 } else { gravity_stress[i] };
                         let input = OwnInput {
-                            sigma,
-                            pressure: resp.pressure,
+                            sigma: r.sigma,
+                            pressure: r.pressure,
                             gravity_stress: gs,
                             volume: volume[i],
                             density: rho_i,
                         };
-                        let own_part = own_stress(consistent, &input, &corrected, &volume_gradient);
-                        own.self_force = own_part.self_force;
-                        own.stress_power = own_part.stress_power;
+                        let own_part = own_stress(consistent, &input, &corrected, &sums.volume_gradient);
+                        (own.self_force, own.stress_power) = (own_part.self_force, own_part.stress_power);
                         if let Some(slot) = slot {
                             *slot = corrected.correction.transposed();
                         }
-                        out.stress_rate =
-                            if S::Rheology::HAS_DEVIATORIC_STRESS { resp.stress_rate } else { SymTensor::ZERO };
                         (out.longitudinal_speed, own.signal_longitudinal_speed) =
-                            mat.speeds(eos.sound_speed, rho_i, eos.pressure, u[i], state);
+                            mat.speeds(r.eos.sound_speed, rho_i, r.eos.pressure, u_i, EosStateOf::<S>::rheology(state));
+                        // What the neighbours read in pass 2.
                         let particle = Particle {
                             density: rho_i,
-                            pressure: resp.pressure,
-                            sound_speed: eos.sound_speed,
+                            pressure: r.pressure,
+                            sound_speed: r.eos.sound_speed,
                             smoothing_length: hi,
-                            stress: sigma,
+                            stress: r.sigma,
                             velocity_gradient: grad,
                         };
                         *nb = Neighbour {
                             stress: own_part.record,
-                            sound_speed: eos.sound_speed,
+                            sound_speed: r.eos.sound_speed,
                             density: rho_i,
                             mass: mass[i],
                             smoothing_length: hi,
@@ -194,142 +169,277 @@ impl<S: Scheme> SphSystem<S> {
     /// Pass 2: accelerations, energy rates, signal speeds, drift
     /// corrections: the stress divergence and the terms, pair by pair.
     pub(super) fn pass2(&mut self) {
-        let per = self.config.periodic;
-        let lengths = per.lengths();
-        let any = per.any();
-        let terms = &self.terms;
-        let setup = terms.setup::<S::Dim, S::Kernel>();
-        let p = &self.particles;
-        let nbs = &self.neighbour[..];
-        // Slices of one length: once `nbs[j]` is checked, `pos[j]` and
-        // `vel[j]` need no bounds check of their own.
-        let n = nbs.len();
-        let (pos, vel, kind) = (&p.position[..n], &p.velocity[..n], &p.kind);
-        let own = &self.own;
-        let pairs = &self.pairs;
-        let stride = pairs.stride;
-        let full = self.config.kernel_correction == KernelCorrection::Full;
-        let consistent = self.config.kernel_correction == KernelCorrection::Consistent;
-        // The pair stress `t` times the gradient: the plain forms' stress,
-        // and the terms' pair stress (none in the consistent form without
-        // such a term: skip the product).
-        let pair_stress = !consistent || terms.adds_pair_stress(&setup);
-        let corr = &self.correction;
-        // The softening term of self-gravity in the pair form that pairs with
-        // the density equation, `Σ_j m_j (s_i + s_j)/(ρ_i ρ_j) ∇_i W_ij` for
-        // the continuity equation's `ρ_i Σ_j V_j v_ij·∇_i W_ij`
-        // (in the consistent form it is part of `σ L`).
-        let gravity_stress = &self.gravity_stress[..];
-        let softened = !gravity_stress.is_empty() && !consistent;
-        // With summation density `dρ_i/dt = Σ_j m_j v_ij·∇_i W_ij`, whose
-        // partner is the `s/ρ²` form.
-        let summation = self.config.density == DensityMode::Summation;
-        self.acceleration.par_iter_mut().zip(self.pass2.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
+        // The outputs are set aside while the scene reads the rest of the
+        // system (moving a `Vec` allocates nothing).
+        let (mut acceleration, mut pass2) = (std::mem::take(&mut self.acceleration), std::mem::take(&mut self.pass2));
+        let scene = PairScene::<S>::of(self);
+        acceleration.par_iter_mut().zip(pass2.par_iter_mut()).enumerate().with_min_len(MIN_LEN).for_each(
             |(i, (acc, out))| {
-                let xi = pos[i];
-                let vi = vel[i];
-                let me = &nbs[i];
-                let own_i =
-                    Own { density: me.density, sound_speed: me.sound_speed, smoothing_length: me.smoothing_length };
-                let own2 = OwnX2::splat(&own_i);
-                let ti = me.stress.stress_rho2();
-                // Two neighbours per iteration, one per f64x2 lane (each
-                // lane is the scalar pair term bit for bit; see `lanes`).
-                let mut a = Vec3x2::ZERO;
-                let mut du = f64x2::ZERO;
-                let mut sums = [<S::Terms as PairTerm>::Sum::default(); 2];
-                // Consistent form: Σ_j V_j σ_j L_j ∇W_ij.
-                let mut sg = Vec3x2::ZERO;
-                let mut soft = Vec3x2::ZERO;
-                let gs_i = if softened { gravity_stress[i] } else { 0.0 };
-                let gs_i2 = f64x2::splat(gs_i);
-                let (ti2, xi2, vi2) = (SymTensorx2::splat(&ti), Vec3x2::splat(xi), Vec3x2::splat(vi));
-                macro_rules! pair {
-                    ($j0:expr, $j1:expr, $f:expr, $w_ij:expr) => {{
-                        let (j0, j1, f, w_ij): (usize, usize, f64x2, f64x2) = ($j0, $j1, $f, $w_ij);
-                        let (n0, n1) = (&nbs[j0], &nbs[j1]);
-                        let d = if any {
-                            Vec3x2::new(
-                                per.minimum_image(xi - pos[j0], lengths),
-                                per.minimum_image(xi - pos[j1], lengths),
-                            )
-                        } else {
-                            xi2 - Vec3x2::new(pos[j0], pos[j1])
-                        };
-                        let mut gw = d * f;
-                        if full {
-                            let [g0, g1] = gw.lanes();
-                            gw =
-                                Vec3x2::new(corr[i].add(&corr[j0]).dot(g0) * 0.5, corr[i].add(&corr[j1]).dot(g1) * 0.5);
-                        }
-                        let pair = PairX2 {
-                            separation: d,
-                            distance_squared: d.length_squared(),
-                            gradient: gw,
-                            kernel: w_ij,
-                            smoothing_length: (own2.smoothing_length + pack(n0.smoothing_length, n1.smoothing_length))
-                                * f64x2::splat(0.5),
-                            velocity: vi2 - Vec3x2::new(vel[j0], vel[j1]),
-                            mass: pack(n0.mass, n1.mass),
-                            density: pack(n0.density, n1.density),
-                            sound_speed: pack(n0.sound_speed, n1.sound_speed),
-                        };
-                        // The stress divergence, then the terms' pair stress.
-                        let mut t = pair_stress_x2(consistent, &ti2, [&n0.stress, &n1.stress], gw, &mut sg);
-                        let records = [&n0.terms, &n1.terms];
-                        terms.pair_stress_x2::<S::Dim>(&setup, &me.terms, records, &pair, &mut t);
-                        let mut force = if pair_stress { t.dot(gw) } else { Vec3x2::ZERO };
-                        terms.pair_x2::<S::Dim>(&setup, &me.terms, records, &own2, &pair, &mut force, &mut sums);
-                        a += force * pair.mass;
-                        du -= f64x2::splat(0.5) * pair.mass * pair.velocity.dot(force);
-                        if softened {
-                            let (mj, rho_j) = (pair.mass, pair.density);
-                            let gs_j = pack(gravity_stress[j0], gravity_stress[j1]);
-                            soft += gw
-                                * if summation {
-                                    (gs_i2 / (own2.density * own2.density) + gs_j / (rho_j * rho_j)) * mj
-                                } else {
-                                    (gs_i2 + gs_j) * mj / (own2.density * rho_j)
-                                };
-                        }
-                    }};
-                }
-                let start = i * stride;
-                let end = start + pairs.count[i] as usize;
-                let (index, gradient, kernel) =
-                    (&pairs.index[start..end], &pairs.gradient[start..end], &pairs.kernel[start..end]);
-                // Exact chunks: one bounds check per particle, not per pair.
-                let mut chunks = index.chunks_exact(2).zip(gradient.chunks_exact(2)).zip(kernel.chunks_exact(2));
-                for ((j, f), w) in chunks.by_ref() {
-                    pair!(j[0] as usize, j[1] as usize, pack(f[0], f[1]), pack(w[0], w[1]));
-                }
-                if let (Some(&j), Some(&f), Some(&w)) = (index.last(), gradient.last(), kernel.last()) {
-                    if index.len() % 2 == 1 {
-                        // The odd last pair, beside the particle itself with
-                        // zero kernel values: that lane adds exactly zero.
-                        pair!(j as usize, i, pack(f, 0.0), pack(w, 0.0));
-                    }
-                }
-                let (mut a, mut du) = (a.sum(), du.reduce_add());
-                if softened {
-                    a += soft.sum();
-                }
-                if consistent {
-                    // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i,
-                    // the first sum from pass 1.
-                    a += sg.sum() * (1.0 / me.density) + own[i].self_force;
-                    du += own[i].stress_power;
-                }
-                let mut finish =
-                    Finish { signal_speed: own[i].signal_longitudinal_speed, drift: DVec3::ZERO, energy_rate: du };
-                terms.finish(&setup, &own_i, sums, &mut finish);
-                let free = kind[i] == ParticleKind::Free;
+                // The sums over the pairs, then the particle's own share and
+                // what the terms make of their sums.
+                let sums = scene.gather(i);
+                let (a, finish) = scene.finish(i, sums);
+                let free = scene.kind[i] == ParticleKind::Free;
                 *acc = if free { a } else { DVec3::ZERO };
                 out.energy_rate = finish.energy_rate;
                 out.signal_speed = finish.signal_speed;
                 out.drift = if free { finish.drift } else { DVec3::ZERO };
             },
         );
+        (self.acceleration, self.pass2) = (acceleration, pass2);
+    }
+}
+
+/// What pass 2 reads of every particle, and the configuration's choices.
+struct PairScene<'a, S: Scheme> {
+    /// The records of pass 1; the slices below have their length, so once
+    /// `nbs[j]` is checked, `pos[j]` and `vel[j]` need no check of their own.
+    nbs: &'a [Neighbour<<S::Terms as PairTerm>::Record>],
+    pos: &'a [DVec3],
+    vel: &'a [DVec3],
+    kind: &'a [ParticleKind],
+    own: &'a [OwnTerms],
+    pairs: &'a Pairs,
+    /// `L_i` of the full correction (empty otherwise).
+    corr: &'a [Tensor3],
+    gravity_stress: &'a [f64],
+    terms: &'a S::Terms,
+    setup: <S::Terms as PairTerm>::Setup,
+    per: Periodicity,
+    lengths: DVec3,
+    any: bool,
+    full: bool,
+    consistent: bool,
+    /// The pair stress `t` times the gradient: the plain forms' stress, and
+    /// the terms' pair stress (none in the consistent form without such a
+    /// term: the product is skipped).
+    pair_stress: bool,
+    /// The softening term of self-gravity in the pair form that pairs with
+    /// the density equation (in the consistent form it is part of `σ L`).
+    softened: bool,
+    /// Summation density, whose partner is the `s/ρ²` form.
+    summation: bool,
+}
+
+/// One particle's sums over its pairs in pass 2, one per lane, and what
+/// every pair reads of the particle itself (both lanes).
+struct Gather<S: Scheme> {
+    xi: Vec3x2,
+    vi: Vec3x2,
+    /// `σ_i/ρ_i²` (plain forms).
+    ti: SymTensorx2,
+    own: OwnX2,
+    gravity_stress: f64x2,
+    /// `Σ_j m_j f_ij`.
+    acceleration: Vec3x2,
+    /// `−½ Σ_j m_j v_ij · f_ij`.
+    energy_rate: f64x2,
+    terms: [<S::Terms as PairTerm>::Sum; 2],
+    /// Consistent form: `Σ_j V_j σ_j L_j ∇W_ij`.
+    stress_l: Vec3x2,
+    /// The gravity softening's pair sum.
+    softening: Vec3x2,
+}
+
+impl<'a, S: Scheme> PairScene<'a, S> {
+    fn of(system: &'a SphSystem<S>) -> Self {
+        let config = &system.config;
+        let nbs = &system.neighbour[..];
+        let n = nbs.len();
+        let p = &system.particles;
+        let consistent = config.kernel_correction == KernelCorrection::Consistent;
+        let setup = system.terms.setup::<S::Dim, S::Kernel>();
+        Self {
+            nbs,
+            pos: &p.position[..n],
+            vel: &p.velocity[..n],
+            kind: &p.kind,
+            own: &system.own,
+            pairs: &system.pairs,
+            corr: &system.correction,
+            gravity_stress: &system.gravity_stress,
+            terms: &system.terms,
+            per: config.periodic,
+            lengths: config.periodic.lengths(),
+            any: config.periodic.any(),
+            full: config.kernel_correction == KernelCorrection::Full,
+            consistent,
+            pair_stress: !consistent || system.terms.adds_pair_stress(&setup),
+            softened: !system.gravity_stress.is_empty() && !consistent,
+            summation: config.density == DensityMode::Summation,
+            setup,
+        }
+    }
+
+    /// Particle `i`'s sums over its interacting pairs, two neighbours per
+    /// iteration, one per `f64x2` lane (each lane is the scalar pair term
+    /// bit for bit; see `lanes`).
+    #[inline(always)]
+    fn gather(&self, i: usize) -> Gather<S> {
+        let me = &self.nbs[i];
+        let own = Own { density: me.density, sound_speed: me.sound_speed, smoothing_length: me.smoothing_length };
+        let gs_i = if self.softened { self.gravity_stress[i] } else { 0.0 };
+        let mut g = Gather::<S> {
+            xi: Vec3x2::splat(self.pos[i]),
+            vi: Vec3x2::splat(self.vel[i]),
+            ti: SymTensorx2::splat(&me.stress.stress_rho2()),
+            own: OwnX2::splat(&own),
+            gravity_stress: f64x2::splat(gs_i),
+            acceleration: Vec3x2::ZERO,
+            energy_rate: f64x2::ZERO,
+            terms: Default::default(),
+            stress_l: Vec3x2::ZERO,
+            softening: Vec3x2::ZERO,
+        };
+        let pairs = self.pairs;
+        let start = i * pairs.stride;
+        let end = start + pairs.count[i] as usize;
+        let (index, gradient, kernel) =
+            (&pairs.index[start..end], &pairs.gradient[start..end], &pairs.kernel[start..end]);
+        // Exact chunks: one bounds check per particle, not per pair.
+        let mut chunks = index.chunks_exact(2).zip(gradient.chunks_exact(2)).zip(kernel.chunks_exact(2));
+        for ((j, f), w) in chunks.by_ref() {
+            self.pair(&mut g, i, j[0] as usize, j[1] as usize, pack(f[0], f[1]), pack(w[0], w[1]));
+        }
+        if let (Some(&j), Some(&f), Some(&w)) = (index.last(), gradient.last(), kernel.last()) {
+            if index.len() % 2 == 1 {
+                // The odd last pair, beside the particle itself with zero
+                // kernel values: that lane adds exactly zero.
+                self.pair(&mut g, i, j as usize, i, pack(f, 0.0), pack(w, 0.0));
+            }
+        }
+        g
+    }
+
+    /// The pairs `i, j0` and `i, j1`: `f` their gradient factors, `w_ij`
+    /// their kernel values.
+    #[inline(always)]
+    fn pair(&self, g: &mut Gather<S>, i: usize, j0: usize, j1: usize, f: f64x2, w_ij: f64x2) {
+        let (n0, n1) = (&self.nbs[j0], &self.nbs[j1]);
+        let (pos, vel) = (self.pos, self.vel);
+        let d = if self.any {
+            let xi = pos[i];
+            Vec3x2::new(
+                self.per.minimum_image(xi - pos[j0], self.lengths),
+                self.per.minimum_image(xi - pos[j1], self.lengths),
+            )
+        } else {
+            g.xi - Vec3x2::new(pos[j0], pos[j1])
+        };
+        let mut gw = d * f;
+        if self.full {
+            let (corr, [g0, g1]) = (self.corr, gw.lanes());
+            gw = Vec3x2::new(corr[i].add(&corr[j0]).dot(g0) * 0.5, corr[i].add(&corr[j1]).dot(g1) * 0.5);
+        }
+        let pair = PairX2 {
+            separation: d,
+            distance_squared: d.length_squared(),
+            gradient: gw,
+            kernel: w_ij,
+            smoothing_length: (g.own.smoothing_length + pack(n0.smoothing_length, n1.smoothing_length))
+                * f64x2::splat(0.5),
+            velocity: g.vi - Vec3x2::new(vel[j0], vel[j1]),
+            mass: pack(n0.mass, n1.mass),
+            density: pack(n0.density, n1.density),
+            sound_speed: pack(n0.sound_speed, n1.sound_speed),
+        };
+        // The stress divergence's pair stress, then the terms'; the force
+        // `t · ∇W`, then the terms'; its work on the internal energy.
+        let (me, records) = (&self.nbs[i].terms, [&n0.terms, &n1.terms]);
+        let mut t = pair_stress_x2(self.consistent, &g.ti, [&n0.stress, &n1.stress], gw, &mut g.stress_l);
+        self.terms.pair_stress_x2::<S::Dim>(&self.setup, me, records, &pair, &mut t);
+        let mut force = if self.pair_stress { t.dot(gw) } else { Vec3x2::ZERO };
+        self.terms.pair_x2::<S::Dim>(&self.setup, me, records, &g.own, &pair, &mut force, &mut g.terms);
+        g.acceleration += force * pair.mass;
+        g.energy_rate -= f64x2::splat(0.5) * pair.mass * pair.velocity.dot(force);
+        if self.softened {
+            // `Σ_j m_j (s_i + s_j)/(ρ_i ρ_j) ∇_i W_ij`, the partner of the
+            // continuity equation's `ρ_i Σ_j V_j v_ij·∇_i W_ij`; with
+            // summation density `Σ_j m_j (s_i/ρ_i² + s_j/ρ_j²) ∇_i W_ij`.
+            let (mj, rho_i, rho_j) = (pair.mass, g.own.density, pair.density);
+            let (gs_i, gs_j) = (g.gravity_stress, pack(self.gravity_stress[j0], self.gravity_stress[j1]));
+            g.softening += gw
+                * if self.summation {
+                    (gs_i / (rho_i * rho_i) + gs_j / (rho_j * rho_j)) * mj
+                } else {
+                    (gs_i + gs_j) * mj / (rho_i * rho_j)
+                };
+        }
+    }
+
+    /// Particle `i`'s acceleration and what the terms finish, from its sums.
+    #[inline(always)]
+    fn finish(&self, i: usize, g: Gather<S>) -> (DVec3, Finish) {
+        let (own, me) = (&self.own[i], &self.nbs[i]);
+        let (mut a, mut du) = (g.acceleration.sum(), g.energy_rate.reduce_add());
+        if self.softened {
+            a += g.softening.sum();
+        }
+        if self.consistent {
+            // dv_i/dt += (σ_i L_i Σ_j V_j ∇W_ij + Σ_j V_j σ_j L_j ∇W_ij)/ρ_i,
+            // the first sum from pass 1.
+            a += g.stress_l.sum() * (1.0 / me.density) + own.self_force;
+            du += own.stress_power;
+        }
+        let mut finish = Finish { signal_speed: own.signal_longitudinal_speed, drift: DVec3::ZERO, energy_rate: du };
+        let own_i = Own { density: me.density, sound_speed: me.sound_speed, smoothing_length: me.smoothing_length };
+        self.terms.finish(&self.setup, &own_i, g.terms, &mut finish);
+        (a, finish)
+    }
+}
+
+/// A particle's EOS and rheology in pass 1.
+struct Response {
+    eos: EosValues,
+    /// The pressure of the rheology's response (damage-reduced).
+    pressure: f64,
+    /// The total stress the momentum equation reads, `σ = −P δ + S`.
+    sigma: SymTensor,
+    /// `dS/dt` (zero without deviatoric stress).
+    stress_rate: SymTensor,
+}
+
+/// The EOS of material `mat` at density `rho` and energy `u` (updating its
+/// part of `state`, a history), then the rheology at the corrected velocity
+/// gradient `grad` (updating the deviatoric stress, its part of the state
+/// and that part's rate).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn respond<S: Scheme>(
+    mat: &Material<S::Eos, S::Rheology>,
+    rho: f64,
+    u: f64,
+    h: f64,
+    grad: &Tensor3,
+    stress: &mut SymTensor,
+    state: &mut StateOf<S>,
+    rate: &mut StateOf<S>,
+) -> Response {
+    let mut history = EosStateOf::<S>::of(state);
+    let eos = mat.eos.evaluate_with(rho, u, &mut history);
+    EosStateOf::<S>::set(state, history);
+    let input = StressInput {
+        density: rho,
+        energy: u,
+        pressure: eos.pressure,
+        sound_speed: eos.sound_speed,
+        strain_rate: grad.symmetric(),
+        rotation_rate: grad.antisymmetric(),
+        smoothing_length: h,
+    };
+    let state = EosStateOf::<S>::rheology_mut(state);
+    let rate = EosStateOf::<S>::rheology_mut(rate);
+    let resp = mat.rheology.evaluate(&input, stress, state, rate);
+    let deviatoric = S::Rheology::HAS_DEVIATORIC_STRESS;
+    Response {
+        eos,
+        pressure: resp.pressure,
+        sigma: if deviatoric {
+            resp.deviatoric_stress - SymTensor::diagonal(resp.pressure)
+        } else {
+            SymTensor::diagonal(-resp.pressure)
+        },
+        stress_rate: if deviatoric { resp.stress_rate } else { SymTensor::ZERO },
     }
 }
 
@@ -341,6 +451,7 @@ struct Cloud<'a> {
     h: &'a [f64],
     /// `m/ρ`.
     volume: &'a [f64],
+    mass: &'a [f64],
     per: Periodicity,
     lengths: DVec3,
     /// Whether any axis is periodic.
@@ -465,6 +576,18 @@ impl Cloud<'_> {
             c += usize::from(r2 < s * s);
         }
         c
+    }
+
+    /// The velocity gradient of particle `i` by the quadratic fit over its
+    /// interacting pairs `pj` with kernel values `pw`.
+    fn quadratic_fit<D: Dimension>(&self, i: usize, pj: &[u32], pw: &[f64]) -> Tensor3 {
+        let (xi, vi) = (self.pos[i], self.vel[i]);
+        let mut fit = Fit::new(D::DIM, 1.0 / self.h[i]);
+        for (&j, &w) in pj.iter().zip(pw) {
+            let j = j as usize;
+            fit.add(-self.separation(xi, j), self.mass[j] * w, self.vel[j] - vi);
+        }
+        fit.solve()
     }
 
     /// The velocity gradient of particle `i` over its interacting pairs
