@@ -7,17 +7,20 @@
 //! stress divergence ([`own_stress`]) and the record its neighbours read
 //! (with each term's).
 //!
-//! Pass 2, per pair: the stress divergence's pair stress
-//! ([`pair_stress_x2`]) and each term's, the force `t · ∇W` and each term's,
-//! then `dv/dt` and `du/dt`; each term finishes the particle (signal speed,
+//! Pass 2, per particle ([`PairScene`]): the sums over its pairs
+//! ([`PairScene::gather`]; per pair, [`PairScene::pair`]: the stress
+//! divergence's pair stress ([`pair_stress_x2`]) and each term's, the force
+//! `t · ∇W` and each term's, its work on `du/dt`), then the particle's own
+//! share and what each term finishes ([`PairScene::finish`]: signal speed,
 //! drift).
 //!
 //! The pair loops take a particle's neighbours two at a time, one per
 //! `f64x2` lane ([`sped_math::lanes`]); each lane computes the scalar pair
 //! term bit for bit, so only the order of the sum over neighbours differs
-//! from a one-at-a-time loop. Their bodies are local macros rather than
-//! closures: closures holding the lane accumulators were not inlined, which
-//! sent every accumulation through memory.
+//! from a one-at-a-time loop. The per-pair steps are `#[inline(always)]`
+//! methods on a struct of accumulators (pass 2) or local macros (pass 1's
+//! sums), not closures: closures holding the lane accumulators were not
+//! inlined, which sent every accumulation through memory.
 
 use super::stress_divergence::{OwnInput, correct_gradient, own_stress, pair_stress_x2};
 use super::{IDENTITY3, MIN_LEN, Neighbour, OwnTerms, Pairs, SphSystem, keeps_correction};
