@@ -58,11 +58,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let particles = args.particles as usize;
     let only = args.index;
-    if let Some(i) = only {
-        if i >= grid.len() {
-            let message = format!("--index {i} is beyond the grid's {} cases (0..{})", grid.len(), grid.len());
-            Args::command().error(clap::error::ErrorKind::ValueValidation, message).exit();
-        }
+    if let Some(i) = only
+        && i >= grid.len()
+    {
+        let message = format!("--index {i} is beyond the grid's {} cases (0..{})", grid.len(), grid.len());
+        Args::command().error(clap::error::ErrorKind::ValueValidation, message).exit();
     }
     let start = std::time::Instant::now();
     let n = sweep::run(&csv, &grid, particles, only, |v, th| -> Result<String, Box<dyn std::error::Error>> {

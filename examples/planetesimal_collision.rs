@@ -99,7 +99,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // warning (a missing font must not cost the run's result).
     eprintln!("{}", r.describe(v, theta));
     print(&[r.headline(v, theta, a.particles as usize)], Default::default());
-    if let Err(e) = r.write_energy(&case_dir) {
+    if let Err(e) = r.write_energy(&case_dir, "energy") {
         eprintln!("planetesimal_collision: warning: the energy history was not written: {e}");
     }
     if let Err(e) = r.picture(&dir.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {

@@ -40,8 +40,9 @@ fn stretched_rock_fractures_reproducibly() {
     )
     .unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    assert!(text.lines().nth(1).unwrap().contains("damage"), "{}", text.lines().nth(1).unwrap());
+    assert!(text.lines().next().unwrap().contains("damage"), "{}", text.lines().next().unwrap());
     std::fs::remove_file(&path).unwrap();
+    std::fs::remove_file(sped::core::snapshot::metadata_path(&path)).unwrap();
 }
 
 #[test]

@@ -129,10 +129,10 @@ fn compaction_reaches_snapshots_and_survives_a_checkpoint() {
     )
     .expect("writes");
     let text = std::fs::read_to_string(&path).expect("reads");
-    let header = text.lines().find(|l| !l.starts_with('#')).expect("a header");
+    let header = text.lines().next().expect("a header");
     let columns: Vec<&str> = header.split(',').collect();
     let k = columns.iter().position(|c| *c == "compaction").expect("a compaction column");
-    let row: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).nth(1).expect("a row").split(',').collect();
+    let row: Vec<&str> = text.lines().nth(1).expect("a row").split(',').collect();
     let value: f64 = row[k].parse().expect("a number");
     assert_eq!(value, resumed.particles().rheology_state[0].eos.compaction);
     std::fs::remove_dir_all(&dir).ok();

@@ -164,7 +164,7 @@ fn drive<G: Gravity>(
     let mut history = vec![sample(sim.conserved(), sim.time())];
     while sim.time() < end {
         sim.step()?;
-        if sim.step_count() % 10 == 0 {
+        if sim.step_count().is_multiple_of(10) {
             history.push(sample(sim.conserved(), sim.time()));
         }
     }

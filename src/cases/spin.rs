@@ -168,7 +168,7 @@ where
     let (mut l, mut e) = (0.0f64, 0.0f64);
     while sim.time() < end {
         sim.step()?;
-        if sim.step_count() % 100 == 0 {
+        if sim.step_count().is_multiple_of(100) {
             let (a, b) = track(sim.conserved());
             (l, e) = (l.max(a), e.max(b));
         }

@@ -53,14 +53,14 @@ pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, Cli
         if dir.exists() && !dir.is_dir() {
             return Err(CliError::Io(format!("--write {}: is a file, not a folder", dir.display())));
         }
-        if !o.force {
-            if let Some(f) = [csv, vtu].into_iter().find(|f| f.exists()) {
-                return Err(CliError::Io(format!(
-                    "--write {}: {} exists (an earlier analysis); nothing was changed. Use --force to replace it",
-                    dir.display(),
-                    f.display()
-                )));
-            }
+        if !o.force
+            && let Some(f) = [csv, vtu].into_iter().find(|f| f.exists())
+        {
+            return Err(CliError::Io(format!(
+                "--write {}: {} exists (an earlier analysis); nothing was changed. Use --force to replace it",
+                dir.display(),
+                f.display()
+            )));
         }
         crate::runner::writable_dir(dir, "--write", true)?;
     }
@@ -126,8 +126,11 @@ pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, Cli
         let all = sped::core::FieldSet::all();
         let (_, csv, vtu) = targets.clone().unwrap_or_default();
         let options = SnapshotOptions { fields: Some(&all), extra: &extra };
-        write_snapshot(&csv, Format::Csv, &p, t.time, &options)
-            .and_then(|_| write_snapshot(&vtu, Format::Vtu, &p, t.time, &options))
+        // (A snapshot whose sidecar is gone has no time: `null` in the
+        // analysis's sidecar, 0 in its VTU.)
+        let time = t.time.unwrap_or(f64::NAN);
+        write_snapshot(&csv, Format::Csv, &p, time, &options)
+            .and_then(|_| write_snapshot(&vtu, Format::Vtu, &p, t.time.unwrap_or(0.0), &options))
             .map_err(|e| CliError::Io(format!("{}: {e}", dir.display())))?;
         written = json!([csv.display().to_string(), vtu.display().to_string()]);
     }

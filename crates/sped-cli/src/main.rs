@@ -86,8 +86,15 @@ enum Command {
     #[command(allow_negative_numbers = true)]
     Sweep {
         /// `small` (5 speeds × 4 angles) or `full` (8 × 9).
-        #[arg(long, default_value = "small")]
+        #[arg(long, default_value = "small", conflicts_with_all = ["speeds", "angles"])]
         grid: String,
+        /// A grid of your own: impact speeds (m/s, comma-separated), with
+        /// `--angles`.
+        #[arg(long, value_delimiter = ',', value_parser = impact_speed, requires = "angles")]
+        speeds: Vec<f64>,
+        /// Impact angles (degrees, comma-separated), with `--speeds`.
+        #[arg(long, value_delimiter = ',', value_parser = impact_angle, requires = "speeds")]
+        angles: Vec<f64>,
         /// Particles per body (at least 50).
         #[arg(long, default_value_t = 1000, value_parser = particles_per_body)]
         particles: usize,
@@ -172,6 +179,8 @@ fn collide_params(
     if let Some(s) = settle {
         p.settle_time = s;
     }
+    // The last state, to analyse again or open in ParaView.
+    p.final_snapshot = Some(output.join(format!("final_v{v}_theta{theta}.csv")));
     p.progress = !quiet;
     if let Some(n) = checkpoint_every {
         let user = serde_json::json!({"command": "collide", "v": v, "theta": theta, "particles": particles,
@@ -183,12 +192,13 @@ fn collide_params(
 }
 
 /// The files of an earlier collision in `output` that this one would
-/// write: the remnant picture of its case, and the checkpoint when it
-/// writes one.
+/// write: the remnant picture, the energy history and the final snapshot
+/// of its case, and the checkpoint when it writes one.
 fn collision_files(p: &CollisionParams, output: &Path) -> Vec<PathBuf> {
     let (v, theta) = (p.scene.speed, p.scene.angle_deg);
-    let svg = output.join(format!("remnant_v{v}_theta{theta}.svg"));
-    let mut files = vec![svg.with_extension("png"), svg];
+    let case = |what: &str, ext: &str| output.join(format!("{what}_v{v}_theta{theta}.{ext}"));
+    let mut files = vec![case("remnant", "png"), case("remnant", "svg"), case("energy", "csv"), case("energy", "svg")];
+    files.extend([case("energy", "png"), case("final", "csv"), case("final", "json")]);
     if p.checkpoint.is_some() {
         files.push(output.join("checkpoint.sped"));
     }
@@ -233,10 +243,11 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
     let mut line = r.headline(v, theta, p.scene.target_particles).to_json();
     line["output"] = output.display().to_string().into();
     emit(&line)?;
-    if draw {
-        if let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
-            eprintln!("sped: warning: the remnant picture was not drawn: {e}");
-        }
+    if let Err(e) = r.write_energy(output, &format!("energy_v{v}_theta{theta}")) {
+        eprintln!("sped: warning: the energy history was not written: {e}");
+    }
+    if draw && let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
+        eprintln!("sped: warning: the remnant picture was not drawn: {e}");
     }
     Ok(())
 }
@@ -298,15 +309,19 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             }
             collide(&p, &dir, draw, None)?;
         }
-        Command::Sweep { grid, particles, index, csv, report } => {
+        Command::Sweep { grid, speeds, angles, particles, index, csv, report } => {
             if report {
                 return sped::plot::sweep_report(&csv)
                     .map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())));
             }
-            let g = match grid.as_str() {
-                "small" => Grid::small(),
-                "full" => Grid::full(),
-                other => return Err(CliError::Usage(format!("--grid {other}: expected small or full"))),
+            let (g, grid) = if !speeds.is_empty() {
+                (Grid { speeds, angles }, "--speeds × --angles")
+            } else {
+                match grid.as_str() {
+                    "small" => (Grid::small(), "small"),
+                    "full" => (Grid::full(), "full"),
+                    other => return Err(CliError::Usage(format!("--grid {other}: expected small or full"))),
+                }
             };
             if let Some(i) = index.filter(|&i| i >= g.len()) {
                 return Err(CliError::Usage(format!(

@@ -43,7 +43,7 @@ pub enum Existing {
 }
 
 /// The files of an earlier run in `dir`: what `sped run` writes there
-/// (`snapshot_NNNNN.{vtu,csv,h5}`, `snapshot.pvd`, `snapshot.xmf`,
+/// (`snapshot_NNNNN.{vtu,csv,json,h5}`, `snapshot.pvd`, `snapshot.xmf`,
 /// `checkpoint.sped`) and `sped collide` (`checkpoint.sped`, its pictures
 /// are checked by name). Empty when the folder does not exist.
 pub fn run_files(dir: &Path) -> Vec<PathBuf> {
@@ -54,7 +54,7 @@ pub fn run_files(dir: &Path) -> Vec<PathBuf> {
         .filter(|p| {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
             let frame = name.strip_prefix("snapshot_").and_then(|r| r.split_once('.')).is_some_and(|(n, ext)| {
-                n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()) && ["vtu", "csv", "h5"].contains(&ext)
+                n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()) && ["vtu", "csv", "json", "h5"].contains(&ext)
             });
             frame || ["snapshot.pvd", "snapshot.xmf", "checkpoint.sped"].contains(&name)
         })
@@ -150,14 +150,14 @@ pub fn check_memory(dimension: u32, particles: f64, tree_gravity: bool, what: &s
             human_bytes(need)
         )));
     }
-    if let Some(have) = available_bytes() {
-        if need > have as f64 {
-            return Err(CliError::Usage(format!(
-                "{what}: ≈ {particles:.3e} particles need ≈ {} of memory; this machine has {} available",
-                human_bytes(need),
-                human_bytes(have as f64)
-            )));
-        }
+    if let Some(have) = available_bytes()
+        && need > have as f64
+    {
+        return Err(CliError::Usage(format!(
+            "{what}: ≈ {particles:.3e} particles need ≈ {} of memory; this machine has {} available",
+            human_bytes(need),
+            human_bytes(have as f64)
+        )));
     }
     Ok(())
 }

@@ -519,10 +519,10 @@ impl Scene {
         if !(file.run.end_time.is_finite() && file.run.end_time > 0.0) {
             return Err(bad("run.end_time", file.run.end_time, "a finite time > 0 s"));
         }
-        if let Some(g) = file.run.energy_guard {
-            if !(g.is_finite() && g > 0.0) {
-                return Err(bad("run.energy_guard", g, "> 0"));
-            }
+        if let Some(g) = file.run.energy_guard
+            && !(g.is_finite() && g > 0.0)
+        {
+            return Err(bad("run.energy_guard", g, "> 0"));
         }
         if file.materials.is_empty() {
             return Err(bad("materials", "[]", "at least one [[materials]] table"));
@@ -685,10 +685,10 @@ pub const DEFAULT_ENERGY_GUARD: f64 = 1.0;
 
 /// `[output]`: every value checked at parse time, so `--check` sees it.
 fn check_output(out: &OutputSection, family: RheologyFamily, porous: bool) -> Result<(), SceneError> {
-    if let Some(every) = out.every {
-        if !(every.is_finite() && every > 0.0) {
-            return Err(bad("output.every", every, "a finite time > 0 s"));
-        }
+    if let Some(every) = out.every
+        && !(every.is_finite() && every > 0.0)
+    {
+        return Err(bad("output.every", every, "a finite time > 0 s"));
     }
     if let Some(f) = out.formats.iter().find(|f| !["csv", "vtu", "hdf5"].contains(&f.as_str())) {
         return Err(bad("output.formats", format!("{f:?}"), "any of \"vtu\", \"csv\", \"hdf5\""));
@@ -718,10 +718,10 @@ fn check_output(out: &OutputSection, family: RheologyFamily, porous: bool) -> Re
             bad("output.fields", format!("{fields:?}"), format!("{e}{why}"))
         })?;
     }
-    if let Some(s) = out.checkpoint_every_seconds {
-        if !(s.is_finite() && s > 0.0) {
-            return Err(bad("output.checkpoint_every_seconds", s, "a finite time > 0 s"));
-        }
+    if let Some(s) = out.checkpoint_every_seconds
+        && !(s.is_finite() && s > 0.0)
+    {
+        return Err(bad("output.checkpoint_every_seconds", s, "a finite time > 0 s"));
     }
     if out.checkpoint_every_steps == Some(0) {
         return Err(bad("output.checkpoint_every_steps", 0, "at least 1"));

@@ -162,9 +162,10 @@ fn analyze_measures_a_snapshot() {
     assert_eq!(j["class"], "elongated");
     // The clump ids written back: one touching body at t = 0, all clump 0.
     let clumps = std::fs::read_to_string(dir.join("snapshot_00000_clumps.csv")).unwrap();
-    let header: Vec<&str> = clumps.lines().nth(1).unwrap().split(',').collect();
+    let header: Vec<&str> = clumps.lines().next().unwrap().split(',').collect();
     let k = header.iter().position(|c| *c == "clump").unwrap();
-    assert!(clumps.lines().skip(2).all(|l| l.split(',').nth(k).unwrap().parse::<f64>().unwrap() == 0.0));
+    // (Written as integers: a count.)
+    assert!(clumps.lines().skip(1).all(|l| l.split(',').nth(k).unwrap() == "0"));
     assert!(dir.join("snapshot_00000_clumps.vtu").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -299,6 +300,35 @@ fn run_preflight_refuses_before_the_first_step() {
         ),
         (vec!["collide".into(), "--particles".into(), "100000000".into()], 2, "--particles"),
         (vec!["sweep".into(), "--index".into(), "20".into()], 2, "--index"),
+        // A grid of one's own: its cases are its own (2 × 2 here).
+        (
+            vec![
+                "sweep".into(),
+                "--speeds".into(),
+                "50,100".into(),
+                "--angles".into(),
+                "5,45".into(),
+                "--index".into(),
+                "4".into(),
+            ],
+            2,
+            "has 4 cases",
+        ),
+        (vec!["sweep".into(), "--speeds".into(), "50,-1".into(), "--angles".into(), "5".into()], 2, "--speeds"),
+        (vec!["sweep".into(), "--speeds".into(), "50".into()], 2, "--angles"),
+        (
+            vec![
+                "sweep".into(),
+                "--grid".into(),
+                "full".into(),
+                "--speeds".into(),
+                "50".into(),
+                "--angles".into(),
+                "5".into(),
+            ],
+            2,
+            "--grid",
+        ),
     ] {
         let start = std::time::Instant::now();
         let o = sped().arg("-q").args(&args).current_dir(&dir).output().unwrap();
@@ -421,7 +451,17 @@ fn collide_without_a_font_keeps_its_result() {
     assert!(err.find("no TrueType font").unwrap() < err.find("M_lr/M_target").unwrap(), "warned after the run: {err}");
     let j = json(&o);
     assert_eq!(j["case"], "planetesimal_collision");
-    assert!(std::fs::read_dir(&dir).unwrap().count() == 0, "something was drawn");
+    // Nothing drawn; the data are written all the same: the energy history
+    // and the final state, which `sped analyze` reads again.
+    let mut files: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    files.sort();
+    assert_eq!(files, ["energy_v200_theta15.csv", "final_v200_theta15.csv", "final_v200_theta15.json"], "{err}");
+    let o = sped().args(["-q", "analyze"]).arg(dir.join("final_v200_theta15.csv")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&o)["measured"], j["measured"], "the final snapshot is the state measured");
+    let energy = std::fs::read_to_string(dir.join("energy_v200_theta15.csv")).unwrap();
+    assert!(energy.starts_with("time_s,kinetic_J,") && energy.lines().count() > 2, "{energy}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -570,5 +610,43 @@ fn inputs_are_named_as_the_user_wrote_them() {
     std::fs::write(&binary, [0xff, 0xfe, 0x00, 0x41]).unwrap();
     let o = sped().args(["run"]).arg(&binary).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A batch job's log (stderr not a terminal): a line at the first
+/// observation, one per interval, and a closing one, each with the
+/// simulated time, the step, dt and its criterion, and the ETA.
+#[test]
+fn a_batch_log_shows_progress() {
+    let dir = tmp("batch");
+    let text = std::fs::read_to_string(scene("rock_bar.toml"))
+        .unwrap()
+        .replace("end_time = 2.0e-3", "end_time = 2.0e-3\nmax_steps = 120")
+        .replace("formats = [\"vtu\", \"csv\"]", "formats = [\"csv\"]");
+    let p = write(&dir, "scene.toml", &text);
+    // Every observation a line (interval 0), stderr a pipe.
+    let o = sped()
+        .env("SPED_PROGRESS_SECONDS", "0")
+        .env_remove("SPED_QUIET")
+        .arg("run")
+        .arg(&p)
+        .arg("--output")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("sped run: ")).collect();
+    // Observed every 50 steps: steps 50 and 100 (and the first), then the end.
+    assert!(lines.len() >= 3, "{err}");
+    for l in &lines[..lines.len() - 1] {
+        assert!(l.contains(" step ") && l.contains(" dt=") && l.contains(" eta ") && l.contains(" s ("), "{l}");
+    }
+    let last = lines.last().unwrap();
+    assert!(last.contains("done") && last.contains("step 120"), "{last}");
+    // With the default interval (30 s) a short run logs its first and last lines.
+    let o = sped().env_remove("SPED_QUIET").arg("run").arg(&p).arg("--output").arg(dir.join("out2")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().filter(|l| l.starts_with("sped run: ")).count(), 2, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

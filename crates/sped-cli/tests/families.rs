@@ -136,7 +136,7 @@ fn porous_materials_run_from_a_scene_file() {
     let last = SnapshotTable::read_csv(frames.last().expect("a snapshot")).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     let (compaction, material) = (last.column("compaction").unwrap(), last.column("material").unwrap());
-    assert!(last.time > 0.0, "the last frame is after the start ({})", last.time);
+    assert!(last.time.is_some_and(|t| t > 0.0), "the last frame is after the start ({:?})", last.time);
     // Compaction is a fraction; the solid material (index 0: the pistons)
     // has no pores to crush.
     assert!(compaction.iter().all(|&c| (0.0..=1.0).contains(&c)));

@@ -67,7 +67,7 @@ pub enum Schedule {
 impl Schedule {
     pub(crate) fn due(&self, step: u64, t_before: f64, t_after: f64) -> bool {
         match *self {
-            Schedule::Steps(n) => n > 0 && step % n == 0,
+            Schedule::Steps(n) => n > 0 && step.is_multiple_of(n),
             Schedule::Time(dt) => dt > 0.0 && (t_after / dt).floor() > (t_before / dt).floor(),
         }
     }
@@ -80,8 +80,21 @@ pub struct Progress {
     bar: indicatif::ProgressBar,
     end: f64,
     steps: Option<u64>,
-    /// Batch lines: label, start and last line's wall time.
-    batch: Option<(String, std::time::Instant, std::cell::Cell<std::time::Instant>)>,
+    /// Lines for a batch log (stderr not a terminal).
+    batch: Option<BatchLog>,
+}
+
+/// The lines of a batch log: one at the first observation, then one every
+/// `interval` of wall time, and one at the end.
+#[derive(Debug)]
+struct BatchLog {
+    label: String,
+    start: std::time::Instant,
+    interval: std::time::Duration,
+    /// The last line's wall time (`None` before the first).
+    last: std::cell::Cell<Option<std::time::Instant>>,
+    /// The last observation: time, step, fraction done.
+    seen: std::cell::Cell<(f64, u64, f64)>,
 }
 
 impl std::fmt::Debug for Progress {
@@ -92,14 +105,26 @@ impl std::fmt::Debug for Progress {
 
 impl Progress {
     /// A bar for a run to simulated time `end`, labelled `label`. Hidden when
-    /// `SPED_QUIET` is set; periodic lines when stderr is not a terminal.
+    /// `SPED_QUIET` is set. When stderr is not a terminal (a batch job's
+    /// log), lines instead: at the first observation, then every
+    /// [`Progress::BATCH_INTERVAL`] of wall time (`SPED_PROGRESS_SECONDS`
+    /// sets another; [`Progress::batch_interval`] too), and at the end.
     pub fn new(label: &str, end: f64) -> Self {
         use std::io::IsTerminal;
         let quiet = std::env::var_os("SPED_QUIET").is_some();
         let bar = if quiet { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(1000) };
-        let now = std::time::Instant::now();
-        let batch =
-            (!quiet && !std::io::stderr().is_terminal()).then(|| (label.to_string(), now, std::cell::Cell::new(now)));
+        let interval = std::env::var("SPED_PROGRESS_SECONDS")
+            .ok()
+            .and_then(|s| s.trim().parse::<f64>().ok())
+            .filter(|s| s.is_finite() && *s >= 0.0)
+            .map_or(Self::BATCH_INTERVAL, std::time::Duration::from_secs_f64);
+        let batch = (!quiet && !std::io::stderr().is_terminal()).then(|| BatchLog {
+            label: label.to_string(),
+            start: std::time::Instant::now(),
+            interval,
+            last: std::cell::Cell::new(None),
+            seen: std::cell::Cell::new((0.0, 0, 0.0)),
+        });
         bar.set_style(
             indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {percent:>3}% {msg} eta {eta}")
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
@@ -109,8 +134,17 @@ impl Progress {
         Self { bar, end, steps: None, batch }
     }
 
-    /// Wall time between two lines of a batch log.
+    /// Wall time between two lines of a batch log (unless
+    /// `SPED_PROGRESS_SECONDS` says otherwise).
     pub const BATCH_INTERVAL: std::time::Duration = std::time::Duration::from_secs(30);
+
+    /// Another interval between the lines of a batch log.
+    pub fn batch_interval(mut self, interval: std::time::Duration) -> Self {
+        if let Some(b) = &mut self.batch {
+            b.interval = interval;
+        }
+        self
+    }
 
     /// A bar for a run of `steps` steps (counted from the first observed).
     pub fn steps(label: &str, steps: u64) -> Self {
@@ -127,23 +161,33 @@ impl Progress {
         };
         self.bar.set_position((frac * 1000.0) as u64);
         self.bar.set_message(format!("t={time:.3e} step {step} dt={dt:.2e} ({criterion})"));
-        if let Some((label, start, last)) = &self.batch {
+        if let Some(b) = &self.batch {
+            b.seen.set((time, step, frac));
             let now = std::time::Instant::now();
-            if now.duration_since(last.get()) >= Self::BATCH_INTERVAL {
-                last.set(now);
-                let elapsed = now.duration_since(*start).as_secs_f64();
+            if b.last.get().is_none_or(|last| now.duration_since(last) >= b.interval) {
+                b.last.set(Some(now));
+                let elapsed = now.duration_since(b.start).as_secs_f64();
                 let eta = if frac > 0.0 { format!("{:.0} s", elapsed * (1.0 - frac) / frac) } else { "?".into() };
                 eprintln!(
-                    "{label}: {:5.1} % t={time:.4e} step {step} dt={dt:.3e} ({criterion}) wall {elapsed:.0} s eta {eta}",
+                    "{}: {:5.1} % t={time:.4e} s step {step} dt={dt:.3e} s ({criterion}) wall {elapsed:.0} s eta {eta}",
+                    b.label,
                     100.0 * frac
                 );
             }
         }
     }
 
-    /// Removes the bar.
+    /// Removes the bar; in a batch log, the closing line.
     pub fn clear(&self) {
         self.bar.finish_and_clear();
+        if let Some(b) = &self.batch
+            && b.last.get().is_some()
+        {
+            let (time, step, frac) = b.seen.get();
+            let elapsed = b.start.elapsed().as_secs_f64();
+            eprintln!("{}: done, {:5.1} % t={time:.4e} s step {step} wall {elapsed:.0} s", b.label, 100.0 * frac);
+            b.last.set(None);
+        }
     }
 }
 
@@ -183,7 +227,7 @@ pub struct Formats {
 /// let options = SnapshotOptions { fields: Some(&density), ..Default::default() };
 /// write_snapshot(&dir.join("a.csv"), Format::Csv, &particles, 0.5, &options)?;
 /// let table = SnapshotTable::read_csv(&dir.join("a.csv"))?;
-/// assert_eq!((table.time, table.column("density").unwrap()), (0.5, &[1000.0][..]));
+/// assert_eq!((table.time, table.column("density").unwrap()), (Some(0.5), &[1000.0][..]));
 /// // As an observer: `sim.observe(Schedule::Time(dt), Snapshots::new(&dir, "run", Formats { csv: false, vtu: true }))`.
 /// let snapshots = Snapshots::new(&dir, "run", Formats { csv: false, vtu: true });
 /// assert_eq!(<Snapshots as Observer<()>>::name(&snapshots), "snapshots");
@@ -236,12 +280,11 @@ impl Snapshots {
         self.gate.skip_time = Some(time);
         let Ok(text) = std::fs::read_to_string(self.pvd_path()) else { return self };
         for line in text.lines() {
-            if let (Some(t), Some(file)) = (xml_attr(line, "timestep"), xml_attr(line, "file")) {
-                if let Ok(t) = t.parse::<f64>() {
-                    if t < time {
-                        self.series.push((t, file));
-                    }
-                }
+            if let (Some(t), Some(file)) = (xml_attr(line, "timestep"), xml_attr(line, "file"))
+                && let Ok(t) = t.parse::<f64>()
+                && t < time
+            {
+                self.series.push((t, file));
             }
         }
         self.count = self.series.len();
@@ -274,6 +317,7 @@ impl<S: RheologyState> Observer<S> for Snapshots {
             let p = base.with_extension("csv");
             let options = SnapshotOptions { fields: Some(&self.fields), extra: &[] };
             write_snapshot(&p, Format::Csv, obs.particles, t, &options).map_err(|e| format!("{}: {e}", p.display()))?;
+            self.written.push(sped_io::snapshot::metadata_path(&p));
             self.written.push(p);
         }
         if self.formats.vtu {
@@ -433,7 +477,7 @@ pub(crate) struct Checkpointing {
 impl Checkpointing {
     pub(crate) fn due(&self, step: u64, t0: f64, t1: f64) -> bool {
         match self.every {
-            CheckpointEvery::Steps(n) => n > 0 && step % n == 0,
+            CheckpointEvery::Steps(n) => n > 0 && step.is_multiple_of(n),
             CheckpointEvery::SimulatedTime(dt) => dt > 0.0 && (t1 / dt).floor() > (t0 / dt).floor(),
             CheckpointEvery::WallSeconds(s) => self.last_wall.elapsed().as_secs_f64() >= s,
         }

@@ -834,15 +834,15 @@ impl<S: Scheme> Simulation<S> {
         let first_step = self.step;
         self.notify(end, |_| true, false)?;
         let reason = loop {
-            if let Some(e) = end {
-                if self.time >= e {
-                    break StopReason::EndTime;
-                }
+            if let Some(e) = end
+                && self.time >= e
+            {
+                break StopReason::EndTime;
             }
-            if let Some(m) = max_steps {
-                if self.step - first_step >= m {
-                    break StopReason::MaxSteps;
-                }
+            if let Some(m) = max_steps
+                && self.step - first_step >= m
+            {
+                break StopReason::MaxSteps;
             }
             let t0 = self.time;
             self.step_until(end.unwrap_or(f64::INFINITY))?;

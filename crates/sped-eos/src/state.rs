@@ -73,6 +73,9 @@ impl<Q: ModelState, R: ModelState> ModelState for StatePair<Q, R> {
     fn field_name(k: usize) -> &'static str {
         if k < Q::FIELD_COUNT { Q::field_name(k) } else { R::field_name(k - Q::FIELD_COUNT) }
     }
+    fn field_is_integer(k: usize) -> bool {
+        if k < Q::FIELD_COUNT { Q::field_is_integer(k) } else { R::field_is_integer(k - Q::FIELD_COUNT) }
+    }
     #[inline]
     fn advance(&mut self, rate: &Self, dt: f64) {
         self.rheology.advance(&rate.rheology, dt);

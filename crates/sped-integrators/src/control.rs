@@ -220,10 +220,10 @@ impl TimeStepControl {
                 best = (dt, c, lim.particle);
             }
         }
-        if let Some(prev) = self.previous {
-            if self.growth * prev < best.0 {
-                best = (self.growth * prev, Criterion::Growth, usize::MAX);
-            }
+        if let Some(prev) = self.previous
+            && self.growth * prev < best.0
+        {
+            best = (self.growth * prev, Criterion::Growth, usize::MAX);
         }
         if !(best.0 >= self.min_dt) || !best.0.is_finite() {
             return Err(TimeStepError { dt: best.0, floor: self.min_dt, criterion: best.1, particle: best.2 });

@@ -6,7 +6,7 @@ use sped_rheology::RheologyState;
 use sped_sph::particles::Particles;
 use std::fs;
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Write `contents` to `path` atomically: readers see the old file or the
 /// complete new one, never a partial write.
@@ -83,8 +83,10 @@ fn push_extra(cols: &mut Vec<(String, Vec<f64>)>, extra: &[(&str, &[f64])], n: u
 /// A snapshot's file format.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Format {
-    /// CSV: a `# time = …` line, a header naming every column, one row per
-    /// particle.
+    /// CSV: a header naming every column, one row per particle (what
+    /// `pandas.read_csv` and `numpy.genfromtxt(names=True)` read as it is),
+    /// counts and ids as integers; the time and the columns' units in a
+    /// sidecar JSON beside it ([`metadata_path`]).
     Csv,
     /// An unstructured-grid VTU (ASCII) of vertex cells with every field as
     /// point data; ParaView opens it directly.
@@ -147,9 +149,21 @@ fn write_csv<S: RheologyState>(
     }
     let mut extras = Vec::new();
     push_extra(&mut extras, extra, p.len())?;
+    // An extra column of whole numbers (a clump id) is a count.
+    let whole = |v: &[f64]| v.iter().all(|x| is_whole(*x));
+    let mut meta: Vec<Column> = vec![Column::float("x", "m"), Column::float("y", "m"), Column::float("z", "m")];
+    for f in &selected {
+        meta.extend(f.columns.iter().map(|name| Column {
+            name: name.to_string(),
+            unit: f.info.unit,
+            integer: f.integer,
+        }));
+    }
+    meta.extend(extras.iter().map(|(name, v)| Column { name: name.clone(), unit: "", integer: whole(v) }));
     cols.extend(extras.iter().map(|(name, values)| (name.clone(), values.as_slice())));
+    write_metadata(path, time, &meta)?;
+    let integer: Vec<bool> = meta[3..].iter().map(|c| c.integer).collect();
     write_atomic(path, |w| {
-        writeln!(w, "# time = {time:e}")?;
         write!(w, "x,y,z")?;
         for (name, _) in &cols {
             write!(w, ",{name}")?;
@@ -158,12 +172,78 @@ fn write_csv<S: RheologyState>(
         for i in 0..p.len() {
             let x = p.position[i];
             write!(w, "{:e},{:e},{:e}", x.x, x.y, x.z)?;
-            for (_, c) in &cols {
-                write!(w, ",{:e}", c[i])?;
+            for ((_, c), &int) in cols.iter().zip(&integer) {
+                w.write_all(b",")?;
+                write_number(w, c[i], int)?;
             }
             writeln!(w)?;
         }
         Ok(())
+    })
+}
+
+/// The sidecar of a CSV snapshot: `snapshot_00010.csv` → `snapshot_00010.json`,
+/// with the simulated time, the format's name and version and each column's
+/// name, unit (SI; `1` for a dimensionless one, empty where unknown) and
+/// type (`float` or `integer`).
+pub fn metadata_path(csv: &Path) -> PathBuf {
+    csv.with_extension("json")
+}
+
+/// One column of a CSV snapshot, as its sidecar describes it.
+struct Column {
+    name: String,
+    unit: &'static str,
+    integer: bool,
+}
+
+impl Column {
+    fn float(name: &str, unit: &'static str) -> Self {
+        Self { name: name.to_string(), unit, integer: false }
+    }
+}
+
+/// A finite whole number that an `i64` holds exactly.
+fn is_whole(x: f64) -> bool {
+    x.is_finite() && x.fract() == 0.0 && x.abs() < 9.007_199_254_740_992e15
+}
+
+/// `x` as an integer where the column is one (and `x` is whole), else in
+/// the shortest form that reads back to the same bits.
+fn write_number(w: &mut dyn Write, x: f64, integer: bool) -> std::io::Result<()> {
+    if integer && is_whole(x) { write!(w, "{}", x as i64) } else { write!(w, "{x:e}") }
+}
+
+/// A JSON string (the column names are the store's and the user's).
+fn json_string(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn write_metadata(csv: &Path, time: f64, columns: &[Column]) -> std::io::Result<()> {
+    write_atomic(&metadata_path(csv), |w| {
+        let time = if time.is_finite() { format!("{time:e}") } else { "null".into() };
+        writeln!(w, "{{\"format\": \"sped-snapshot-csv\", \"version\": 2, \"time_s\": {time}, \"columns\": [")?;
+        for (k, c) in columns.iter().enumerate() {
+            let sep = if k + 1 < columns.len() { "," } else { "" };
+            let kind = if c.integer { "integer" } else { "float" };
+            writeln!(
+                w,
+                "  {{\"name\": {}, \"unit\": {}, \"type\": \"{kind}\"}}{sep}",
+                json_string(&c.name),
+                json_string(c.unit)
+            )?;
+        }
+        writeln!(w, "]}}")
     })
 }
 
@@ -276,8 +356,18 @@ pub fn write_vtu_points(path: &Path, time: f64, points: &[DVec3], data: &PointDa
 /// companion of [`write_vtu_points`]).
 pub fn write_csv_points(path: &Path, time: f64, points: &[DVec3], data: &PointData<'_>) -> std::io::Result<()> {
     check_lengths(points.len(), data)?;
+    let mut meta: Vec<Column> = vec![Column::float("x", "m"), Column::float("y", "m"), Column::float("z", "m")];
+    let names = |name: &str, parts: &[&str]| parts.iter().map(|p| format!("{name}_{p}")).collect::<Vec<_>>();
+    meta.extend(data.scalars.iter().map(|(name, _)| Column { name: name.to_string(), unit: "", integer: false }));
+    for (name, _) in &data.vectors {
+        meta.extend(names(name, &["x", "y", "z"]).into_iter().map(|n| Column { name: n, unit: "", integer: false }));
+    }
+    for (name, _) in &data.tensors {
+        let parts = ["xx", "yy", "zz", "xy", "xz", "yz"];
+        meta.extend(names(name, &parts).into_iter().map(|n| Column { name: n, unit: "", integer: false }));
+    }
+    write_metadata(path, time, &meta)?;
     write_atomic(path, |w| {
-        writeln!(w, "# time = {time:e}")?;
         write!(w, "x,y,z")?;
         for (name, _) in &data.scalars {
             write!(w, ",{name}")?;
@@ -326,26 +416,46 @@ fn check_lengths(n: usize, data: &PointData<'_>) -> std::io::Result<()> {
 /// A snapshot read back from CSV: its time and named columns.
 #[derive(Clone, Debug, Default)]
 pub struct SnapshotTable {
-    /// Simulated time of the snapshot.
-    pub time: f64,
+    /// Simulated time of the snapshot (s), from its sidecar ([`metadata_path`]);
+    /// `None` where the sidecar is missing.
+    pub time: Option<f64>,
     /// Column names.
     pub names: Vec<String>,
     /// Columns (one `Vec` per name, one entry per particle).
     pub columns: Vec<Vec<f64>>,
 }
 
+/// The time in a sidecar, `None` without one.
+fn read_time(meta: &Path) -> Result<Option<f64>, String> {
+    let Ok(text) = fs::read_to_string(meta) else { return Ok(None) };
+    let bad = || format!("{}: no `\"time_s\": <number>` in the snapshot's metadata", meta.display());
+    let rest = text.split_once("\"time_s\":").ok_or_else(bad)?.1.trim_start();
+    let end = rest.find([',', '}', '\n']).unwrap_or(rest.len());
+    match rest[..end].trim() {
+        "null" => Ok(None),
+        t => t.parse::<f64>().map(Some).map_err(|_| bad()),
+    }
+}
+
 impl SnapshotTable {
-    /// Read a CSV snapshot written by [`write_snapshot`].
+    /// Read a CSV snapshot written by [`write_snapshot`] (or by an earlier
+    /// sped, whose first line is `# time = …`).
     pub fn read_csv(path: &Path) -> Result<Self, String> {
         let text = fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut lines = text.lines().enumerate();
-        let (_, first) = lines.next().ok_or_else(|| format!("{}: empty file", path.display()))?;
-        let time = first
-            .strip_prefix("# time = ")
-            .and_then(|t| t.trim().parse::<f64>().ok())
-            .ok_or_else(|| format!("{}: line 1 is not `# time = …`: not a sped snapshot", path.display()))?;
+        let mut lines = text.lines().enumerate().peekable();
+        let old = lines.peek().and_then(|(_, l)| l.strip_prefix("# time = ")).map(|t| t.trim().parse::<f64>());
+        let time = match old {
+            Some(t) => {
+                lines.next();
+                Some(t.map_err(|_| format!("{}: line 1 is not `# time = <number>`", path.display()))?)
+            }
+            None => read_time(&metadata_path(path))?,
+        };
         let (_, header) = lines.next().ok_or_else(|| format!("{}: no header line", path.display()))?;
         let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+        if names.len() < 3 || names[..3] != ["x", "y", "z"] {
+            return Err(format!("{}: the header does not start with x,y,z: not a sped snapshot", path.display()));
+        }
         let mut columns = vec![Vec::new(); names.len()];
         for (k, line) in lines {
             if line.trim().is_empty() {
@@ -428,13 +538,24 @@ mod tests {
         assert_eq!(Format::of(&dir.join("a.vtu")), Some(Format::Vtu));
         assert_eq!(Format::of(Path::new("a.txt")), None);
         let csv = fs::read_to_string(dir.join("a.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 2 + 3);
+        // The header first (what pandas reads as it is), one row per particle.
+        assert_eq!(csv.lines().count(), 1 + 3);
         // Every field's columns in the store's order (`particles::FIELDS`).
-        assert_eq!(
-            csv.lines().nth(1).unwrap(),
-            "x,y,z,vx,vy,vz,mass,density,energy,smoothing_length,s_xx,s_yy,s_zz,s_xy,s_xz,s_yz,\
-             material,kind,id,pressure,sound_speed"
-        );
+        let header = "x,y,z,vx,vy,vz,mass,density,energy,smoothing_length,s_xx,s_yy,s_zz,s_xy,s_xz,s_yz,\
+                      material,kind,id,pressure,sound_speed";
+        assert_eq!(csv.lines().next().unwrap(), header);
+        // Material, kind and id are integers, the rest floats that read back
+        // to their bits.
+        let row: Vec<&str> = csv.lines().nth(3).unwrap().split(',').collect();
+        let at = |name: &str| row[header.split(',').position(|c| c == name).unwrap()];
+        assert_eq!((at("material"), at("kind"), at("id")), ("0", "0", "2"));
+        assert_eq!((at("x"), at("density"), at("smoothing_length")), ("2e0", "2e0", "5e-1"));
+        // The sidecar: time, units and types, as JSON.
+        let meta = fs::read_to_string(metadata_path(&dir.join("a.csv"))).unwrap();
+        assert!(meta.contains(r#""time_s": 1.5e0"#), "{meta}");
+        assert!(meta.contains(r#"{"name": "density", "unit": "kg/m^3", "type": "float"}"#), "{meta}");
+        assert!(meta.contains(r#"{"name": "id", "unit": "1", "type": "integer"}"#), "{meta}");
+        assert_eq!(meta.matches(r#""name""#).count(), header.split(',').count());
         let vtu = fs::read_to_string(dir.join("a.vtu")).unwrap();
         assert!(vtu.contains(r#"NumberOfPoints="3""#) && vtu.trim_end().ends_with("</VTKFile>"));
         // No temporary file is left behind.
@@ -448,17 +569,26 @@ mod tests {
         write_snapshot(&dir.join("b.csv"), Format::Csv, &p, 1.5, &SnapshotOptions { fields: Some(&sel), extra: &[] })
             .unwrap();
         let csv = fs::read_to_string(dir.join("b.csv")).unwrap();
-        assert_eq!(csv.lines().nth(1).unwrap(), "x,y,z,vx,vy,vz,density");
+        assert_eq!(csv.lines().next().unwrap(), "x,y,z,vx,vy,vz,density");
         let pressure = FieldSet::only::<()>(&["pressure"]).unwrap();
         let options = SnapshotOptions { fields: Some(&pressure), extra: &[] };
         write_snapshot(&dir.join("b.vtu"), Format::Vtu, &p, 1.5, &options).unwrap();
         let vtu = fs::read_to_string(dir.join("b.vtu")).unwrap();
         assert!(vtu.contains(r#"Name="pressure""#) && !vtu.contains(r#"Name="velocity""#));
         let table = SnapshotTable::read_csv(&dir.join("a.csv")).unwrap();
-        assert_eq!((table.time, table.len()), (1.5, 3));
+        assert_eq!((table.time, table.len()), (Some(1.5), 3));
         assert_eq!(table.column("x").unwrap(), &[0.0, 1.0, 2.0]);
         assert_eq!(table.column("density").unwrap(), &[2.0, 2.0, 2.0]);
         assert!(table.column("damage").is_none());
+        // A CSV without its sidecar reads without a time; one of an earlier
+        // sped (a `# time` line first) still reads.
+        fs::remove_file(metadata_path(&dir.join("a.csv"))).unwrap();
+        assert_eq!(SnapshotTable::read_csv(&dir.join("a.csv")).unwrap().time, None);
+        fs::write(dir.join("old.csv"), "# time = 2.5e0\nx,y,z,density\n1e0,0e0,0e0,3e0\n").unwrap();
+        let old = SnapshotTable::read_csv(&dir.join("old.csv")).unwrap();
+        assert_eq!((old.time, old.column("density").unwrap()), (Some(2.5), &[3.0][..]));
+        fs::write(dir.join("other.csv"), "time,x\n0,1\n").unwrap();
+        assert!(SnapshotTable::read_csv(&dir.join("other.csv")).unwrap_err().contains("not a sped snapshot"));
         let err = FieldSet::only::<()>(&["damage"]).unwrap_err().to_string();
         assert!(err.contains("`damage`") && err.contains("density"), "{err}");
         fs::remove_dir_all(&dir).unwrap();

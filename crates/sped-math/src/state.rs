@@ -23,6 +23,10 @@ pub trait ModelState: Copy + Clone + Debug + Default + PartialEq + Send + Sync +
     }
     /// Value of field `k < FIELD_COUNT`.
     fn field(&self, k: usize) -> f64;
+    /// True when field `k` is a count (snapshots write it as an integer).
+    fn field_is_integer(_k: usize) -> bool {
+        false
+    }
     /// True when every field is finite.
     fn is_finite(&self) -> bool {
         (0..Self::FIELD_COUNT).all(|k| self.field(k).is_finite())

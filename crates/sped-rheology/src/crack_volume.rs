@@ -47,6 +47,9 @@ impl RheologyState for CrackState {
     fn field_name(k: usize) -> &'static str {
         ["damage", "active_flaws", "flaws"][k]
     }
+    fn field_is_integer(k: usize) -> bool {
+        k > 0
+    }
     #[inline]
     fn advance(&mut self, rate: &Self, dt: f64) {
         let f = &mut self.flaws;

@@ -164,6 +164,9 @@ impl RheologyState for DamageState {
     fn field_name(k: usize) -> &'static str {
         ["damage", "active_flaws", "flaws"][k]
     }
+    fn field_is_integer(k: usize) -> bool {
+        k > 0
+    }
     /// `D^{1/3} += rate·dt`, capped at `(n_act/n)^{1/3}`; the activated
     /// count is the larger of the two (`rate.active` carries the count the
     /// last evaluation found).

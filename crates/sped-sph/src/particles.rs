@@ -122,6 +122,8 @@ pub struct FieldInfo {
 pub trait FieldValue: Copy + std::fmt::Debug + Send + Sync + 'static {
     /// Number of components (1 for a scalar).
     const COMPONENTS: usize;
+    /// True for counts, ids and kinds (snapshots write them as integers).
+    const INTEGER: bool = false;
     /// Component `k` as a number.
     fn component(&self, k: usize) -> f64;
     /// True when every component is finite.
@@ -158,6 +160,7 @@ impl FieldValue for f64 {
 
 impl FieldValue for u32 {
     const COMPONENTS: usize = 1;
+    const INTEGER: bool = true;
     fn component(&self, _: usize) -> f64 {
         *self as f64
     }
@@ -174,6 +177,7 @@ impl FieldValue for u32 {
 
 impl FieldValue for u64 {
     const COMPONENTS: usize = 1;
+    const INTEGER: bool = true;
     fn component(&self, _: usize) -> f64 {
         *self as f64
     }
@@ -190,6 +194,7 @@ impl FieldValue for u64 {
 
 impl FieldValue for ParticleKind {
     const COMPONENTS: usize = 1;
+    const INTEGER: bool = true;
     fn component(&self, _: usize) -> f64 {
         *self as u8 as f64
     }
@@ -439,6 +444,7 @@ macro_rules! particle_store {
                             components: (0..<$ty as FieldValue>::COMPONENTS)
                                 .map(|k| values.iter().map(|v| v.component(k)).collect())
                                 .collect(),
+                            integer: <$ty as FieldValue>::INTEGER,
                             vectors: <$ty as FieldValue>::as_vectors(values),
                             tensors: <$ty as FieldValue>::as_tensors(values),
                         });
@@ -461,6 +467,7 @@ macro_rules! particle_store {
                             },
                             columns: vec![name],
                             components: vec![self.rheology_state.iter().map(|s| s.field(k)).collect()],
+                            integer: S::field_is_integer(k),
                             vectors: None,
                             tensors: None,
                         });
@@ -483,6 +490,8 @@ pub struct SnapshotField<'a> {
     pub columns: Vec<&'static str>,
     /// Its components, one column of values per component.
     pub components: Vec<Vec<f64>>,
+    /// True for counts, ids and kinds (written as integers).
+    pub integer: bool,
     /// The field as vectors, where it is one.
     pub vectors: Option<&'a [DVec3]>,
     /// The field as symmetric tensors, where it is one.

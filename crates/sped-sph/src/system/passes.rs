@@ -304,12 +304,12 @@ impl<'a, S: Scheme> PairScene<'a, S> {
         for ((j, f), w) in chunks.by_ref() {
             self.pair(&mut g, i, j[0] as usize, j[1] as usize, pack(f[0], f[1]), pack(w[0], w[1]));
         }
-        if let (Some(&j), Some(&f), Some(&w)) = (index.last(), gradient.last(), kernel.last()) {
-            if index.len() % 2 == 1 {
-                // The odd last pair, beside the particle itself with zero
-                // kernel values: that lane adds exactly zero.
-                self.pair(&mut g, i, j as usize, i, pack(f, 0.0), pack(w, 0.0));
-            }
+        if let (Some(&j), Some(&f), Some(&w)) = (index.last(), gradient.last(), kernel.last())
+            && index.len() % 2 == 1
+        {
+            // The odd last pair, beside the particle itself with zero
+            // kernel values: that lane adds exactly zero.
+            self.pair(&mut g, i, j as usize, i, pack(f, 0.0), pack(w, 0.0));
         }
         g
     }

@@ -212,12 +212,13 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
         // deviatoric stress acts through w M⁻¹ alone where w < 1.
         let (mut l, mut deviatoric_l, mut full_support) = (IDENTITY3, Tensor3::ZERO, false);
         let w = correction_weight::<D>(&moment.symmetric());
-        if correct && w > 0.0 {
-            if let Some(inv) = moment.inverse_block(dim) {
-                full_support = w >= 1.0;
-                l = if full_support { inv } else { inv.scaled(w).add(&IDENTITY3.scaled(1.0 - w)) };
-                deviatoric_l = if full_support { Tensor3::ZERO } else { inv.scaled(w) };
-            }
+        if correct
+            && w > 0.0
+            && let Some(inv) = moment.inverse_block(dim)
+        {
+            full_support = w >= 1.0;
+            l = if full_support { inv } else { inv.scaled(w).add(&IDENTITY3.scaled(1.0 - w)) };
+            deviatoric_l = if full_support { Tensor3::ZERO } else { inv.scaled(w) };
         }
         let grad = if correct { plain.matmul(&l) } else { plain };
         let mat = &mats[p.material[i] as usize];

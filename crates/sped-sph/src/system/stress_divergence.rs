@@ -97,20 +97,20 @@ pub(crate) fn correct_gradient<D: Dimension>(
         let plain = grad;
         let mut deviatoric = Tensor3::ZERO;
         let mut full_support = false;
-        if weight > 0.0 {
-            if let Some(inv) = moment.to_tensor3().inverse_block(D::DIM) {
-                full_support = weight >= 1.0;
-                // A blend towards the plain gradient where the
-                // neighbourhood barely supports the inverse.
-                let blended = if weight < 1.0 {
-                    deviatoric = inv.scaled(weight);
-                    inv.scaled(weight).add(&IDENTITY3.scaled(1.0 - weight))
-                } else {
-                    inv
-                };
-                grad = grad.matmul(&blended);
-                l_i = blended;
-            }
+        if weight > 0.0
+            && let Some(inv) = moment.to_tensor3().inverse_block(D::DIM)
+        {
+            full_support = weight >= 1.0;
+            // A blend towards the plain gradient where the
+            // neighbourhood barely supports the inverse.
+            let blended = if weight < 1.0 {
+                deviatoric = inv.scaled(weight);
+                inv.scaled(weight).add(&IDENTITY3.scaled(1.0 - weight))
+            } else {
+                inv
+            };
+            grad = grad.matmul(&blended);
+            l_i = blended;
         }
         if consistent && !full_support {
             partial = Some((deviatoric, plain.matmul(&deviatoric)));

@@ -522,7 +522,10 @@ impl CollisionResult {
             // (Writing into a `String` cannot fail.)
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{}",
+                // (`{:e}`: the shortest form that reads back to the bits; `{}`
+                // writes 1.3e22 J as a 23-digit integer, which numeric
+                // readers take for an overflowing int64.)
+                "{:e},{:e},{:e},{:e},{:e},{:e}",
                 s.time,
                 s.kinetic,
                 s.internal,

@@ -2,10 +2,10 @@
 //!
 //! Cases are numbered row-major over (speed, angle), so a cluster job array
 //! or GNU parallel can run case `i` alone. Each finished case is appended to
-//! one CSV as a single `write` on a file opened with `O_APPEND` (atomic for
-//! lines this short on local file systems, so concurrent runners do not
-//! interleave); a case already in the CSV is skipped, so an interrupted
-//! sweep resumes where it stopped without repeating or losing a case.
+//! one CSV as a single `write` under the file's exclusive lock ([`append`]),
+//! so concurrent runners neither interleave nor write the header twice; a
+//! case already in the CSV is skipped, so an interrupted sweep resumes where
+//! it stopped without repeating or losing a case.
 //!
 //! [`run`] takes the function that runs one case, so the caller chooses
 //! the parameters (typically [`CollisionParams::new`](super::CollisionParams::new)
@@ -67,16 +67,22 @@ pub fn done(csv: &Path) -> Vec<(f64, f64, usize)> {
 }
 
 /// Append one line (with the header first if the file is new), in one
-/// write. A file that starts with another header (an older sweep's
-/// columns, or not a sweep at all) is refused, never extended.
+/// write, holding the file's exclusive lock: runners that finish at once
+/// (a job array, GNU parallel) take turns, so the header is written once
+/// and no line is lost or interleaved. A file that starts with another
+/// header (an older sweep's columns, or not a sweep at all) is refused,
+/// never extended.
 pub fn append(csv: &Path, line: &str) -> std::io::Result<()> {
     if let Some(d) = csv.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(d)?;
     }
-    check_header(csv)?;
     let mut f = OpenOptions::new().create(true).append(true).open(csv)?;
+    // (An advisory lock: every sped runner takes it; released on drop.)
+    f.lock()?;
+    check_header(csv)?;
     let text = if f.metadata()?.len() == 0 { format!("{HEADER}\n{line}\n") } else { format!("{line}\n") };
-    f.write_all(text.as_bytes())
+    f.write_all(text.as_bytes())?;
+    f.sync_data()
 }
 
 /// `Ok` for a missing or empty file or one with this sweep's header.

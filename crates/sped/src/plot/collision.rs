@@ -8,19 +8,19 @@ use crate::prelude::GRAVITATIONAL_CONSTANT;
 use std::path::Path;
 
 impl CollisionResult {
-    /// Write the energy history to `dir/energy.csv` (see
-    /// [`CollisionResult::energy_csv`]) and plot it to `dir/energy.svg` (and
+    /// Write the energy history to `dir/STEM.csv` (see
+    /// [`CollisionResult::energy_csv`]) and plot it to `dir/STEM.svg` (and
     /// PNG): kinetic, internal, gravitational and total energy against time
     /// after contact.
-    pub fn write_energy(&self, dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    pub fn write_energy(&self, dir: &Path, stem: &str) -> Result<(), Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
-        write_text(&dir.join("energy.csv"), &self.energy_csv())?;
+        write_text(&dir.join(format!("{stem}.csv")), &self.energy_csv())?;
         let series = |name: &str, f: &dyn Fn(&EnergySample) -> f64| Series {
             name: name.into(),
             points: self.energy.iter().map(|s| ((s.time - self.contact_time) / 1e3, f(s))).collect(),
         };
         plot(
-            &dir.join("energy.svg"),
+            &dir.join(format!("{stem}.svg")),
             &format!("energy budget: max |E − E0|/|E0| = {:.2e}", self.energy_error),
             "time after contact (10³ s)",
             "energy (J)",
