@@ -32,6 +32,9 @@ __all__ = ["read_snapshot", "read_series", "read_timeseries", "metadata_path"]
 # order ParaView's VTU arrays hold them in (xx yy zz xy yz xz).
 _TENSOR_CSV = ("xx", "yy", "zz", "xy", "xz", "yz")
 _TENSOR_VTU = ("xx", "yy", "zz", "xy", "yz", "xz")
+# The columns the CSV writes as integers (counts, ids, kinds; an analysis's
+# clump and body flags).
+_INTEGER_COLUMNS = ("material", "kind", "id", "active_flaws", "flaws", "clump", "remnant_body")
 # The store's vectors and tensors as the CSV names their components.
 _VECTOR_COLUMNS = {"velocity": ("vx", "vy", "vz")}
 _TENSOR_PREFIX = {"deviatoric_stress": "s"}
@@ -58,6 +61,8 @@ def _read_csv(path: str) -> pd.DataFrame:
         if os.path.exists(meta):
             with open(meta, encoding="utf-8") as f:
                 m = json.load(f)
+            if [c["name"] for c in m.get("columns", [])] != list(df.columns):
+                raise ValueError(f"{meta}: its columns are not those of {path} (a sidecar of another file)")
             time = m.get("time_s")
             units = {c["name"]: c["unit"] for c in m.get("columns", []) if c.get("unit")}
     df.attrs["time_s"] = time
@@ -104,10 +109,10 @@ def _read_vtu(path: str) -> pd.DataFrame:
         else:
             raise ValueError(f"{path}: array {name} has {v.shape[1]} components")
     df = pd.DataFrame(columns)
-    # Counts and kinds are whole numbers in the store: as integers, as the
-    # CSV writes them.
-    for name in ("material", "kind", "id", "active_flaws", "flaws"):
-        if name in df and np.all(np.isfinite(df[name])):
+    # Counts, ids and kinds (the VTU holds every array as Float64): as
+    # integers, as the CSV writes them, where every value is whole.
+    for name in _INTEGER_COLUMNS:
+        if name in df and np.all(np.isfinite(df[name])) and np.all(df[name] == np.round(df[name])):
             df[name] = df[name].astype(np.int64)
     df.attrs["time_s"] = time
     df.attrs["units"] = {}
@@ -165,7 +170,11 @@ def _xmf_frames(path: str):
                     frame[c] = col
             else:
                 raise ValueError(f"{path}: dataset {name} has {v.shape[1]} components")
-        yield time, pd.DataFrame(frame)
+        df = pd.DataFrame(frame)
+        for name in _INTEGER_COLUMNS:
+            if name in df and np.all(np.isfinite(df[name])) and np.all(df[name] == np.round(df[name])):
+                df[name] = df[name].astype(np.int64)
+        yield time, df
 
 
 def read_series(path: str | os.PathLike, frames: bool = False):

@@ -54,7 +54,7 @@ pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, Cli
             return Err(CliError::Io(format!("--write {}: is a file, not a folder", dir.display())));
         }
         if !o.force
-            && let Some(f) = [csv, vtu].into_iter().find(|f| f.exists())
+            && let Some(f) = [csv, &sped::core::snapshot::metadata_path(csv), vtu].into_iter().find(|f| f.exists())
         {
             return Err(CliError::Io(format!(
                 "--write {}: {} exists (an earlier analysis); nothing was changed. Use --force to replace it",
@@ -132,7 +132,8 @@ pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, Cli
         write_snapshot(&csv, Format::Csv, &p, time, &options)
             .and_then(|_| write_snapshot(&vtu, Format::Vtu, &p, t.time.unwrap_or(0.0), &options))
             .map_err(|e| CliError::Io(format!("{}: {e}", dir.display())))?;
-        written = json!([csv.display().to_string(), vtu.display().to_string()]);
+        let meta = sped::core::snapshot::metadata_path(&csv);
+        written = json!([csv.display().to_string(), meta.display().to_string(), vtu.display().to_string()]);
     }
     Ok(json!({
         "case": "analyze", "resolution": {"particles": n, "remnant_particles": members.len()},

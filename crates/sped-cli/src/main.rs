@@ -226,6 +226,12 @@ fn collide_preflight(
     if let Some((path, _, _)) = &mut p.checkpoint {
         *path = dir.join("checkpoint.sped");
     }
+    // (So is the final snapshot: `--output-new` moves it with the rest.)
+    if let Some(path) = &mut p.final_snapshot
+        && let Some(name) = path.file_name()
+    {
+        *path = dir.join(name);
+    }
     let draw = sped::plot::png_font();
     if !draw {
         eprintln!(
@@ -313,6 +319,13 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             if report {
                 return sped::plot::sweep_report(&csv)
                     .map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())));
+            }
+            let repeated = |v: &[f64]| v.iter().enumerate().find(|&(k, x)| v[..k].contains(x)).map(|(_, x)| *x);
+            if let Some(x) = repeated(&speeds) {
+                return Err(CliError::Usage(format!("--speeds: {x} given twice (a case would run twice)")));
+            }
+            if let Some(x) = repeated(&angles) {
+                return Err(CliError::Usage(format!("--angles: {x} given twice (a case would run twice)")));
             }
             let (g, grid) = if !speeds.is_empty() {
                 (Grid { speeds, angles }, "--speeds × --angles")

@@ -316,6 +316,7 @@ fn run_preflight_refuses_before_the_first_step() {
         ),
         (vec!["sweep".into(), "--speeds".into(), "50,-1".into(), "--angles".into(), "5".into()], 2, "--speeds"),
         (vec!["sweep".into(), "--speeds".into(), "50".into()], 2, "--angles"),
+        (vec!["sweep".into(), "--speeds".into(), "50,50".into(), "--angles".into(), "5".into()], 2, "twice"),
         (
             vec![
                 "sweep".into(),
@@ -644,8 +645,16 @@ fn a_batch_log_shows_progress() {
     }
     let last = lines.last().unwrap();
     assert!(last.contains("done") && last.contains("step 120"), "{last}");
-    // With the default interval (30 s) a short run logs its first and last lines.
-    let o = sped().env_remove("SPED_QUIET").arg("run").arg(&p).arg("--output").arg(dir.join("out2")).output().unwrap();
+    // With a long interval a run logs its first and last lines only.
+    let o = sped()
+        .env("SPED_PROGRESS_SECONDS", "1e6")
+        .env_remove("SPED_QUIET")
+        .arg("run")
+        .arg(&p)
+        .arg("--output")
+        .arg(dir.join("out2"))
+        .output()
+        .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(err.lines().filter(|l| l.starts_with("sped run: ")).count(), 2, "{err}");
     let _ = std::fs::remove_dir_all(&dir);

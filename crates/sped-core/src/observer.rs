@@ -116,8 +116,8 @@ impl Progress {
         let interval = std::env::var("SPED_PROGRESS_SECONDS")
             .ok()
             .and_then(|s| s.trim().parse::<f64>().ok())
-            .filter(|s| s.is_finite() && *s >= 0.0)
-            .map_or(Self::BATCH_INTERVAL, std::time::Duration::from_secs_f64);
+            .and_then(|s| std::time::Duration::try_from_secs_f64(s).ok())
+            .unwrap_or(Self::BATCH_INTERVAL);
         let batch = (!quiet && !std::io::stderr().is_terminal()).then(|| BatchLog {
             label: label.to_string(),
             start: std::time::Instant::now(),

@@ -161,8 +161,9 @@ fn write_csv<S: RheologyState>(
     }
     meta.extend(extras.iter().map(|(name, v)| Column { name: name.clone(), unit: "", integer: whole(v) }));
     cols.extend(extras.iter().map(|(name, values)| (name.clone(), values.as_slice())));
-    write_metadata(path, time, &meta)?;
     let integer: Vec<bool> = meta[3..].iter().map(|c| c.integer).collect();
+    // The CSV, then its sidecar: a failed write leaves no new time beside
+    // old data.
     write_atomic(path, |w| {
         write!(w, "x,y,z")?;
         for (name, _) in &cols {
@@ -179,7 +180,8 @@ fn write_csv<S: RheologyState>(
             writeln!(w)?;
         }
         Ok(())
-    })
+    })?;
+    write_metadata(path, time, &meta)
 }
 
 /// The sidecar of a CSV snapshot: `snapshot_00010.csv` → `snapshot_00010.json`,
@@ -366,7 +368,6 @@ pub fn write_csv_points(path: &Path, time: f64, points: &[DVec3], data: &PointDa
         let parts = ["xx", "yy", "zz", "xy", "xz", "yz"];
         meta.extend(names(name, &parts).into_iter().map(|n| Column { name: n, unit: "", integer: false }));
     }
-    write_metadata(path, time, &meta)?;
     write_atomic(path, |w| {
         write!(w, "x,y,z")?;
         for (name, _) in &data.scalars {
@@ -395,7 +396,8 @@ pub fn write_csv_points(path: &Path, time: f64, points: &[DVec3], data: &PointDa
             writeln!(w)?;
         }
         Ok(())
-    })
+    })?;
+    write_metadata(path, time, &meta)
 }
 
 /// Every field of `data` must have one value per point.
@@ -425,9 +427,21 @@ pub struct SnapshotTable {
     pub columns: Vec<Vec<f64>>,
 }
 
-/// The time in a sidecar, `None` without one.
-fn read_time(meta: &Path) -> Result<Option<f64>, String> {
-    let Ok(text) = fs::read_to_string(meta) else { return Ok(None) };
+/// The time in a sidecar, `None` without one; a sidecar that lists other
+/// columns than the CSV's header `names` belongs to another file.
+fn read_time(meta: &Path, names: &[String]) -> Result<Option<f64>, String> {
+    let text = match fs::read_to_string(meta) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("{}: {e}", meta.display())),
+    };
+    let listed: Vec<&str> = text.split("\"name\": \"").skip(1).filter_map(|r| r.split('"').next()).collect();
+    if listed.len() != names.len() || listed.iter().zip(names).any(|(a, b)| a != b) {
+        return Err(format!(
+            "{}: its columns are not those of the snapshot beside it (a sidecar of another file)",
+            meta.display()
+        ));
+    }
     let bad = || format!("{}: no `\"time_s\": <number>` in the snapshot's metadata", meta.display());
     let rest = text.split_once("\"time_s\":").ok_or_else(bad)?.1.trim_start();
     let end = rest.find([',', '}', '\n']).unwrap_or(rest.len());
@@ -444,15 +458,17 @@ impl SnapshotTable {
         let text = fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let mut lines = text.lines().enumerate().peekable();
         let old = lines.peek().and_then(|(_, l)| l.strip_prefix("# time = ")).map(|t| t.trim().parse::<f64>());
+        let is_old = old.is_some();
         let time = match old {
             Some(t) => {
                 lines.next();
                 Some(t.map_err(|_| format!("{}: line 1 is not `# time = <number>`", path.display()))?)
             }
-            None => read_time(&metadata_path(path))?,
+            None => None,
         };
         let (_, header) = lines.next().ok_or_else(|| format!("{}: no header line", path.display()))?;
         let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+        let time = if is_old { time } else { read_time(&metadata_path(path), &names)? };
         if names.len() < 3 || names[..3] != ["x", "y", "z"] {
             return Err(format!("{}: the header does not start with x,y,z: not a sped snapshot", path.display()));
         }
@@ -587,6 +603,9 @@ mod tests {
         fs::write(dir.join("old.csv"), "# time = 2.5e0\nx,y,z,density\n1e0,0e0,0e0,3e0\n").unwrap();
         let old = SnapshotTable::read_csv(&dir.join("old.csv")).unwrap();
         assert_eq!((old.time, old.column("density").unwrap()), (Some(2.5), &[3.0][..]));
+        // A sidecar of another file is refused, not read.
+        fs::copy(metadata_path(&dir.join("b.csv")), metadata_path(&dir.join("a.csv"))).unwrap();
+        assert!(SnapshotTable::read_csv(&dir.join("a.csv")).unwrap_err().contains("another file"));
         fs::write(dir.join("other.csv"), "time,x\n0,1\n").unwrap();
         assert!(SnapshotTable::read_csv(&dir.join("other.csv")).unwrap_err().contains("not a sped snapshot"));
         let err = FieldSet::only::<()>(&["damage"]).unwrap_err().to_string();
