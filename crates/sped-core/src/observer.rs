@@ -416,12 +416,12 @@ impl Hdf5Snapshots {
                 } else if dataset == name {
                     c.3.push((name.clone(), comps));
                 }
-            } else if line.starts_with("</Grid>") {
-                if let Some(c) = current.take() {
-                    if c.0 < time && !c.1.is_empty() {
-                        self.frames.push(c);
-                    }
-                }
+            } else if line.starts_with("</Grid>")
+                && let Some(c) = current.take()
+                && c.0 < time
+                && !c.1.is_empty()
+            {
+                self.frames.push(c);
             }
         }
         self
