@@ -70,6 +70,15 @@ def _read_csv(path: str) -> pd.DataFrame:
     return df
 
 
+def _counts_as_integers(df: pd.DataFrame) -> pd.DataFrame:
+    """Counts, ids and kinds as integers, as the CSV writes them (VTU and
+    HDF5 hold every array as floats), where every value is whole."""
+    for name in _INTEGER_COLUMNS:
+        if name in df and np.all(np.isfinite(df[name])) and np.all(df[name] == np.round(df[name])):
+            df[name] = df[name].astype(np.int64)
+    return df
+
+
 def _vtu_arrays(path: str):
     """The time, the points and the point-data arrays of an ASCII VTU."""
     root = ET.parse(path).getroot()
@@ -108,12 +117,7 @@ def _read_vtu(path: str) -> pd.DataFrame:
                 columns[f"{prefix}_{part}"] = by_part[part]
         else:
             raise ValueError(f"{path}: array {name} has {v.shape[1]} components")
-    df = pd.DataFrame(columns)
-    # Counts, ids and kinds (the VTU holds every array as Float64): as
-    # integers, as the CSV writes them, where every value is whole.
-    for name in _INTEGER_COLUMNS:
-        if name in df and np.all(np.isfinite(df[name])) and np.all(df[name] == np.round(df[name])):
-            df[name] = df[name].astype(np.int64)
+    df = _counts_as_integers(pd.DataFrame(columns))
     df.attrs["time_s"] = time
     df.attrs["units"] = {}
     return df
@@ -170,11 +174,7 @@ def _xmf_frames(path: str):
                     frame[c] = col
             else:
                 raise ValueError(f"{path}: dataset {name} has {v.shape[1]} components")
-        df = pd.DataFrame(frame)
-        for name in _INTEGER_COLUMNS:
-            if name in df and np.all(np.isfinite(df[name])) and np.all(df[name] == np.round(df[name])):
-                df[name] = df[name].astype(np.int64)
-        yield time, df
+        yield time, _counts_as_integers(pd.DataFrame(frame))
 
 
 def read_series(path: str | os.PathLike, frames: bool = False):
