@@ -65,12 +65,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Args::command().error(clap::error::ErrorKind::ValueValidation, message).exit();
     }
     let start = std::time::Instant::now();
-    let n = sweep::run(&csv, &grid, particles, only, |v, th| -> Result<String, Box<dyn std::error::Error>> {
+    let params = |v, th| {
         let mut p = CollisionParams::new(particles, v, th);
         p.progress = false;
-        let r = collision::run(&p)?;
+        p
+    };
+    // Every case of the grid has the key of the first (the speed and angle
+    // are not in it).
+    let key = sweep::CaseKey::of(&params(200.0, 15.0));
+    let n = sweep::run(&csv, &grid, &key, only, |v, th| -> Result<String, Box<dyn std::error::Error>> {
+        let r = collision::run(&params(v, th))?;
         eprintln!("v = {v}, θ = {th}: M_lr/M_target {:.3}, {}, {:.0} s", r.mass_fraction, r.class.name(), r.wall_s);
-        Ok(sweep::line(v, th, particles, &r))
+        Ok(sweep::line(v, th, &key, &r))
     })?;
     println!(
         "{}",

@@ -148,3 +148,34 @@ def test_the_json_line_names_its_keys(run):
     _, line = run
     for key in ("case", "steps", "wall_s"):
         assert key in line, key
+
+
+def test_the_hdf5_series_reads_as_its_csv(tmp_path):
+    """An HDF5 series (`.xmf` index, one `.h5` per frame) read by sped_io
+    gives the CSV snapshots' frames, column for column. Needs h5py and a
+    `sped` built with `--features hdf5`; CI sets SPED_REQUIRE_HDF5=1 where
+    it has both, and then a missing one fails instead of skipping."""
+    required = os.environ.get("SPED_REQUIRE_HDF5") == "1"
+    try:
+        import h5py  # noqa: F401
+    except ImportError:
+        if required:
+            raise
+        pytest.skip("no h5py")
+    scene = tmp_path / "scene.toml"
+    scene.write_text(SCENE.replace('formats = ["csv", "vtu"]', 'formats = ["csv", "hdf5"]'))
+    out = tmp_path / "out"
+    r = subprocess.run([sped_binary(), "-q", "run", str(scene), "--output", str(out)], capture_output=True, text=True)
+    if r.returncode == 2 and "hdf5" in r.stderr and not required:
+        pytest.skip("this sped has no HDF5 support: " + r.stderr.strip())
+    assert r.returncode == 0, r.stderr
+    series = sped_io.read_series(out / "snapshot.xmf", frames=True)
+    csv = frames(out, ".csv")
+    assert len(series) == len(csv) >= 2
+    for (t, h5), path in zip(series, csv):
+        c = sped_io.read_snapshot(path)
+        assert t == c.attrs["time_s"]
+        assert set(h5.columns) == set(c.columns), set(h5.columns) ^ set(c.columns)
+        for name in c.columns:
+            np.testing.assert_array_equal(h5[name].to_numpy(), c[name].to_numpy(), err_msg=name)
+            assert h5[name].dtype == c[name].dtype, name

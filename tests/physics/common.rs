@@ -75,3 +75,14 @@ pub fn stretched_rock_scene(
     let eos = Tillotson::new(TillotsonParameters::BASALT).unwrap();
     SimulationBuilder::new(D3, CubicSpline, vec![Material::new("basalt", eos, rock)], particles).config(block_config())
 }
+
+/// Held by each test that runs longer than a second: its solver already
+/// spreads over every core (rayon), so two at once only slow each other
+/// (on 2 cores the granular column takes 39 s alone and 82 s beside
+/// another, and the whole binary 259 s one test at a time against 338 s
+/// two at a time). Short tests still run beside it.
+pub fn all_cores() -> std::sync::MutexGuard<'static, ()> {
+    static CORES: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    // (A failed test poisons the lock; the next one still runs.)
+    CORES.lock().unwrap_or_else(|e| e.into_inner())
+}

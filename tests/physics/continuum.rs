@@ -9,6 +9,7 @@ use sped_validation::cases::{conservation, elastic_wave, oscillating_plate, rubb
 
 #[test]
 fn elastic_wave_travels_at_longitudinal_speed() {
+    let _cores = crate::common::all_cores();
     use elastic_wave::{Sides, WaveParams};
     let r = elastic_wave::run(WaveParams::ci(Sides::Periodic)).unwrap();
     let err = (r.speed - r.reference).abs() / r.reference;
@@ -25,6 +26,7 @@ fn elastic_wave_travels_at_longitudinal_speed() {
 
 #[test]
 fn momentum_and_fluid_angular_momentum_to_round_off() {
+    let _cores = crate::common::all_cores();
     use conservation::ConservationParams;
     // A spinning cube with random velocities on top: the angular momentum
     // is measured against the body's own |L|. Pair forces are antisymmetric
@@ -73,6 +75,7 @@ fn momentum_and_fluid_angular_momentum_to_round_off() {
 
 #[test]
 fn solid_angular_momentum_drift_shrinks_with_resolution() {
+    let _cores = crate::common::all_cores();
     use conservation::ConservationParams;
     // With shear stress and the plain gradient the pair forces are not
     // central; the drift of the body's own |L| is a discretisation error and
@@ -96,6 +99,7 @@ fn solid_angular_momentum_drift_shrinks_with_resolution() {
 
 #[test]
 fn rubber_rings_bounce_whole_only_with_artificial_stress() {
+    let _cores = crate::common::all_cores();
     use rubber_rings::RingParams;
     let with = rubber_rings::run(RingParams::ci(true)).unwrap();
     for r in &with.rings {
@@ -116,6 +120,7 @@ fn rubber_rings_bounce_whole_only_with_artificial_stress() {
 
 #[test]
 fn oscillating_plate_swings_and_conserves_energy() {
+    let _cores = crate::common::all_cores();
     let r = oscillating_plate::run(oscillating_plate::PlateParams::ci()).unwrap();
     eprintln!("plate H/5: period {:.4} s vs {:.4} s, amplitude {:.3e} m", r.period, r.reference, r.amplitude);
     // A clean first-mode swing: the tip crosses zero twice within 1.3 T and
@@ -137,6 +142,7 @@ fn oscillating_plate_swings_and_conserves_energy() {
 /// the swing stays clean and energy conserved as in the test above.
 #[test]
 fn quadratic_gradient_stiffens_the_plate() {
+    let _cores = crate::common::all_cores();
     use oscillating_plate::PlateParams;
     let first = oscillating_plate::run(PlateParams::ci()).unwrap();
     let quadratic =
@@ -158,6 +164,7 @@ fn quadratic_gradient_stiffens_the_plate() {
 /// to the leapfrog's error (measured 7e-7 of the kinetic energy; 1e-5).
 #[test]
 fn oscillating_plate_period_within_5_percent() {
+    let _cores = crate::common::all_cores();
     use oscillating_plate::PlateParams;
     let fine = oscillating_plate::run(PlateParams::total_lagrangian()).unwrap();
     let coarse = oscillating_plate::run(PlateParams { rows: 5, ..PlateParams::total_lagrangian() }).unwrap();

@@ -120,6 +120,7 @@ fn crack_volume_damage_follows_grady_kipp_over_a_decade() {
 
 #[test]
 fn granular_column_runout_matches_lube_on_both_branches() {
+    let _cores = crate::common::all_cores();
     use sped_validation::cases::granular::{self, GranularParams, lube_runout};
     for a in [1.0, 4.0] {
         let r = granular::run(GranularParams::column(a)).unwrap();
@@ -136,6 +137,7 @@ fn granular_column_runout_matches_lube_on_both_branches() {
 
 #[test]
 fn granular_piles_stand_at_the_friction_angle() {
+    let _cores = crate::common::all_cores();
     use sped_validation::cases::granular::{self, GranularParams, MU_D};
     // sin φ = μ_d for √J2 ≤ μ_d P in plane strain (derivation in
     // examples/angle_of_repose.rs): φ = 22.46°.
@@ -164,6 +166,7 @@ fn granular_piles_stand_at_the_friction_angle() {
 
 #[test]
 fn short_collision_conserves_mass_and_momenta() {
+    let _cores = crate::common::all_cores();
     use sped::collision::{self, CollisionParams};
     let mut p = CollisionParams::new(150, 200.0, 30.0);
     // Through contact and 600 s of the impact.

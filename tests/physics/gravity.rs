@@ -29,6 +29,7 @@ fn uniform_sphere_binding_energy_within_one_percent() {
 
 #[test]
 fn basalt_sphere_stays_in_hydrostatic_equilibrium() {
+    let _cores = crate::common::all_cores();
     let r = gravity::hydrostatic(gravity::HydrostaticParams::ci()).unwrap();
     // Central pressure within 10 % of (2/3)πGρ²R² (the bound; the fit
     // of P_c(1 − r²/R²) over ~4 particle radii is good to a few per cent).
@@ -44,6 +45,7 @@ fn basalt_sphere_stays_in_hydrostatic_equilibrium() {
 
 #[test]
 fn two_bodies_follow_their_kepler_orbit() {
+    let _cores = crate::common::all_cores();
     let p = gravity::KeplerParams { dx: 0.5, ..gravity::KeplerParams::example() };
     let r = gravity::kepler(p).unwrap();
     // The bound: period within 1 % after one orbit (bodies ten radii
@@ -53,6 +55,7 @@ fn two_bodies_follow_their_kepler_orbit() {
 
 #[test]
 fn evrard_collapse_conserves_total_energy() {
+    let _cores = crate::common::all_cores();
     use sped_validation::cases::evrard::{self, EvrardParams};
     // Evrard (1988): γ = 5/3, G = M = R = 1, ρ ∝ 1/r, u = 0.05, to t = 3
     // (collapse, bounce, virialisation). Without the softening term of the

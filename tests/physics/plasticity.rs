@@ -241,6 +241,7 @@ fn report(name: &str, r: &PlateResult) {
 
 #[test]
 fn flyer_plate_meets_precursor_elastic_limit_and_hugoniot() {
+    let _cores = crate::common::all_cores();
     for (name, r) in [
         ("leapfrog", plasticity::flyer_plate(AnyIntegrator::from(Leapfrog), PlateParams::new(800, 0.3)).unwrap()),
         (
@@ -264,6 +265,7 @@ fn flyer_plate_meets_precursor_elastic_limit_and_hugoniot() {
 
 #[test]
 fn flyer_plate_release_converges_with_the_step_for_both_integrators() {
+    let _cores = crate::common::all_cores();
     // After release the kinetic energy left depends on the plastic work of
     // unloading: both integrators must converge to the same value as dt
     // falls (with the return lost under leapfrog they did not: 0.87 against

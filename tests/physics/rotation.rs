@@ -9,6 +9,7 @@ use sped_validation::cases::spin::{self, SpinParams};
 
 #[test]
 fn spinning_elastic_sphere_keeps_its_spin() {
+    let _cores = crate::common::all_cores();
     for shear in [0.5, 0.01] {
         // The default for solids (the consistent form): the stress exerts no
         // torque where the moment matrix is inverted, which is every particle
@@ -37,6 +38,7 @@ fn spinning_elastic_sphere_keeps_its_spin() {
 
 #[test]
 fn spinning_elastic_sphere_keeps_its_spin_with_midpoint_rk2() {
+    let _cores = crate::common::all_cores();
     // The midpoint corrector's trapezoidal position update makes the step
     // conserve angular momentum for torque-free forces, as leapfrog does.
     let r = spin::run(SpinParams { rk2: true, ..SpinParams::new(0.5, 4000) }).unwrap();
@@ -98,6 +100,7 @@ fn correction_falls_back_where_neighbourhoods_cannot_support_it() {
 
 #[test]
 fn spinning_damaged_sphere_keeps_its_spin_under_friction_and_gravity() {
+    let _cores = crate::common::all_cores();
     use spin::DamagedSpinParams;
     // A fully damaged 25 km basalt sphere (the collision's rock: friction
     // μ_d = tan 40°), 195 particles, spinning at half the break-up rate,
@@ -129,6 +132,7 @@ fn spinning_damaged_sphere_keeps_its_spin_under_friction_and_gravity() {
 #[test]
 #[ignore = "five rotations: about 2 minutes per gravity solver"]
 fn spinning_damaged_sphere_five_rotations() {
+    let _cores = crate::common::all_cores();
     use spin::DamagedSpinParams;
     let r = spin::run_damaged(DamagedSpinParams::new(5.0)).unwrap();
     eprintln!("direct gravity, 5 rotations: {r:?}");

@@ -142,6 +142,7 @@ fn snapshots_are_written_for_paraview_and_csv() {
 
 #[test]
 fn stiff_and_extreme_cases_never_reach_nan() {
+    let _cores = crate::common::all_cores();
     use sped_validation::cases::stability;
     let runs = [
         stability::expansion_into_vacuum(200).unwrap(),

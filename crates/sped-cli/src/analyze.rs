@@ -1,5 +1,6 @@
-//! `sped analyze`: the largest remnant of a snapshot (CSV or VTU), or of
-//! every frame of a series (`.pvd`) as its time series.
+//! `sped analyze`: the largest remnant of a snapshot (CSV, VTU, or HDF5
+//! with the feature `hdf5`), or of every frame of a series (`.pvd`, or an
+//! HDF5 series' `.xmf`) as its time series.
 
 use crate::error::CliError;
 use serde_json::json;
@@ -44,7 +45,7 @@ impl Default for AnalyzeOptions {
 /// Find the largest remnant of the snapshot at `path`, measure it and
 /// classify it; the result as the JSON summary line.
 pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, CliError> {
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("pvd")) {
+    if is_series(path) {
         return analyze_series(path, o);
     }
     // Where `--write` goes, checked before the analysis: a folder that can
@@ -169,8 +170,21 @@ fn particle_diameter(p: &Particles<DamageState>) -> f64 {
     volume.cbrt()
 }
 
-/// The frames of a `.pvd` series: (time, path), in its order.
-fn series_frames(pvd: &Path) -> Result<Vec<(f64, std::path::PathBuf)>, CliError> {
+/// A series index: ParaView's `.pvd` or an HDF5 series' XDMF (`.xmf`,
+/// `.xdmf`).
+fn is_series(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| ["pvd", "xmf", "xdmf"].iter().any(|s| e.eq_ignore_ascii_case(s)))
+}
+
+/// The frames of a series (`.pvd` or `.xmf`): (time, path), in its order.
+fn series_frames(index: &Path) -> Result<Vec<(f64, std::path::PathBuf)>, CliError> {
+    if !index.extension().is_some_and(|e| e.eq_ignore_ascii_case("pvd")) {
+        return sped::core::xdmf::xdmf_frames(index)
+            .map_err(|e| if index.exists() { CliError::Usage(e) } else { CliError::Io(e) });
+    }
+    let pvd = index;
     let text = std::fs::read_to_string(pvd).map_err(|e| CliError::Io(format!("{}: {e}", pvd.display())))?;
     let dir = pvd.parent().unwrap_or(Path::new("."));
     let mut frames = Vec::new();
@@ -187,7 +201,8 @@ fn series_frames(pvd: &Path) -> Result<Vec<(f64, std::path::PathBuf)>, CliError>
     Ok(frames)
 }
 
-/// `sped analyze SERIES.pvd`: the largest remnant of every frame, written
+/// `sped analyze SERIES.pvd` (or `SERIES.xmf`): the largest remnant of
+/// every frame, written
 /// as its time series (`STEM_remnant_history.csv`, the columns of a
 /// collision's `remnant_history_*.csv`) into `--write DIR` or beside the
 /// series; the JSON line is the last frame's, with the frame count and the

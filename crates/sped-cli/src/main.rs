@@ -7,7 +7,7 @@ use sped::collision::{self, CollisionParams};
 use sped::parse::{impact_angle, impact_speed, positive};
 use sped::prelude::*;
 use sped_cli::analyze::{AnalyzeOptions, analyze};
-use sped_cli::collision_file::{BodySection, CollisionFile, as_flags};
+use sped_cli::collision_file::{BodySection, CollisionFile, CollisionOutput, as_flags};
 use sped_cli::error::{CliError, EXIT_OK};
 use sped_cli::runner::{Existing, check_memory, output_folder, run_files, writable_dir};
 use sped_cli::{RunOptions, Scene, run_scene};
@@ -80,6 +80,12 @@ enum Command {
         /// Particles per body (at least 50).
         #[arg(long, default_value_t = 1000, value_parser = particles_per_body)]
         particles: usize,
+        /// The bodies and settings of every case from a collision scene
+        /// file (its `[collision]` table; the speed and angle are the
+        /// grid's; of its `[output]` only `remnant_every` is used: a case
+        /// writes its CSV line only).
+        #[arg(long, conflicts_with = "particles")]
+        scene: Option<PathBuf>,
         /// Run only case I (row-major over v, θ, from 0), for job arrays.
         #[arg(long)]
         index: Option<usize>,
@@ -543,7 +549,7 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             }
             collide_file(&file, None, args.existing.policy(), cli.quiet, false)?;
         }
-        Command::Sweep { grid, speeds, angles, particles, index, csv, report } => {
+        Command::Sweep { grid, speeds, angles, particles, scene, index, csv, report } => {
             if report {
                 return sped::plot::sweep_report(&csv)
                     .map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())));
@@ -571,7 +577,40 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                     g.len() - 1
                 )));
             }
-            check_memory(3, 2.0 * particles as f64, true, &format!("--particles {particles} (per body, two bodies)"))?;
+            // The bodies and settings of every case; each case checked
+            // (its orbit reaches contact) before the first one runs.
+            let (file, flag) = match &scene {
+                Some(path) => {
+                    let text = read_text(path)?;
+                    let f =
+                        CollisionFile::parse(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+                    (f, format!("--scene {}", path.display()))
+                }
+                None => (CollisionFile::seed_scene(200.0, 15.0, particles), format!("--particles {particles}")),
+            };
+            let params = |v: f64, theta: f64| -> Result<CollisionParams, CliError> {
+                let mut f = file.clone();
+                (f.collision.speed, f.collision.angle, f.collision.impact_parameter) = (v, Some(theta), None);
+                // (Of its outputs only the remnant's sampling, which the
+                // settle test reads, changes the outcome.)
+                f.output = CollisionOutput { remnant_every: file.output.remnant_every, ..Default::default() };
+                let mut p = f.params(cli.quiet, Path::new(".")).map_err(|e| match e {
+                    CliError::Usage(m) => CliError::Usage(format!("{flag}, v = {v}, θ = {theta}: {m}")),
+                    e => e,
+                })?;
+                p.final_snapshot = None;
+                Ok(p)
+            };
+            let mut key = None;
+            for i in 0..g.len() {
+                let Some((v, theta)) = g.case(i) else { continue };
+                if index.is_none_or(|o| o == i) {
+                    key = Some(sweep::CaseKey::of(&params(v, theta)?));
+                }
+            }
+            let Some(key) = key else { return Err(CliError::Usage("the grid has no case".into())) };
+            let (nt, ni) = (file.collision_builder()?.target.particles, file.collision_builder()?.impactor.particles);
+            check_memory(3, (nt + ni) as f64, true, &format!("{flag} ({nt} and {ni} particles)"))?;
             // The results file's folder before the first case (its header
             // is checked by `sweep::run`, also before the first case).
             if csv.is_dir() {
@@ -580,23 +619,20 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             let folder = csv.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
             writable_dir(folder, "--csv", true)?;
             let start = std::time::Instant::now();
-            let n = sweep::run(&csv, &g, particles, index, |v, th| -> Result<String, CliError> {
-                let mut p = CollisionParams::new(particles, v, th);
-                p.progress = !cli.quiet;
-                let r = collision::run(&p)?;
+            let n = sweep::run(&csv, &g, &key, index, |v, th| -> Result<String, CliError> {
+                let r = collision::run(&params(v, th)?)?;
                 eprintln!(
                     "v = {v}, θ = {th}: M_lr/M_target {:.3}, {}, {:.0} s",
                     r.mass_fraction,
                     r.class.name(),
                     r.wall_s
                 );
-                Ok(sweep::line(v, th, particles, &r))
+                Ok(sweep::line(v, th, &key, &r))
             })?;
-            emit(
-                &serde_json::json!({"case": "sweep", "resolution": {"particles_per_body": particles, "cases": g.len()},
+            emit(&serde_json::json!({"case": "sweep", "resolution": {"particles_per_body": key.particles_per_body,
+                    "cases": g.len()}, "bodies": {"target": key.target, "impactor": key.impactor, "scene": key.scene},
                     "measured": n, "reference": g.len(), "rel_err": null, "quantity": "cases run this sitting",
-                    "wall_s": start.elapsed().as_secs_f64(), "steps": 0, "csv": csv.display().to_string()}),
-            )?;
+                    "wall_s": start.elapsed().as_secs_f64(), "steps": 0, "csv": csv.display().to_string()}))?;
         }
         Command::Analyze { snapshot, linking, target_mass, write, force } => {
             let o = AnalyzeOptions { linking, target_mass, write, force, ..Default::default() };

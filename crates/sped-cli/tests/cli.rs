@@ -32,6 +32,19 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// The shipped rock bar made cheap for the tests of the command's
+/// behaviour (outputs, restarts, exit codes), where the physics is not
+/// what is checked: a 0.4 × 0.4 m cross-section (288 particles, not 1152)
+/// to 6e-4 s (four snapshots, ≈ 130 steps). The command is compiled
+/// unoptimised in a test build, where the full bar took 5–10 s a run.
+fn short_bar(test: &str) -> PathBuf {
+    let text = std::fs::read_to_string(scene("rock_bar.toml"))
+        .unwrap()
+        .replace("end_time = 2.0e-3", "end_time = 6.0e-4")
+        .replace("max = [0.6, 0.6,", "max = [0.4, 0.4,");
+    write(&tmp(&format!("{test}-scene")), "short_bar.toml", &text)
+}
+
 #[test]
 fn shipped_scenes_are_valid() {
     for name in ["rock_bar.toml", "planetesimal.toml", "sand_column.toml", "collision.toml"] {
@@ -82,8 +95,9 @@ fn a_blown_up_run_exits_1_with_the_particle_and_field() {
 
 #[test]
 fn killed_run_resumes_to_the_same_state() {
+    let bar = short_bar("killed");
     let straight_dir = tmp("straight");
-    let o = sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&straight_dir).output().unwrap();
+    let o = sped().args(["-q", "run"]).arg(&bar).arg("--output").arg(&straight_dir).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let straight = json(&o);
 
@@ -92,7 +106,7 @@ fn killed_run_resumes_to_the_same_state() {
     let ck = dir.join("checkpoint.sped");
     let mut child = sped()
         .args(["-q", "run"])
-        .arg(scene("rock_bar.toml"))
+        .arg(&bar)
         .arg("--output")
         .arg(&dir)
         .args(["--checkpoint-every", "40"])
@@ -141,7 +155,12 @@ fn killed_run_resumes_to_the_same_state() {
 #[test]
 fn analyze_measures_a_snapshot() {
     let dir = tmp("analyze");
-    let o = sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&dir).output().unwrap();
+    // Its first snapshot is all it reads: the full bar for one step.
+    let text = std::fs::read_to_string(scene("rock_bar.toml"))
+        .unwrap()
+        .replace("end_time = 2.0e-3", "end_time = 2.0e-3\nmax_steps = 1");
+    let bar = write(&tmp("analyze-scene"), "bar.toml", &text);
+    let o = sped().args(["-q", "run"]).arg(&bar).arg("--output").arg(&dir).output().unwrap();
     assert!(o.status.success());
     let o = sped().arg("analyze").arg(dir.join("snapshot_00000.csv")).arg("--write").arg(&dir).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -361,9 +380,9 @@ fn run_preflight_refuses_before_the_first_step() {
 fn runs_never_overwrite_a_run_silently() {
     let dir = tmp("overwrite");
     let out = dir.join("bar");
-    let run = |extra: &[&str]| {
-        sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&out).args(extra).output().unwrap()
-    };
+    let bar = short_bar("overwrite");
+    let run =
+        |extra: &[&str]| sped().args(["-q", "run"]).arg(&bar).arg("--output").arg(&out).args(extra).output().unwrap();
     let first = run(&[]);
     assert!(first.status.success(), "{}", stderr(&first));
     write(&out, "notes.txt", "mine");
@@ -409,7 +428,7 @@ fn resume_writes_where_the_run_wrote() {
     let run = dir.join("run");
     let o = sped()
         .args(["-q", "run"])
-        .arg(scene("rock_bar.toml"))
+        .arg(short_bar("resume-where"))
         .args(["--output", "run", "--checkpoint-every", "100"])
         .current_dir(&dir)
         .output()
@@ -487,7 +506,7 @@ fn exit_codes_as_documented() {
     let empty = write(&dir, "empty.toml", &bar.replace("spacing = 0.1", "spacing = 5.0"));
     let foreign = write(&dir, "foreign.sped", "SPEDCKPT but not really");
     let o =
-        sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(dir.join("ok")).output().unwrap();
+        sped().args(["-q", "run"]).arg(short_bar("exit-codes")).arg("--output").arg(dir.join("ok")).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let ck = dir.join("ok/checkpoint.sped");
     let cases: Vec<(Vec<String>, i32, &str)> = vec![
@@ -548,7 +567,7 @@ fn late_failures_keep_the_result_and_nothing_is_replaced() {
     if let Ok(full) = std::fs::File::create("/dev/full") {
         let o = sped()
             .args(["-q", "run"])
-            .arg(scene("rock_bar.toml"))
+            .arg(short_bar("late"))
             .arg("--output")
             .arg(dir.join("full"))
             .stdout(full)
@@ -566,9 +585,7 @@ fn late_failures_keep_the_result_and_nothing_is_replaced() {
         assert!(stderr(&o).contains(name), "{name}: {}", stderr(&o));
     }
     let run = dir.join("run");
-    assert!(
-        sped().args(["-q", "run"]).arg(scene("rock_bar.toml")).arg("--output").arg(&run).status().unwrap().success()
-    );
+    assert!(sped().args(["-q", "run"]).arg(short_bar("late")).arg("--output").arg(&run).status().unwrap().success());
     let snapshot = run.join("snapshot_00003.csv");
     let out = dir.join("clumps");
     let analyze =
@@ -629,9 +646,9 @@ fn inputs_are_named_as_the_user_wrote_them() {
 #[test]
 fn a_batch_log_shows_progress() {
     let dir = tmp("batch");
-    let text = std::fs::read_to_string(scene("rock_bar.toml"))
+    let text = std::fs::read_to_string(short_bar("batch"))
         .unwrap()
-        .replace("end_time = 2.0e-3", "end_time = 2.0e-3\nmax_steps = 120")
+        .replace("end_time = 6.0e-4", "end_time = 2.0e-3\nmax_steps = 120")
         .replace("formats = [\"vtu\", \"csv\"]", "formats = [\"csv\"]");
     let p = write(&dir, "scene.toml", &text);
     // Every observation a line (interval 0), stderr a pipe.
@@ -848,4 +865,100 @@ fn analyze_reads_vtu_and_a_series() {
     // Not replaced without --force.
     let o = sped().args(["-q", "analyze"]).arg(run.join("snapshot.pvd")).output().unwrap();
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    // An HDF5 snapshot in a build without HDF5 says so.
+    #[cfg(not(feature = "hdf5"))]
+    {
+        let h5 = write(&dir, "a.h5", "");
+        let o = sped().args(["-q", "analyze"]).arg(&h5).output().unwrap();
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(stderr(&o).contains("`hdf5` feature"), "{}", stderr(&o));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `sped analyze` on HDF5 (feature `hdf5`): a frame measures as its CSV
+/// does, and the XDMF series gives the PVD series' remnant history, byte
+/// for byte.
+#[cfg(feature = "hdf5")]
+#[test]
+fn analyze_reads_hdf5_and_an_xdmf_series() {
+    let dir = tmp("analyze-hdf5");
+    let run = dir.join("run");
+    let o = sped()
+        .args(["-q", "collide", "--particles", "60", "--settle", "100", "--snapshot-every", "100"])
+        .args(["--snapshot-format", "vtu,csv,hdf5", "--output"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let analyse = |file: &Path, write: &Path| {
+        let o = sped().args(["-q", "analyze"]).arg(file).arg("--write").arg(write).output().unwrap();
+        assert!(o.status.success(), "{}: {}", file.display(), stderr(&o));
+        json(&o)
+    };
+    let csv = analyse(&run.join("snapshot_00003.csv"), &dir.join("csv"));
+    let h5 = analyse(&run.join("snapshot_00003.h5"), &dir.join("h5"));
+    for key in ["measured", "body_fraction", "a_caliper_m", "b_caliper_m", "c_inertia_m", "clumps", "class", "time"] {
+        assert_eq!(csv[key], h5[key], "{key}");
+    }
+    let pvd = analyse(&run.join("snapshot.pvd"), &dir.join("pvd"));
+    let xmf = analyse(&run.join("snapshot.xmf"), &dir.join("xmf"));
+    assert_eq!(pvd["frames"], xmf["frames"]);
+    assert!(xmf["frames"].as_u64().unwrap() >= 4, "{xmf}");
+    let history = |sub: &str| std::fs::read_to_string(dir.join(sub).join("snapshot_remnant_history.csv")).unwrap();
+    assert_eq!(history("pvd"), history("xmf"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A sweep of any two bodies (issue 18): `sweep --scene FILE` runs the
+/// file's bodies over the grid, keyed on them, so the seed's bodies at the
+/// same resolution into the same CSV are other cases, and a second sitting
+/// skips what is done; the report draws one pair of maps per key.
+#[test]
+fn a_sweep_of_a_scene_files_bodies_is_keyed_on_them() {
+    let dir = tmp("sweep-scene");
+    let scene = write(
+        &dir,
+        "pair.toml",
+        "[collision]\nspeed = 300.0\nangle = 30.0\nsettle = 100.0\n\
+         [collision.target]\nradius = 50e3\nparticles = 60\n\
+         [collision.impactor]\nradius = 30e3\nmaterial = \"ice\"\nparticles = 50\nspin_period_h = 10.0\n",
+    );
+    let csv = dir.join("sweep.csv");
+    let sweep = |extra: &[&str]| {
+        let mut cmd = sped();
+        cmd.args(["-q", "sweep", "--speeds", "300", "--angles", "30,45", "--csv"]).arg(&csv).args(extra);
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{extra:?}: {}", stderr(&o));
+        json(&o)
+    };
+    let s = scene.display().to_string();
+    let first = sweep(&["--scene", &s, "--index", "1"]);
+    assert_eq!(first["measured"], 1);
+    assert_eq!(first["bodies"]["impactor"].as_str().unwrap().split(' ').next(), Some("ice"));
+    assert_eq!(sweep(&["--scene", &s])["measured"], 1, "the done case ran again");
+    assert_eq!(sweep(&["--scene", &s])["measured"], 0);
+    // The seed's bodies at the target's resolution: other cases.
+    let seed = sweep(&["--particles", "60"]);
+    assert_eq!(seed["measured"], 2);
+    assert_ne!(seed["bodies"]["scene"], first["bodies"]["scene"]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4, "{text}");
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let ice = rows.iter().filter(|r| r[col("impactor")].starts_with("ice R=30000.0 N=")).count();
+    assert_eq!(ice, 2, "{text}");
+    assert!(rows.iter().all(|r| r[col("target")] == "basalt R=50000.0 N=60"), "{text}");
+    // --scene and --particles are one or the other.
+    let o = sped().args(["-q", "sweep", "--scene", &s, "--particles", "60"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // Two keys, two pairs of maps.
+    let o = sped().args(["-q", "sweep", "--report", "--csv"]).arg(&csv).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    for key in [&first, &seed].map(|j| j["bodies"]["scene"].as_str().unwrap().to_string()) {
+        assert!(dir.join(format!("mass_fraction_{key}.svg")).exists(), "{key}");
+        assert!(dir.join(format!("shape_class_{key}.svg")).exists(), "{key}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

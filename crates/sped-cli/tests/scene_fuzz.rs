@@ -244,8 +244,23 @@ fn one_scene(text: &str) -> Result<(), TestCaseError> {
 /// every run, so CI is reproducible; `SPED_FUZZ=random` draws afresh (and
 /// `SPED_FUZZ_CASES=N` sets the count) to search further. A file found that
 /// way joins [`scenes_the_search_found`].
+/// Runs `f` on a thread with the `sped` binary's main-thread stack
+/// (8 MiB) rather than a test thread's 2 MiB: the command is compiled
+/// unoptimised in a test build, where a run's frames (one solver type per
+/// scene family) take 2–4 MiB.
+fn on_a_main_thread_stack(f: impl FnOnce() + Send + 'static) {
+    let t = std::thread::Builder::new().stack_size(8 << 20).spawn(f).unwrap();
+    if let Err(panic) = t.join() {
+        std::panic::resume_unwind(panic);
+    }
+}
+
 #[test]
 fn random_scene_files_end_in_a_run_or_a_typed_error() {
+    on_a_main_thread_stack(random_scenes);
+}
+
+fn random_scenes() {
     let cases: u32 = std::env::var("SPED_FUZZ_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(400);
     let config = Config { cases, failure_persistence: None, ..Config::default() };
     let mut runner = if std::env::var("SPED_FUZZ").is_ok_and(|v| v == "random") {
@@ -267,6 +282,10 @@ fn random_scene_files_end_in_a_run_or_a_typed_error() {
 /// builds, a wrapped and wrong grid in release ones).
 #[test]
 fn scenes_the_search_found() {
+    on_a_main_thread_stack(found_scenes);
+}
+
+fn found_scenes() {
     let stiff = "dimension = 2\nkernel = \"cubic_spline\"\nintegrator = \"midpoint_rk2\"\n[run]\nend_time = 1e-6\nmax_steps = 3\n\n\
         [sph]\ndensity = \"continuity\"\nviscosity = { alpha = 0e0, beta = 0e0 }\nkernel_correction = \"auto\"\n\n\
         [time_step]\nfixed_dt = 1e-9\n\n[[materials]]\nname = \"rock\"\neos = { model = \"linear\", density = 1e2, bulk_modulus = 1e5 }\n\

@@ -37,6 +37,12 @@ pub mod checkpoint {
     pub use sped_io::checkpoint::*;
 }
 
+/// The XDMF index of an HDF5 series, written and read as text (no HDF5
+/// library needed to list a series' frames; [`sped_io::xdmf`]).
+pub mod xdmf {
+    pub use sped_io::xdmf::*;
+}
+
 /// HDF5 snapshots with an XDMF time-series index (feature `hdf5`;
 /// [`sped_io::hdf5_output`]), and the observer that writes them during a
 /// run ([`Hdf5Snapshots`]).

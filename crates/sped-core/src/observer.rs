@@ -363,7 +363,7 @@ pub struct Hdf5Snapshots {
     dir: PathBuf,
     prefix: String,
     fields: FieldSet,
-    frames: Vec<(f64, String, usize, sped_io::hdf5_output::Layout)>,
+    frames: Vec<sped_io::xdmf::XdmfFrame>,
     gate: FrameGate,
 }
 
@@ -393,37 +393,7 @@ impl Hdf5Snapshots {
     pub fn continue_series(mut self, time: f64) -> Self {
         self.gate.skip_time = Some(time);
         let Ok(text) = std::fs::read_to_string(self.xdmf_path()) else { return self };
-
-        let mut current: Option<(f64, String, usize, sped_io::hdf5_output::Layout)> = None;
-        let mut name = String::new();
-        for line in text.lines().map(str::trim) {
-            if let Some(t) = xml_attr(line, "Value").filter(|_| line.starts_with("<Time")) {
-                current = t.parse().ok().map(|t| (t, String::new(), 0, Vec::new()));
-            } else if line.starts_with("<Topology") {
-                if let (Some(c), Some(n)) = (current.as_mut(), xml_attr(line, "NumberOfElements")) {
-                    c.2 = n.parse().unwrap_or(0);
-                }
-            } else if line.starts_with("<Attribute") {
-                name = xml_attr(line, "Name").unwrap_or_default();
-            } else if line.starts_with("<DataItem") {
-                let Some(c) = current.as_mut() else { continue };
-                let Some(body) = line.split('>').nth(1).and_then(|b| b.split('<').next()) else { continue };
-                let Some((file, dataset)) = body.rsplit_once(":/") else { continue };
-                let comps = if xml_attr(line, "Dimensions").is_some_and(|d| d.ends_with(" 3")) { 3 } else { 1 };
-                if dataset == "position" {
-                    c.1 = file.to_string();
-                    c.3.push(("position".into(), 3));
-                } else if dataset == name {
-                    c.3.push((name.clone(), comps));
-                }
-            } else if line.starts_with("</Grid>")
-                && let Some(c) = current.take()
-                && c.0 < time
-                && !c.1.is_empty()
-            {
-                self.frames.push(c);
-            }
-        }
+        self.frames = sped_io::xdmf::parse_xdmf(&text).into_iter().filter(|f| f.time < time).collect();
         self
     }
 
@@ -445,9 +415,14 @@ impl<S: RheologyState> Observer<S> for Hdf5Snapshots {
         let name = format!("{}_{:05}.h5", self.prefix, self.frames.len());
         let layout =
             sped_io::hdf5_output::write_hdf5_fields(&self.dir.join(&name), obs.particles, obs.info.time, &self.fields)?;
-        self.frames.push((obs.info.time, name, obs.particles.len(), layout));
+        self.frames.push(sped_io::xdmf::XdmfFrame {
+            time: obs.info.time,
+            file: name,
+            particles: obs.particles.len(),
+            layout,
+        });
         let xmf = self.xdmf_path();
-        sped_io::hdf5_output::write_xdmf(&xmf, &self.frames).map_err(|e| format!("{}: {e}", xmf.display()))
+        sped_io::xdmf::write_xdmf(&xmf, &self.frames).map_err(|e| format!("{}: {e}", xmf.display()))
     }
 }
 
@@ -506,7 +481,7 @@ mod tests {
     #[cfg(feature = "hdf5")]
     #[test]
     fn a_resumed_hdf5_series_keeps_the_frames_before_the_resume_time() {
-        use sped_io::hdf5_output::{write_hdf5_fields, write_xdmf};
+        use sped_io::hdf5_output::{XdmfFrame, write_hdf5_fields, write_xdmf};
         use sped_math::DVec3;
         use sped_sph::particles::ParticleInit;
         let mut p: Particles<()> = Particles::new();
@@ -518,7 +493,8 @@ mod tests {
         // their layouts, and numbers on after them.
         let layout = write_hdf5_fields(&dir.join("f_00000.h5"), &p, 1.25, &FieldSet::all()).unwrap();
         let layout2 = write_hdf5_fields(&dir.join("f_00001.h5"), &p, 2.5, &FieldSet::all()).unwrap();
-        let frames = vec![(1.25, "f_00000.h5".to_string(), 4, layout), (2.5, "f_00001.h5".to_string(), 4, layout2)];
+        let frame = |time, file: &str, layout| XdmfFrame { time, file: file.into(), particles: 4, layout };
+        let frames = vec![frame(1.25, "f_00000.h5", layout), frame(2.5, "f_00001.h5", layout2)];
         write_xdmf(&dir.join("f.xmf"), &frames).unwrap();
         let resumed = Hdf5Snapshots::new(&dir, "f").continue_series(2.0);
         assert_eq!(resumed.frames, frames[..1]);

@@ -4,18 +4,17 @@
 //! `/velocity` (N × 3, f64), one N-vector per scalar field (the names of
 //! [`FieldSet`]) and the deviatoric stress as six N-vectors `s_xx … s_yz`,
 //! with the simulated time as the root attribute `time`. `PREFIX.xmf`
-//! (XDMF 3, a temporal collection of polyvertex grids) indexes the frames,
-//! so ParaView or VisIt open the run as one animation; it is rewritten
-//! atomically after each frame, and each `.h5` is written under a
-//! temporary name and renamed.
+//! ([`crate::xdmf`]) indexes the frames, so ParaView or VisIt open the run
+//! as one animation; it is rewritten atomically after each frame, and each
+//! `.h5` is written under a temporary name and renamed. [`read_hdf5`] reads
+//! a frame back under the CSV's column names, for `sped analyze`.
 
-use crate::snapshot::{FieldSet, write_atomic};
+use crate::snapshot::{FieldSet, SnapshotTable};
 use sped_rheology::RheologyState;
 use sped_sph::particles::Particles;
 use std::path::Path;
 
-/// The datasets of one frame: name and components per particle.
-pub type Layout = Vec<(String, usize)>;
+pub use crate::xdmf::{Layout, XdmfFrame, write_xdmf};
 
 /// Write one frame; returns the datasets written (for the XDMF index).
 pub fn write_hdf5_fields<S: RheologyState>(
@@ -61,38 +60,50 @@ fn write_frame<S: RheologyState>(path: &Path, p: &Particles<S>, time: f64, field
     Ok(layout)
 }
 
-/// Write the XDMF index of `frames` (time, file name, particles, layout).
-pub fn write_xdmf(path: &Path, frames: &[(f64, String, usize, Layout)]) -> std::io::Result<()> {
-    write_atomic(path, |w| {
-        writeln!(w, r#"<?xml version="1.0" ?>"#)?;
-        writeln!(w, r#"<Xdmf Version="3.0">"#)?;
-        writeln!(w, "  <Domain>")?;
-        writeln!(w, r#"    <Grid Name="series" GridType="Collection" CollectionType="Temporal">"#)?;
-        for (t, file, n, layout) in frames {
-            writeln!(w, r#"      <Grid Name="frame" GridType="Uniform">"#)?;
-            writeln!(w, r#"        <Time Value="{t:e}"/>"#)?;
-            writeln!(w, r#"        <Topology TopologyType="Polyvertex" NumberOfElements="{n}" NodesPerElement="1"/>"#)?;
-            writeln!(w, r#"        <Geometry GeometryType="XYZ">"#)?;
-            writeln!(
-                w,
-                r#"          <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" Format="HDF">{file}:/position</DataItem>"#
-            )?;
-            writeln!(w, "        </Geometry>")?;
-            for (name, comps) in layout.iter().filter(|(name, _)| name != "position") {
-                let (kind, dims) = if *comps == 3 { ("Vector", format!("{n} 3")) } else { ("Scalar", n.to_string()) };
-                writeln!(w, r#"        <Attribute Name="{name}" AttributeType="{kind}" Center="Node">"#)?;
-                writeln!(
-                    w,
-                    r#"          <DataItem Dimensions="{dims}" NumberType="Float" Precision="8" Format="HDF">{file}:/{name}</DataItem>"#
-                )?;
-                writeln!(w, "        </Attribute>")?;
-            }
-            writeln!(w, "      </Grid>")?;
+/// Read a frame written by [`write_hdf5_fields`]: `x, y, z` from
+/// `/position`, each N × 3 dataset as three columns (`vx, vy, vz` for the
+/// velocity, `NAME_x …` for the others), each N-vector under its name, and
+/// the time from the root attribute. The columns are the CSV's, in the
+/// file's (alphabetical) order after `x, y, z`.
+pub fn read_hdf5(path: &Path) -> Result<SnapshotTable, String> {
+    read_frame(path).map_err(|e| format!("{}: {e} (not an HDF5 snapshot written by sped)", path.display()))
+}
+
+fn read_frame(path: &Path) -> hdf5::Result<SnapshotTable> {
+    let file = hdf5::File::open(path)?;
+    let time = file.attr("time").ok().map(|a| a.read_scalar::<f64>()).transpose()?;
+    let position = file.dataset("position")?;
+    let n = match position.shape().as_slice() {
+        [n, 3] => *n,
+        s => return Err(format!("/position has shape {s:?}, not N × 3").into()),
+    };
+    let mut table = SnapshotTable { time, names: Vec::new(), columns: Vec::new() };
+    let push = |table: &mut SnapshotTable, name: &str, parts: Vec<String>, values: Vec<f64>| {
+        let k = parts.len();
+        if values.len() != n * k {
+            return Err(hdf5::Error::from(format!("/{name} has {} values for {n} particles", values.len())));
         }
-        writeln!(w, "    </Grid>")?;
-        writeln!(w, "  </Domain>")?;
-        writeln!(w, "</Xdmf>")
-    })
+        for (c, part) in parts.into_iter().enumerate() {
+            table.names.push(part);
+            table.columns.push(values.iter().skip(c).step_by(k).copied().collect());
+        }
+        Ok(())
+    };
+    push(&mut table, "position", ["x", "y", "z"].map(String::from).to_vec(), position.read_raw()?)?;
+    for name in file.member_names()? {
+        if name == "position" {
+            continue;
+        }
+        let ds = file.dataset(&name)?;
+        let parts = match ds.shape().as_slice() {
+            [m] if *m == n => vec![name.clone()],
+            [m, 3] if *m == n && name == "velocity" => ["vx", "vy", "vz"].map(String::from).to_vec(),
+            [m, 3] if *m == n => ["x", "y", "z"].map(|c| format!("{name}_{c}")).to_vec(),
+            s => return Err(format!("/{name} has shape {s:?} for {n} particles").into()),
+        };
+        push(&mut table, &name, parts, ds.read_raw()?)?;
+    }
+    Ok(table)
 }
 
 #[cfg(test)]
@@ -122,10 +133,44 @@ mod tests {
         let v: Vec<f64> = f.dataset("velocity").unwrap().read_raw().unwrap();
         assert_eq!(v[11], 3.0);
         assert!(layout.iter().any(|(n, c)| n == "s_xy" && *c == 1));
-        write_xdmf(&dir.join("f.xmf"), &[(1.25, "f_00000.h5".into(), 4, layout)]).unwrap();
+        let frame = XdmfFrame { time: 1.25, file: "f_00000.h5".into(), particles: 4, layout };
+        write_xdmf(&dir.join("f.xmf"), &[frame]).unwrap();
         let xmf = std::fs::read_to_string(dir.join("f.xmf")).unwrap();
         assert!(xmf.contains("f_00000.h5:/position") && xmf.contains(r#"Name="density""#));
         assert!(xmf.contains(r#"CollectionType="Temporal""#));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_frame_reads_back_as_its_csv() {
+        use crate::snapshot::{Format, SnapshotOptions, write_snapshot};
+        let mut p: Particles<()> = Particles::new();
+        for k in 0..5 {
+            let x = DVec3::new(0.1 * k as f64, (k as f64).sqrt(), -1.0 / (1.0 + k as f64));
+            let mut init = ParticleInit::new(x, 0.3 + k as f64, 2700.0 + k as f64, 0.25, k % 2);
+            init.velocity = DVec3::new(1.0 / 3.0, -2.0 * k as f64, 0.7);
+            p.push(init);
+        }
+        let dir = std::env::temp_dir().join(format!("sped-h5-read-{}", std::process::id()));
+        let opts = SnapshotOptions::default();
+        write_snapshot(&dir.join("a.csv"), Format::Csv, &p, 0.125, &opts).unwrap();
+        write_hdf5_fields(&dir.join("a.h5"), &p, 0.125, &FieldSet::all()).unwrap();
+        let csv = SnapshotTable::read(&dir.join("a.csv")).unwrap();
+        let h5 = SnapshotTable::read(&dir.join("a.h5")).unwrap();
+        // Every column of the CSV, bit for bit (the CSV writes shortest
+        // round-trip decimals), and no other.
+        assert_eq!(h5.time, Some(0.125));
+        assert_eq!(h5.names[..3], ["x", "y", "z"]);
+        let mut names = h5.names.clone();
+        let mut expected = csv.names.clone();
+        names.sort();
+        expected.sort();
+        assert_eq!(names, expected);
+        for name in &csv.names {
+            assert_eq!(h5.column(name), csv.column(name), "{name}");
+        }
+        std::fs::write(dir.join("b.h5"), "not hdf5").unwrap();
+        assert!(SnapshotTable::read(&dir.join("b.h5")).unwrap_err().contains("not an HDF5 snapshot"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

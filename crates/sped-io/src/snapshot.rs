@@ -415,7 +415,7 @@ fn check_lengths(n: usize, data: &PointData<'_>) -> std::io::Result<()> {
     Ok(())
 }
 
-/// A snapshot read back from CSV: its time and named columns.
+/// A snapshot read back (CSV, VTU or HDF5): its time and named columns.
 #[derive(Clone, Debug, Default)]
 pub struct SnapshotTable {
     /// Simulated time of the snapshot (s), from its sidecar ([`metadata_path`]);
@@ -566,13 +566,21 @@ impl SnapshotTable {
         Ok(table)
     }
 
-    /// Read a snapshot by its extension: `.csv` ([`SnapshotTable::read_csv`])
-    /// or `.vtu` ([`SnapshotTable::read_vtu`]).
+    /// Read a snapshot by its extension: `.csv` ([`SnapshotTable::read_csv`]),
+    /// `.vtu` ([`SnapshotTable::read_vtu`]) or, with the feature `hdf5`,
+    /// `.h5` (`hdf5_output::read_hdf5`).
     pub fn read(path: &Path) -> Result<Self, String> {
         match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
             Some("csv") => Self::read_csv(path),
             Some("vtu") => Self::read_vtu(path),
-            _ => Err(format!("{}: not a .csv or .vtu snapshot", path.display())),
+            #[cfg(feature = "hdf5")]
+            Some("h5") => crate::hdf5_output::read_hdf5(path),
+            #[cfg(not(feature = "hdf5"))]
+            Some("h5") => Err(format!(
+                "{}: an HDF5 snapshot, and this build has no HDF5 support (build with the `hdf5` feature)",
+                path.display()
+            )),
+            _ => Err(format!("{}: not a .csv, .vtu or .h5 snapshot", path.display())),
         }
     }
 
@@ -722,7 +730,7 @@ mod tests {
             let (a, b) = (csv.column(name).unwrap(), vtu.column(name).unwrap());
             assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()), "{name}: {a:?} against {b:?}");
         }
-        assert!(SnapshotTable::read(&dir.join("a.json")).unwrap_err().contains("not a .csv or .vtu"));
+        assert!(SnapshotTable::read(&dir.join("a.json")).unwrap_err().contains("not a .csv, .vtu or .h5"));
         fs::write(dir.join("x.vtu"), "<VTKFile type=\"PolyData\">").unwrap();
         assert!(SnapshotTable::read_vtu(&dir.join("x.vtu")).unwrap_err().contains("not a VTU snapshot"));
         fs::remove_dir_all(&dir).unwrap();

@@ -8,11 +8,12 @@ use std::process::Command;
 const PROCESSES: usize = 8;
 const LINES: usize = 40;
 
-/// A line as long as a sweep's (19 columns), marked with its writer and
-/// its number.
+/// A line as long as a sweep's (as many columns as its header), marked
+/// with its writer and its number.
 fn line(writer: usize, k: usize) -> String {
+    let width = HEADER.split(',').count();
     let mut cols: Vec<String> = vec![writer.to_string(), k.to_string(), "1000".into()];
-    cols.extend((3..19).map(|c| format!("{:.15e}", (writer * 1000 + k * 19 + c) as f64 * 0.123456789)));
+    cols.extend((3..width).map(|c| format!("{:.15e}", (writer * 1000 + k * width + c) as f64 * 0.123456789)));
     cols.join(",")
 }
 
@@ -52,7 +53,7 @@ fn concurrent_appends_lose_nothing() {
     for l in lines {
         // Whole lines only: each is exactly one that a writer wrote.
         let cols: Vec<&str> = l.split(',').collect();
-        assert_eq!(cols.len(), 19, "a broken line: {l}");
+        assert_eq!(cols.len(), HEADER.split(',').count(), "a broken line: {l}");
         let (w, k): (usize, usize) = (cols[0].parse().unwrap(), cols[1].parse().unwrap());
         assert_eq!(l, line(w, k), "an interleaved line");
         assert!(!seen[w][k], "line {k} of writer {w} twice");

@@ -2,8 +2,8 @@
 
 use super::{MapKey, RGBColor, Scale, Series, impact_map, plot, projections, write_text};
 use crate::analysis::estimates;
-use crate::collision::sweep::{check_header, done};
-use crate::collision::{CollisionResult, EnergySample, RemnantSample};
+use crate::collision::sweep::{HEADER, check_header, done};
+use crate::collision::{CollisionResult, EnergySample, RemnantSample, RockPreset};
 use crate::prelude::GRAVITATIONAL_CONSTANT;
 use std::path::Path;
 
@@ -100,64 +100,97 @@ fn class_colour(name: &str) -> RGBColor {
 /// `mass_fraction.svg` and `shape_class.svg` (and PNGs) beside `csv`, one
 /// cell per finished case, with the seed's lines v = 100 m/s,
 /// v sin θ = 30 m/s and θ = 30° (black) and this library's estimates of the
-/// first two (blue). A CSV with another header or no finished case is an
-/// error.
+/// first two for the sweep's bodies (blue). A CSV that holds cases of
+/// several bodies or settings (several `scene` keys) gets one pair of maps
+/// per key, `mass_fraction_KEY.svg` and `shape_class_KEY.svg`, titled with
+/// the bodies. A CSV with another header or no finished case is an error.
 pub fn sweep_report(csv: &Path) -> Result<(), Box<dyn std::error::Error>> {
     check_header(csv)?;
     let text = std::fs::read_to_string(csv)?;
-    // The finished cases (speed, angle and particles parse; a line cut
-    // short by a kill does not).
+    let column = |name: &str| HEADER.split(',').position(|c| c == name).unwrap_or(usize::MAX);
+    let (v_col, theta_col, scene_col) = (column("v"), column("theta"), column("scene"));
+    let (mass_col, class_col) = (column("mass_fraction"), column("class"));
+    let (target_col, impactor_col) = (column("target"), column("impactor"));
+    // The finished cases (a line cut short by a kill has too few fields).
+    let width = HEADER.split(',').count();
     let rows: Vec<Vec<String>> = text
         .lines()
         .skip(1)
         .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
-        .filter(|r| r.len() >= 3 && r[..3].iter().all(|x| x.parse::<f64>().is_ok_and(f64::is_finite)))
+        .filter(|r| {
+            r.len() == width && [v_col, theta_col].iter().all(|&k| r[k].parse::<f64>().is_ok_and(f64::is_finite))
+        })
         .collect();
     // (Without a finished case there is no map: no extent, no step.)
-    if done(csv).is_empty() {
+    if done(csv).is_empty() || rows.is_empty() {
         return Err("no finished case in it: run the sweep first".into());
     }
-    let num = |r: &Vec<String>, k: usize| r.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
-    let mut speeds: Vec<f64> = rows.iter().map(|r| num(r, 0)).collect();
-    let mut angles: Vec<f64> = rows.iter().map(|r| num(r, 1)).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup();
-    angles.sort_by(f64::total_cmp);
-    angles.dedup();
-    let step = |v: &[f64]| v.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(1e9);
-    let (ds, da) = (step(&speeds).min(50.0), step(&angles).min(10.0));
-    // M_lr/M_target from 0 to 2 (a merger of equal bodies), orange to blue.
-    let mass_colour = |f: f64| {
-        let t = (f / 2.0).clamp(0.0, 1.0);
-        RGBColor((255.0 * (1.0 - t)) as u8, (120.0 + 100.0 * t) as u8, (255.0 * t) as u8)
-    };
-    let mass: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            let f = num(r, 3);
-            (num(r, 1), num(r, 0), mass_colour(f), format!("{f:.2}"))
-        })
-        .collect();
+    let mut scenes: Vec<&str> = rows.iter().map(|r| r[scene_col].as_str()).collect();
+    scenes.sort_unstable();
+    scenes.dedup();
     let dir = csv.parent().map(std::path::PathBuf::from).unwrap_or_default();
-    // This library's versions of the seed's two estimates (blue lines).
-    let body = estimates::Body::sphere(50e3, 2700.0);
-    let g = GRAVITATIONAL_CONSTANT;
-    let (_, v_crit) = estimates::critical_impact_speed(g, body, body, 40f64.to_radians().tan());
-    let (_, _, shear_crit) = estimates::critical_shear_speed(g, body, body, 0.3);
-    let lines = (v_crit, shear_crit);
-    let bar = MapKey::Bar { label: "M_lr / M_target", range: (0.0, 2.0), colour: &mass_colour };
-    impact_map(&dir.join("mass_fraction.svg"), "M_lr / M_target", &mass, da, ds, lines, bar)?;
-    let classes: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            let name = r.get(11).cloned().unwrap_or_default();
-            (num(r, 1), num(r, 0), class_colour(&name), name)
-        })
-        .collect();
-    let names = ["bilobe", "spherical", "flat", "elongated", "hemispherical", "disrupted"];
-    let legend: Vec<(&str, RGBColor)> = names.iter().map(|n| (*n, class_colour(n))).collect();
-    let key = MapKey::Legend(&legend);
-    impact_map(&dir.join("shape_class.svg"), "shape class of the largest remnant", &classes, da, ds, lines, key)?;
+    for scene in &scenes {
+        let rows: Vec<&Vec<String>> = rows.iter().filter(|r| r[scene_col] == *scene).collect();
+        let (target, impactor) = (&rows[0][target_col], &rows[0][impactor_col]);
+        let suffix = if scenes.len() > 1 { format!("_{scene}") } else { String::new() };
+        let bodies = if scenes.len() > 1 { format!(" ({impactor} on {target})") } else { String::new() };
+        let num = |r: &Vec<String>, k: usize| r.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
+        let mut speeds: Vec<f64> = rows.iter().map(|r| num(r, v_col)).collect();
+        let mut angles: Vec<f64> = rows.iter().map(|r| num(r, theta_col)).collect();
+        speeds.sort_by(f64::total_cmp);
+        speeds.dedup();
+        angles.sort_by(f64::total_cmp);
+        angles.dedup();
+        let step = |v: &[f64]| v.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(1e9);
+        let (ds, da) = (step(&speeds).min(50.0), step(&angles).min(10.0));
+        // M_lr/M_target from 0 to 2 (a merger of equal bodies), orange to blue.
+        let mass_colour = |f: f64| {
+            let t = (f / 2.0).clamp(0.0, 1.0);
+            RGBColor((255.0 * (1.0 - t)) as u8, (120.0 + 100.0 * t) as u8, (255.0 * t) as u8)
+        };
+        let mass: Vec<_> = rows
+            .iter()
+            .map(|r| {
+                let f = num(r, mass_col);
+                (num(r, theta_col), num(r, v_col), mass_colour(f), format!("{f:.2}"))
+            })
+            .collect();
+        // This library's versions of the seed's two estimates (blue lines),
+        // for these bodies (the seed's where a description does not parse).
+        let (t, i) = (body_of(target), body_of(impactor));
+        let g = GRAVITATIONAL_CONSTANT;
+        let (_, v_crit) = estimates::critical_impact_speed(g, t, i, 40f64.to_radians().tan());
+        let (_, _, shear_crit) = estimates::critical_shear_speed(g, t, i, 0.3);
+        let lines = (v_crit, shear_crit);
+        let bar = MapKey::Bar { label: "M_lr / M_target", range: (0.0, 2.0), colour: &mass_colour };
+        let title = format!("M_lr / M_target{bodies}");
+        impact_map(&dir.join(format!("mass_fraction{suffix}.svg")), &title, &mass, da, ds, lines, bar)?;
+        let classes: Vec<_> = rows
+            .iter()
+            .map(|r| {
+                let name = r[class_col].clone();
+                (num(r, theta_col), num(r, v_col), class_colour(&name), name)
+            })
+            .collect();
+        let names = ["bilobe", "spherical", "flat", "elongated", "hemispherical", "disrupted"];
+        let legend: Vec<(&str, RGBColor)> = names.iter().map(|n| (*n, class_colour(n))).collect();
+        let key = MapKey::Legend(&legend);
+        let title = format!("shape class of the largest remnant{bodies}");
+        impact_map(&dir.join(format!("shape_class{suffix}.svg")), &title, &classes, da, ds, lines, key)?;
+    }
     eprintln!("maps written beside {}", csv.display());
     Ok(())
+}
+
+/// The body a sweep's `target`/`impactor` column describes (`ROCK R=… …`),
+/// as a uniform sphere of its rock's density; the seed's 50 km basalt body
+/// where it does not parse.
+fn body_of(description: &str) -> estimates::Body {
+    let mut words = description.split(' ');
+    let rock = words.next().and_then(RockPreset::from_name);
+    let radius = words.find_map(|w| w.strip_prefix("R=")).and_then(|r| r.parse::<f64>().ok());
+    match (rock, radius) {
+        (Some(rock), Some(r)) if r > 0.0 => estimates::Body::sphere(r, rock.density()),
+        _ => estimates::Body::sphere(50e3, 2700.0),
+    }
 }
