@@ -12,4 +12,5 @@ mod gravity;
 mod plasticity;
 mod porosity;
 mod rotation;
+mod settle;
 mod solver;

@@ -355,9 +355,10 @@ fn checkpoints_keep_wall_time_and_name_their_file() {
     let (path, copy) = (dir.join("run.sped"), dir.join("mid.sped"));
     let mut sim = stretched_rock(50.0, 3);
     sim.checkpoint_every(&path, CheckpointEvery::Steps(10), Vec::new());
-    // The checkpoint of step 20 is written before `stop` sees step 20.
+    // The checkpoint of step 20 is written after `stop` has seen step 20
+    // (it may set the user data that checkpoint stores), before step 21.
     sim.run(None, Some(30), |info, _| {
-        if info.step == 20 {
+        if info.step == 21 {
             std::fs::copy(&path, &copy).unwrap();
         }
         false

@@ -2,8 +2,10 @@
 //! two geometric tests.
 //!
 //! In order, the first rule that holds decides:
-//! 1. **disrupted**: `M_lr / M_target < disruption_fraction` (0.5: the
-//!    largest remnant is less than half a body);
+//! 1. **disrupted**: the collision was catastrophic (its
+//!    [`Outcome`]: the largest remnant holds less than half
+//!    of the total mass and the impactor did not leave as a body of its
+//!    own), so the remnant is a fragment;
 //! 2. **bi-lobe**: the mass profile along the long axis (particle counts in
 //!    `slabs` slabs of equal width) has a neck — an interior minimum between
 //!    20 % and 80 % of the length, below `neck_ratio` (0.6) of the smaller of
@@ -17,6 +19,7 @@
 //! 5. **flat** (oblate): `b/a ≥ round`;
 //! 6. **elongated** (prolate): otherwise (`b/a < round`).
 
+use crate::Outcome;
 use crate::axes::Axes;
 use sped_math::DVec3;
 
@@ -38,6 +41,16 @@ pub enum ShapeClass {
 }
 
 impl ShapeClass {
+    /// Every class, in the order of the rules.
+    pub const ALL: [ShapeClass; 6] = [
+        ShapeClass::Disrupted,
+        ShapeClass::BiLobe,
+        ShapeClass::Hemispherical,
+        ShapeClass::Spherical,
+        ShapeClass::Flat,
+        ShapeClass::Elongated,
+    ];
+
     /// Lower-case name.
     pub fn name(&self) -> &'static str {
         match self {
@@ -54,8 +67,6 @@ impl ShapeClass {
 /// Thresholds of the rules (see the module documentation).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct ShapeRules {
-    /// Largest-remnant mass over target mass below which it is disrupted.
-    pub disruption_fraction: f64,
     /// Axis ratio at and above which a pair of axes counts as equal.
     pub round: f64,
     /// Neck depth relative to the smaller lobe for a bi-lobe.
@@ -68,7 +79,7 @@ pub struct ShapeRules {
 
 impl Default for ShapeRules {
     fn default() -> Self {
-        Self { disruption_fraction: 0.5, round: 0.7, neck_ratio: 0.6, slabs: 24, hemisphere_offset: 0.06 }
+        Self { round: 0.7, neck_ratio: 0.6, slabs: 24, hemisphere_offset: 0.06 }
     }
 }
 
@@ -110,10 +121,11 @@ pub fn short_axis_offset(points: &[DVec3], masses: &[f64], axes: &Axes) -> f64 {
     (com - 0.5 * (lo + hi)).abs() / (hi - lo).max(f64::MIN_POSITIVE)
 }
 
-/// Classify a remnant from its particles, caliper axes and mass fraction.
+/// Classify a remnant from its particles, caliper axes and the collision's
+/// outcome regime.
 ///
 /// ```
-/// use sped_analysis::{ShapeClass, ShapeRules, caliper_axes, classify};
+/// use sped_analysis::{Outcome, ShapeClass, ShapeRules, caliper_axes, classify};
 /// use sped_math::DVec3;
 /// // A lattice ball: spherical.
 /// let mut pts = Vec::new();
@@ -129,10 +141,11 @@ pub fn short_axis_offset(points: &[DVec3], masses: &[f64], axes: &Axes) -> f64 {
 /// }
 /// let m = vec![1.0; pts.len()];
 /// let axes = caliper_axes(&pts, 1.0);
-/// assert_eq!(classify(&pts, &m, &axes, 1.0, &ShapeRules::default()), ShapeClass::Spherical);
+/// let outcome = Outcome::Erosion;
+/// assert_eq!(classify(&pts, &m, &axes, outcome, &ShapeRules::default()), ShapeClass::Spherical);
 /// ```
-pub fn classify(points: &[DVec3], masses: &[f64], axes: &Axes, mass_fraction: f64, rules: &ShapeRules) -> ShapeClass {
-    if mass_fraction < rules.disruption_fraction {
+pub fn classify(points: &[DVec3], masses: &[f64], axes: &Axes, outcome: Outcome, rules: &ShapeRules) -> ShapeClass {
+    if outcome.is_catastrophic() {
         return ShapeClass::Disrupted;
     }
     if has_neck(points, axes, rules) {
@@ -159,7 +172,7 @@ mod tests {
     fn class_of(points: &[DVec3]) -> ShapeClass {
         let m = vec![1.0; points.len()];
         let axes = caliper_axes(points, 0.1);
-        classify(points, &m, &axes, 1.0, &ShapeRules::default())
+        classify(points, &m, &axes, Outcome::Accretion, &ShapeRules::default())
     }
 
     fn ellipsoid(a: f64, b: f64, c: f64) -> Vec<DVec3> {
@@ -177,15 +190,64 @@ mod tests {
         assert_eq!(class_of(&two), ShapeClass::BiLobe);
         let half = filled(1.2, 0.1, |p| p.length() <= 1.0 && p.z >= 0.0);
         assert_eq!(class_of(&half), ShapeClass::Hemispherical);
-        // Disruption by mass alone.
+        // Disrupted by the outcome alone, whatever the shape; a body that
+        // survived a hit-and-run keeps its shape class.
         let s = ellipsoid(1.0, 1.0, 1.0);
         let axes = caliper_axes(&s, 0.1);
-        assert_eq!(classify(&s, &vec![1.0; s.len()], &axes, 0.3, &ShapeRules::default()), ShapeClass::Disrupted);
+        let class = |o| classify(&s, &vec![1.0; s.len()], &axes, o, &ShapeRules::default());
+        assert_eq!(class(Outcome::Disruption), ShapeClass::Disrupted);
+        assert_eq!(class(Outcome::SuperCatastrophic), ShapeClass::Disrupted);
+        assert_eq!(class(Outcome::HitAndRun), ShapeClass::Spherical);
         // A capsule (cylinder with round ends) is long without a neck.
         let capsule = filled(2.0, 0.1, |p| {
             let x = (p.x.abs() - 1.2).max(0.0);
             x * x + p.y * p.y + p.z * p.z <= 0.36
         });
         assert_eq!(class_of(&capsule), ShapeClass::Elongated);
+    }
+
+    /// The body a grazing hit-and-run leaves: a sphere that lost a cap of a
+    /// fifth of its mass to the impactor sheared across one side (the
+    /// 45°, 350 m/s collision of two 50 km bodies at 1000 particles each
+    /// keeps 0.81 of a body; its remnant's centre of mass sits 0.075 of the
+    /// extent off the middle across its short axis, measured). Cut at
+    /// `z = 1 − h` with `h²(3 − h)/4 = 1/5` (h = 0.5743), the centre of mass
+    /// is 0.091 of the extent off (exact: the cap's moment `π h²(2 − h)²/4`
+    /// over the rest), above the rule's 0.06: hemispherical (without the
+    /// offset rule it would pass for spherical, c/a = 0.71), while the
+    /// same mass lost from both poles leaves a flat body.
+    #[test]
+    fn a_sphere_sheared_on_one_side_is_hemispherical() {
+        let h = 0.5743;
+        assert!((h * h * (3.0 - h) / 4.0 - 0.2f64).abs() < 1e-4);
+        let cut = filled(1.2, 0.05, |p| p.length() <= 1.0 && p.z <= 1.0 - h);
+        let m = vec![1.0; cut.len()];
+        let axes = caliper_axes(&cut, 0.05);
+        // The short axis is the cut's normal (`filled` turns the lattice
+        // off its axes: the normal is where it takes z); the offset is the
+        // solid's.
+        let normal = filled(1.0, 1.0, |p| p == DVec3::Z)[0];
+        assert!(axes.directions[2].dot(normal).abs() > 0.999, "{axes:?}");
+        let cap_moment = std::f64::consts::PI * h * h * (2.0 - h).powi(2) / 4.0;
+        let rest = 4.0 / 3.0 * std::f64::consts::PI * 0.8;
+        let exact = (cap_moment / rest - h / 2.0).abs() / (2.0 - h);
+        assert!((exact - 0.0912).abs() < 1e-3, "{exact}");
+        let offset = short_axis_offset(&cut, &m, &axes);
+        // (The extremes are lattice points, up to a spacing inside the
+        // solid's surface, so the middle moves by up to half a spacing:
+        // 0.018 of the extent of 28 spacings. Measured 0.102.)
+        assert!((offset - exact).abs() < 0.02, "{offset} against {exact}");
+        assert_eq!(class_of(&cut), ShapeClass::Hemispherical);
+        // The same fifth lost from both poles (a cap of a tenth each,
+        // `h²(3 − h)/4 = 1/10`): symmetric about its mid-plane, flat.
+        let h2 = 0.3916;
+        assert!((h2 * h2 * (3.0 - h2) / 4.0 - 0.1f64).abs() < 1e-4);
+        let both = filled(1.2, 0.05, |p| p.length() <= 1.0 && p.z.abs() <= 1.0 - h2);
+        let axes = caliper_axes(&both, 0.05);
+        assert!(short_axis_offset(&both, &vec![1.0; both.len()], &axes) < 0.01);
+        assert_eq!(
+            classify(&both, &vec![1.0; both.len()], &axes, Outcome::HitAndRun, &ShapeRules::default()),
+            ShapeClass::Flat
+        );
     }
 }

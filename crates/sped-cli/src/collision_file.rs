@@ -56,6 +56,10 @@ pub struct CollisionSection {
     /// Longest run after contact (s); default eight free-fall times.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settle: Option<f64>,
+    /// Stop where the remnant's mass, axes, spin and class have settled
+    /// (default); `false` runs to the end time.
+    #[serde(default = "yes", skip_serializing_if = "is_yes")]
+    pub stop_when_settled: bool,
     /// Seed of the flaws (the impactor's is `seed + 1`).
     #[serde(default = "one")]
     pub seed: u64,
@@ -67,6 +71,14 @@ pub struct CollisionSection {
 
 fn one() -> u64 {
     1
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_yes(b: &bool) -> bool {
+    *b
 }
 
 /// One body.
@@ -162,11 +174,12 @@ fn check_positive(key: &str, v: f64) -> Result<f64, CliError> {
 }
 
 /// A scene file's key as the flag of `sped collide` that sets it.
-const FLAGS: [(&str, &str); 20] = [
+const FLAGS: [(&str, &str); 21] = [
     ("collision.speed", "--v"),
     ("collision.angle", "--theta"),
     ("collision.impact_parameter", "--impact-parameter"),
     ("collision.settle", "--settle"),
+    ("collision.stop_when_settled", "--run-to-end"),
     ("collision.target.radius", "--target-radius"),
     ("collision.target.material", "--target-material"),
     ("collision.target.particles", "--particles"),
@@ -209,6 +222,7 @@ impl CollisionFile {
                 angle: Some(angle),
                 impact_parameter: None,
                 settle: None,
+                stop_when_settled: true,
                 seed: 1,
                 target: BodySection::seed_body(Some(particles)),
                 impactor: BodySection::seed_body(None),
@@ -350,11 +364,12 @@ impl CollisionFile {
     pub fn params(&self, quiet: bool, output: &Path) -> Result<CollisionParams, CliError> {
         let scene = self.collision_builder()?;
         let (v, theta) = (scene.speed, scene.angle_deg);
-        let particles = scene.target.particles;
-        let mut p = CollisionParams::new(particles, v, theta);
-        p.scene = scene;
+        let mut p = CollisionParams::for_scene(scene);
         if let Some(s) = self.collision.settle {
             p.settle_time = check_positive("collision.settle", s)?;
+        }
+        if !self.collision.stop_when_settled {
+            p.settle = None;
         }
         if self.output.remnant_every == 0 {
             return Err(usage("output.remnant_every", "0 steps: at least 1"));

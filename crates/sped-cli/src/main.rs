@@ -96,12 +96,14 @@ enum Command {
         #[arg(long)]
         report: bool,
     },
-    /// The largest remnant of a snapshot (CSV or VTU): mass, axes, spin,
-    /// shape class; of a series (.pvd), every frame's, as a time series CSV.
+    /// The largest remnant of a snapshot (CSV, VTU or HDF5): mass, axes,
+    /// spin, shape class; of a series (.pvd or .xmf), every frame's, as a
+    /// time series CSV.
     #[command(allow_negative_numbers = true)]
     Analyze {
-        /// A snapshot written by sped (CSV or VTU, with mass, density,
-        /// velocity and smoothing length), or its series index (.pvd).
+        /// A snapshot written by sped (CSV, VTU, or HDF5 with the `hdf5`
+        /// feature; with mass, density, velocity and smoothing length), or
+        /// its series index (.pvd, .xmf).
         snapshot: PathBuf,
         /// Friends-of-friends linking length over the mean smoothing length (> 0).
         #[arg(long, default_value_t = 1.5, value_parser = positive)]
@@ -187,6 +189,10 @@ struct CollideArgs {
     /// Longest run after contact (s, > 0; default eight free-fall times).
     #[arg(long, value_parser = positive)]
     settle: Option<f64>,
+    /// Run to that end time, not stopping where the remnant's mass, axes,
+    /// spin and class have settled.
+    #[arg(long)]
+    run_to_end: bool,
     /// A particle snapshot every N steps (into OUTPUT).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     snapshot_every: Option<u64>,
@@ -215,7 +221,7 @@ struct CollideArgs {
 }
 
 /// The flags a collision scene file replaces.
-const SCENE_FLAGS: [&str; 20] = [
+const SCENE_FLAGS: [&str; 21] = [
     "v",
     "theta",
     "impact_parameter",
@@ -231,6 +237,7 @@ const SCENE_FLAGS: [&str; 20] = [
     "impactor_spin_period",
     "impactor_spin_axis",
     "settle",
+    "run_to_end",
     "snapshot_every",
     "snapshot_interval",
     "snapshot_format",
@@ -288,6 +295,7 @@ impl CollideArgs {
                     (c.angle, c.impact_parameter) = (None, Some(b));
                 }
                 c.settle = self.settle;
+                c.stop_when_settled = !self.run_to_end;
                 c.target = body(
                     self.target_radius,
                     &self.target_material,
@@ -644,7 +652,10 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             let folder = checkpoint.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let redirected = output.is_some();
             let output = output.unwrap_or_else(|| folder.to_path_buf());
-            let user: serde_json::Value = serde_json::from_slice(ck.user_data()).map_err(|e| {
+            // (A collision's checkpoint carries its remnant's series after
+            // the run description.)
+            let described = collision::split_checkpoint_data(ck.user_data()).map_or(ck.user_data(), |(u, _)| u);
+            let user: serde_json::Value = serde_json::from_slice(described).map_err(|e| {
                 CliError::Simulation(SpedError::Checkpoint {
                     path: checkpoint.display().to_string(),
                     message: format!("no `sped` run description in it ({e}): was it written by the library directly?"),

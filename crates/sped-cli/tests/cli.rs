@@ -743,7 +743,10 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     let text = std::fs::read_to_string(run_dir.join("remnant_history_v300_theta30.csv")).unwrap();
     let mut rows = text.lines();
     let header: Vec<&str> = rows.next().unwrap().split(',').collect();
-    assert_eq!(header[..4], ["time_s", "mass_fraction", "body_fraction", "clumps"]);
+    let names = ["time_s", "mass_fraction", "body_fraction", "second_fraction", "satellite_fraction", "outcome"];
+    assert_eq!(header[..6], names);
+    // The JSON line names the outcome, as the last sample does.
+    assert_eq!(rows.clone().last().unwrap().split(',').nth(5), line["outcome"].as_str(), "{line}");
     let rows: Vec<Vec<&str>> = rows.map(|l| l.split(',').collect()).collect();
     assert!(rows.len() as u64 >= steps / 40, "{} samples for {steps} steps", rows.len());
     let last = rows.last().unwrap();
@@ -960,5 +963,90 @@ fn a_sweep_of_a_scene_files_bodies_is_keyed_on_them() {
         assert!(dir.join(format!("mass_fraction_{key}.svg")).exists(), "{key}");
         assert!(dir.join(format!("shape_class_{key}.svg")).exists(), "{key}");
     }
+    // A sweep from before the bodies were in the key (the one in docs/)
+    // still draws, and takes no new case.
+    let old = dir.join("old/sweep.csv");
+    std::fs::create_dir_all(old.parent().unwrap()).unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/figures/collision_sweep_1000_issue19.csv"),
+        &old,
+    )
+    .unwrap();
+    let o = sped().args(["-q", "sweep", "--report", "--csv"]).arg(&old).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("old/mass_fraction.svg").exists() && dir.join("old/shape_class.png").exists());
+    let before = std::fs::read_to_string(&old).unwrap();
+    let o = sped().args(["-q", "sweep", "--particles", "60", "--csv"]).arg(&old).output().unwrap();
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("another --csv"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&old).unwrap(), before);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The shipped self-gravitating planetesimal writes the fields
+/// `sped analyze` needs: its first snapshot, after one step, analyses as
+/// one spinning body holding all the mass.
+#[test]
+fn the_shipped_planetesimal_snapshots_analyse() {
+    let dir = tmp("planetesimal");
+    let text = std::fs::read_to_string(scene("planetesimal.toml")).unwrap().replace("[run]", "[run]\nmax_steps = 1");
+    let p = write(&dir, "p.toml", &text);
+    let o = sped().args(["-q", "run"]).arg(&p).arg("--output").arg(dir.join("out")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let frame = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("snapshot_00000.")))
+        .expect("a first snapshot");
+    let o = sped().args(["-q", "analyze"]).arg(&frame).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j = json(&o);
+    // (The same masses summed in another order: to round-off.)
+    assert!((j["measured"].as_f64().unwrap() - 1.0).abs() < 1e-12, "{j}");
+    // Its 10 h spin (ω = 1.745e-4 rad/s), read back from the snapshot.
+    let period = j["spin_period_h"].as_f64().unwrap();
+    assert!((period - 2.0 * std::f64::consts::PI / 1.745e-4 / 3600.0).abs() < 1e-3 * period, "{j}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A collision killed mid-run and resumed (issue 16): its checkpoint
+/// carries the remnant's time series, so the resumed run's series is the
+/// straight run's, sample for sample, and the settle rule, which reads it,
+/// sees what the straight run saw; the result is the same.
+#[test]
+fn a_killed_collision_resumes_with_its_remnant_history() {
+    let dir = tmp("collide-killed");
+    let args = ["-q", "collide", "--particles", "60", "--v", "300", "--theta", "30", "--settle", "2000"];
+    let args = [&args[..], &["--remnant-every", "10", "--checkpoint-every", "30", "--output"]].concat();
+    let o = sped().args(&args).arg(dir.join("straight")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let straight = json(&o);
+    let killed = dir.join("killed");
+    let ck = killed.join("checkpoint.sped");
+    let mut child = sped()
+        .args(&args)
+        .arg(&killed)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while !ck.exists() {
+        assert!(start.elapsed().as_secs() < 60, "no checkpoint written");
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    child.kill().unwrap();
+    if child.wait().unwrap().success() {
+        eprintln!("note: the run finished before the kill; the resume started from its last checkpoint");
+    }
+    let o = sped().args(["-q", "resume"]).arg(&ck).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let resumed = json(&o);
+    for key in ["measured", "steps", "stop", "settle_time_s", "outcome", "class", "b_inertia_m"] {
+        assert_eq!(resumed[key], straight[key], "{key}");
+    }
+    let history = |d: &str| std::fs::read_to_string(dir.join(d).join("remnant_history_v300_theta30.csv")).unwrap();
+    assert_eq!(history("killed"), history("straight"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -33,7 +33,7 @@ pub mod snapshot {
 /// [`crate::SimulationBuilder::resume`] continues bit for bit, and the
 /// policy of [`crate::Simulation::checkpoint_every`] ([`CheckpointEvery`]).
 pub mod checkpoint {
-    pub use crate::observer::CheckpointEvery;
+    pub use crate::observer::{CheckpointEvery, CheckpointUserData};
     pub use sped_io::checkpoint::*;
 }
 
@@ -52,7 +52,7 @@ pub mod hdf5_output {
     pub use sped_io::hdf5_output::*;
 }
 
-pub use checkpoint::{Checkpoint, CheckpointEvery, CheckpointHeader};
+pub use checkpoint::{Checkpoint, CheckpointEvery, CheckpointHeader, CheckpointUserData};
 pub use config::{
     ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SmoothingMode, SphConfig,
 };

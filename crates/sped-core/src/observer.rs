@@ -440,12 +440,40 @@ pub enum CheckpointEvery {
     WallSeconds(f64),
 }
 
+/// The bytes a simulation's scheduled checkpoints store beside its state
+/// ([`crate::Simulation::checkpoint_every`]), shared with the caller
+/// ([`crate::Simulation::checkpoint_user_data`]): set them while the
+/// simulation runs, from the stop condition of [`crate::Simulation::run`]
+/// (called before that step's checkpoint is written), and every checkpoint
+/// from then on stores the new bytes (a collision's remnant time series,
+/// say, so that a resumed run goes on with it).
+#[derive(Clone, Debug, Default)]
+pub struct CheckpointUserData(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl CheckpointUserData {
+    /// A handle holding `bytes`.
+    pub fn new(bytes: Vec<u8>) -> Self {
+        Self(std::sync::Arc::new(std::sync::Mutex::new(bytes)))
+    }
+
+    /// Replace the bytes.
+    pub fn set(&self, bytes: Vec<u8>) {
+        // (The bytes are replaced whole: a panic elsewhere leaves them valid.)
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = bytes;
+    }
+
+    /// A copy of the bytes.
+    pub fn get(&self) -> Vec<u8> {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+}
+
 /// The checkpoint policy a simulation carries.
 #[derive(Clone, Debug)]
 pub(crate) struct Checkpointing {
     pub path: std::path::PathBuf,
     pub every: CheckpointEvery,
-    pub user_data: Vec<u8>,
+    pub user_data: CheckpointUserData,
     pub last_wall: std::time::Instant,
 }
 

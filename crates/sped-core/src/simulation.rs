@@ -674,14 +674,21 @@ impl<S: Scheme> Simulation<S> {
         every: crate::observer::CheckpointEvery,
         user_data: Vec<u8>,
     ) -> &mut Self {
+        let user_data = crate::observer::CheckpointUserData::new(user_data);
         self.checkpointing =
             Some(crate::observer::Checkpointing { path: path.into(), every, user_data, last_wall: Instant::now() });
         self
     }
 
+    /// The user data of the scheduled checkpoints, to change while the
+    /// simulation runs; `None` without [`Simulation::checkpoint_every`].
+    pub fn checkpoint_user_data(&self) -> Option<crate::observer::CheckpointUserData> {
+        self.checkpointing.as_ref().map(|c| c.user_data.clone())
+    }
+
     fn write_scheduled_checkpoint(&mut self) -> Result<(), SpedError> {
         if let Some(c) = &self.checkpointing {
-            self.write_checkpoint(&c.path, &c.user_data)?;
+            self.write_checkpoint(&c.path, &c.user_data.get())?;
         }
         if let Some(c) = &mut self.checkpointing {
             c.last_wall = Instant::now();
@@ -808,7 +815,10 @@ impl<S: Scheme> Simulation<S> {
     /// `stop` runs after every step, so its [`StepInfo`] carries time, step,
     /// `dt` and criterion but not the conserved totals (`conserved` is zero:
     /// summing them every step would cost a pass over all particles); call
-    /// [`Simulation::conserved`] or use an observer for those.
+    /// [`Simulation::conserved`] or use an observer for those. Each step's
+    /// order: the step, the observers due, `stop`, then the checkpoint due
+    /// (which stores what `stop` set through
+    /// [`Simulation::checkpoint_user_data`]).
     pub fn run(
         &mut self,
         end: Option<f64>,
@@ -849,9 +859,6 @@ impl<S: Scheme> Simulation<S> {
             self.wall_seconds = wall_before + start.elapsed().as_secs_f64();
             let (step, t1) = (self.step, self.time);
             self.notify(end, |s| s.due(step, t0, t1), false)?;
-            if self.checkpointing.as_ref().is_some_and(|c| c.due(step, t0, t1)) {
-                self.write_scheduled_checkpoint()?;
-            }
             let info = StepInfo {
                 time: t1,
                 step,
@@ -863,6 +870,11 @@ impl<S: Scheme> Simulation<S> {
             };
             if stop(&info, self.system.particles()) {
                 break StopReason::Condition;
+            }
+            // (After the stop condition, which may have set the user data
+            // this step's checkpoint stores.)
+            if self.checkpointing.as_ref().is_some_and(|c| c.due(step, t0, t1)) {
+                self.write_scheduled_checkpoint()?;
             }
         };
         self.notify(end, |_| false, true)?;

@@ -2,7 +2,7 @@
 //! collection of polyvertex grids, one per frame, whose data items point
 //! into the frame's `.h5` file. ParaView and VisIt open the index as one
 //! animation. Writing and reading the index are plain text and need no
-//! HDF5 library; the frames themselves are in [`crate::hdf5_output`]
+//! HDF5 library; the frames themselves are in `hdf5_output`
 //! (feature `hdf5`).
 
 use crate::snapshot::{write_atomic, xml_attr};

@@ -8,10 +8,11 @@
 //!   speed and angle;
 //! - the run ([`CollisionParams`], [`run`], [`run_from`], [`CollisionResult`]):
 //!   up to an end time after contact, or until the largest remnant settles;
-//! - the remnant ([`largest_remnant`], [`remnant_energy`],
+//! - the remnant ([`largest_remnant`], [`measure_remnant`],
 //!   [`remnant_rotation`]): the friends-of-friends body with its bound
-//!   clumps, and the settle criterion (its non-rigid kinetic energy against
-//!   its binding energy);
+//!   clumps, its axes, spin and class, sampled as a time series;
+//! - the settle rule ([`SettleRule`]): the run stops when the remnant's
+//!   mass, axes, spin and class have stopped changing;
 //! - the sweep ([`sweep`]): a v–θ grid of runs appended to one CSV, resumable
 //!   case by case.
 //!
@@ -32,6 +33,7 @@
 mod remnant;
 mod run;
 mod scene;
+mod settle;
 pub mod sweep;
 
 pub use remnant::{
@@ -45,3 +47,4 @@ pub use run::{
 pub use scene::{
     CollisionBody, CollisionBuilder, MIN_PARTICLES_PER_BODY, Placement, Rock, RockPreset, place_bodies, two_body_until,
 };
+pub use settle::{SettleRule, checkpoint_data, split_checkpoint_data};

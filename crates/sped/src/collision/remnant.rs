@@ -5,7 +5,7 @@
 //! a collision's own state, a snapshot read back with another model, or a
 //! fluid.
 
-use crate::analysis::{Axes, ShapeClass, ShapeRules, caliper_axes, classify, inertia_axes};
+use crate::analysis::{Axes, Outcome, ShapeClass, ShapeRules, caliper_axes, classify, inertia_axes};
 use crate::prelude::*;
 use sped_analysis::{Rotation, find_clumps, merge_bound, rotation};
 use sped_rheology::RheologyState;
@@ -19,22 +19,38 @@ use sped_rheology::RheologyState;
 /// Returns the connected body's particle indices (sorted) and the bound
 /// mass (0 and no members for no particles).
 pub fn largest_remnant<S: RheologyState>(p: &Particles<S>, linking: f64, g: f64) -> (Vec<usize>, f64) {
-    let (body, mass, _) = census(p, linking, g);
-    (body, mass)
+    let c = census(p, linking, g);
+    (c.body, c.mass)
 }
 
-/// [`largest_remnant`] and the number of friends-of-friends clumps.
-fn census<S: RheologyState>(p: &Particles<S>, linking: f64, g: f64) -> (Vec<usize>, f64, usize) {
+/// What [`largest_remnant`] finds, with the mass of the second-largest
+/// remnant (the most massive group of clumps not bound to the largest) and
+/// the number of friends-of-friends clumps.
+struct Census {
+    body: Vec<usize>,
+    mass: f64,
+    second: f64,
+    satellite: f64,
+    clumps: usize,
+}
+
+fn census<S: RheologyState>(p: &Particles<S>, linking: f64, g: f64) -> Census {
     let hbar = p.smoothing_length.iter().sum::<f64>() / p.len() as f64;
     let clumps = find_clumps(&p.position, &p.velocity, &p.mass, linking * hbar);
     let count = clumps.len();
     let body = clumps.first().map(|c| c.members.clone()).unwrap_or_default();
+    // (Each clump's first member and mass: which of them joined the body.)
+    let firsts: Vec<(usize, f64)> = clumps.iter().skip(1).map(|c| (c.members[0], c.mass)).collect();
     let merged = merge_bound(clumps, g);
-    let mass = merged
-        .iter()
-        .find(|c| body.first().is_some_and(|b| c.members.binary_search(b).is_ok()))
-        .map_or(0.0, |c| c.mass);
-    (body, mass, count)
+    let largest = merged.iter().position(|c| body.first().is_some_and(|b| c.members.binary_search(b).is_ok()));
+    let mass = largest.map_or(0.0, |k| merged[k].mass);
+    let second =
+        merged.iter().enumerate().filter(|&(k, _)| Some(k) != largest).map(|(_, c)| c.mass).fold(0.0, f64::max);
+    let satellite = largest.map_or(0.0, |k| {
+        let group = &merged[k].members;
+        firsts.iter().filter(|(i, _)| group.binary_search(i).is_ok()).map(|&(_, m)| m).fold(0.0, f64::max)
+    });
+    Census { body, mass, second, satellite, clumps: count }
 }
 
 /// The settle criterion's two energies of a remnant (J).
@@ -51,8 +67,8 @@ pub struct RemnantEnergy {
 
 impl RemnantEnergy {
     /// True when the internal motion is below `fraction` of the binding
-    /// energy: the remnant has settled (a collision run stops there, see
-    /// [`CollisionParams::settle_fraction`](super::CollisionParams::settle_fraction)).
+    /// energy (a diagnostic of the remnant's time series; the run's stop is
+    /// [`SettleRule`](super::SettleRule)'s, on what a user reads).
     pub fn settled(&self, fraction: f64) -> bool {
         self.internal_kinetic < fraction * self.binding
     }
@@ -91,6 +107,16 @@ pub struct RemnantSample {
     pub mass_fraction: f64,
     /// Mass of the connected body alone over the target mass.
     pub body_fraction: f64,
+    /// Mass of the second-largest remnant (the most massive group of bound
+    /// clumps apart from the largest's) over the target mass.
+    pub second_fraction: f64,
+    /// Mass of the largest clump bound to the remnant but not yet on it (a
+    /// satellite, which changes the body's shape and spin when it lands)
+    /// over the target mass.
+    pub satellite_fraction: f64,
+    /// The collision's outcome regime ([`Outcome::of`] of the two
+    /// remnants, the target and the impactor, material 1 and above).
+    pub outcome: Outcome,
     /// Friends-of-friends clumps of all the particles (1: one body).
     pub clumps: usize,
     /// Caliper axes of the connected body.
@@ -129,7 +155,10 @@ pub fn measure_remnant<S: RheologyState>(
     target_mass: f64,
     dx: f64,
 ) -> (RemnantSample, RemnantBody) {
-    let (members, m_lr, count) = census(p, linking, g);
+    let Census { body: members, mass: m_lr, second, satellite, clumps: count } = census(p, linking, g);
+    // (The impactor: every particle not of the target's material 0.)
+    let impactor_mass: f64 = (0..p.len()).filter(|&i| p.material[i] != 0).map(|i| p.mass[i]).sum();
+    let outcome = Outcome::of(m_lr, second, target_mass, impactor_mass);
     let pos: Vec<DVec3> = members.iter().map(|&i| p.position[i]).collect();
     let mass: Vec<f64> = members.iter().map(|&i| p.mass[i]).collect();
     let m_body: f64 = mass.iter().sum();
@@ -138,13 +167,16 @@ pub fn measure_remnant<S: RheologyState>(
     let calipers = caliper_axes(&rel, dx);
     let inertia = inertia_axes(&rel, &mass);
     let fraction = m_lr / target_mass;
-    let class = classify(&rel, &mass, &calipers, fraction, &ShapeRules::default());
+    let class = classify(&rel, &mass, &calipers, outcome, &ShapeRules::default());
     let spin = remnant_rotation(p, &members);
     let energy = remnant_energy(p, &members, g);
     let sample = RemnantSample {
         time,
         mass_fraction: fraction,
         body_fraction: m_body / target_mass,
+        second_fraction: second / target_mass,
+        satellite_fraction: satellite / target_mass,
+        outcome,
         clumps: count,
         calipers,
         inertia,
@@ -162,7 +194,7 @@ pub fn measure_remnant<S: RheologyState>(
 pub fn remnant_csv(samples: &[RemnantSample]) -> String {
     use std::fmt::Write;
     let mut csv = String::from(
-        "time_s,mass_fraction,body_fraction,clumps,a_caliper_m,b_caliper_m,c_caliper_m,a_inertia_m,b_inertia_m,\
+        "time_s,mass_fraction,body_fraction,second_fraction,satellite_fraction,outcome,clumps,a_caliper_m,b_caliper_m,c_caliper_m,a_inertia_m,b_inertia_m,\
          c_inertia_m,spin_period_h,spin_axis_x,spin_axis_y,spin_axis_z,class,internal_kinetic_J,binding_J\n",
     );
     for s in samples {
@@ -170,10 +202,13 @@ pub fn remnant_csv(samples: &[RemnantSample]) -> String {
         // (Writing into a `String` cannot fail.)
         let _ = writeln!(
             csv,
-            "{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{:e},{:e},{period},{:e},{:e},{:e},{},{:e},{:e}",
+            "{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{period},{:e},{:e},{:e},{},{:e},{:e}",
             s.time,
             s.mass_fraction,
             s.body_fraction,
+            s.second_fraction,
+            s.satellite_fraction,
+            s.outcome.name(),
             s.clumps,
             s.calipers.a,
             s.calipers.b,

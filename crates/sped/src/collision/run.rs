@@ -14,12 +14,11 @@ pub struct CollisionParams {
     pub scene: CollisionBuilder,
     /// Time after contact to stop at the latest (s).
     pub settle_time: f64,
-    /// Stop earlier when the remnant's non-rigid kinetic energy falls below
-    /// this fraction of its binding energy `(3/5) G M²/R` (see
-    /// [`remnant_energy`](super::remnant_energy); checked on the samples of
-    /// [`CollisionParams::remnant_every`], every 500 steps by default, from
-    /// two free-fall times after contact).
-    pub settle_fraction: f64,
+    /// Stop earlier when the remnant's outcome (mass, axes, spin, class)
+    /// has stopped changing ([`SettleRule`](super::SettleRule), read on the
+    /// samples of [`CollisionParams::remnant_every`]); `None` runs to the
+    /// end time.
+    pub settle: Option<super::SettleRule>,
     /// Friends-of-friends linking length over the mean smoothing length.
     pub linking: f64,
     /// Show a progress bar.
@@ -128,14 +127,22 @@ impl Observer<DamageState> for EnergyRecorder {
 }
 
 impl CollisionParams {
-    /// Equal basalt bodies of `particles` each; up to 8 free-fall times
-    /// (1/sqrt(Gρ) ≈ 2.4e3 s) after contact, or until the remnant's internal
-    /// motion has decayed to 1e-5 of its binding energy.
+    /// Equal basalt bodies of `particles` each ([`CollisionParams::for_scene`]
+    /// of the seed's scene).
     pub fn new(particles: usize, speed: f64, angle_deg: f64) -> Self {
+        Self::for_scene(CollisionBuilder::equal_basalt(particles, speed, angle_deg))
+    }
+
+    /// The run of `scene`: up to 8 free-fall times after contact
+    /// ([`CollisionBuilder::free_fall_time`], 2356 s for basalt), or until
+    /// the remnant's outcome has settled
+    /// ([`SettleRule::with_free_fall_time`](super::SettleRule::with_free_fall_time)).
+    pub fn for_scene(scene: CollisionBuilder) -> Self {
+        let t_ff = scene.free_fall_time();
         Self {
-            scene: CollisionBuilder::equal_basalt(particles, speed, angle_deg),
-            settle_time: 8.0 * 2357.0,
-            settle_fraction: 1e-5,
+            scene,
+            settle_time: 8.0 * t_ff,
+            settle: Some(super::SettleRule::with_free_fall_time(t_ff)),
             linking: 1.5,
             progress: true,
             checkpoint: None,
@@ -162,6 +169,10 @@ pub struct CollisionResult {
     pub mass_fraction: f64,
     /// Mass of the connected body alone over the target mass.
     pub body_fraction: f64,
+    /// Mass of the second-largest remnant over the target mass.
+    pub second_fraction: f64,
+    /// The outcome regime (accretion, hit-and-run, erosion, disruption).
+    pub outcome: crate::analysis::Outcome,
     /// Spin period of the largest remnant's rigid rotation `ω = I⁻¹ L` (s;
     /// infinite for a remnant at rest).
     pub spin_period: f64,
@@ -309,7 +320,7 @@ fn run_on_worker(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result
                 None => builder.build()?,
                 Some(ck) => builder.resume(ck)?,
             };
-            drive(p, sim, n, target_mass, contact)
+            drive(p, sim, n, target_mass, contact, checkpoint)
         }
         CollisionIntegrator::MidpointRk2 => {
             let builder = builder.integrator(MidpointRk2);
@@ -317,7 +328,7 @@ fn run_on_worker(p: &CollisionParams, checkpoint: Option<&Checkpoint>) -> Result
                 None => builder.build()?,
                 Some(ck) => builder.resume(ck)?,
             };
-            drive(p, sim, n, target_mass, contact)
+            drive(p, sim, n, target_mass, contact, checkpoint)
         }
     }
 }
@@ -328,8 +339,19 @@ fn drive<I: Integrator>(
     n: usize,
     target_mass: f64,
     contact: f64,
+    checkpoint: Option<&Checkpoint>,
 ) -> Result<CollisionResult, SpedError> {
     let g = p.scene.gravitational_constant;
+    // The remnant's series so far (a resumed run's, from its checkpoint).
+    let mut history: Vec<RemnantSample> = match checkpoint {
+        Some(ck) => super::settle::split_checkpoint_data(ck.user_data())
+            .map_err(|e| SpedError::Configuration(format!("the checkpoint's remnant time series: {e}")))?
+            .1
+            .into_iter()
+            .filter(|s| s.time <= sim.time())
+            .collect(),
+        None => Vec::new(),
+    };
     let c0 = sim.initial_conserved();
     let end = contact + p.settle_time;
     if p.progress {
@@ -338,8 +360,9 @@ fn drive<I: Integrator>(
     let energy = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     sim.observe(Schedule::Steps(p.energy_every.max(1)), EnergyRecorder(energy.clone()));
     if let Some((path, every, user)) = &p.checkpoint {
-        sim.checkpoint_every(path.clone(), *every, user.clone());
+        sim.checkpoint_every(path.clone(), *every, super::settle::checkpoint_data(user, &history));
     }
+    let user_data = sim.checkpoint_user_data();
     if let Some(o) = &p.snapshots {
         let resumed = sim.step_count() > 0;
         if o.formats.csv || o.formats.vtu {
@@ -364,16 +387,18 @@ fn drive<I: Integrator>(
             ));
         }
     }
-    let mut settled = false;
+    // A run that had settled when it was checkpointed goes no further.
+    let holds = |history: &[RemnantSample]| p.settle.is_some_and(|rule| rule.holds(history, contact));
+    let mut settled = holds(&history);
     let first_step = sim.step_count();
     let mut analysis_s = 0.0;
-    let (linking, fraction) = (p.linking, p.settle_fraction);
+    let linking = p.linking;
     let dx = p.scene.spacing();
     let every = p.remnant_every.max(1);
-    let mut history: Vec<RemnantSample> = Vec::new();
     let (mut dt_before, mut dt_after) = (f64::INFINITY, f64::INFINITY);
     let mut criteria = std::collections::BTreeMap::new();
-    let outcome = sim.run(Some(end), None, |info, ps| {
+    let steps = if settled { Some(0) } else { None };
+    let outcome = sim.run(Some(end), steps, |info, ps| {
         if info.time < contact {
             dt_before = dt_before.min(info.dt);
         } else if info.time < end {
@@ -385,9 +410,12 @@ fn drive<I: Integrator>(
             let t = std::time::Instant::now();
             let (sample, _) = measure_remnant(ps, info.time, linking, g, target_mass, dx);
             analysis_s += t.elapsed().as_secs_f64();
-            let stop = info.time > contact + 2.0 * 2357.0 && sample.energy.settled(fraction);
             history.push(sample);
-            if stop {
+            // (This step's checkpoint, written after this, then carries it.)
+            if let (Some(data), Some((_, _, user))) = (&user_data, &p.checkpoint) {
+                data.set(super::settle::checkpoint_data(user, &history));
+            }
+            if holds(&history) {
                 settled = true;
                 return true;
             }
@@ -423,6 +451,8 @@ fn drive<I: Integrator>(
         particles: n,
         mass_fraction: last.mass_fraction,
         body_fraction: last.body_fraction,
+        second_fraction: last.second_fraction,
+        outcome: last.outcome,
         spin_period: last.spin_period,
         spin_axis: last.spin_axis,
         calipers: last.calipers,
@@ -544,8 +574,18 @@ impl CollisionResult {
         e.insert("b_inertia_m".into(), r.inertia.b.into());
         e.insert("c_inertia_m".into(), r.inertia.c.into());
         e.insert("class".into(), r.class.name().into());
+        e.insert("outcome".into(), r.outcome.name().into());
+        e.insert("second_fraction".into(), r.second_fraction.into());
+        e.insert("satellite_fraction".into(), r.remnant_history.last().map_or(0.0, |s| s.satellite_fraction).into());
         e.insert("end_time_s".into(), r.end_time.into());
         e.insert("stop".into(), if r.settled { "settled" } else { "end_time" }.into());
+        // Time after contact at which the outcome had settled (null: the
+        // run reached its end time unsettled).
+        e.insert(
+            "settle_time_s".into(),
+            if r.settled { (r.end_time - r.contact_time).into() } else { serde_json::Value::Null },
+        );
+        e.insert("contact_time_s".into(), r.contact_time.into());
         e.insert("momentum_error".into(), r.momentum_error.into());
         e.insert("us_per_particle_step_per_thread".into(), (per * threads as f64).into());
         e.insert(

@@ -373,6 +373,17 @@ impl CollisionBuilder {
         (b.asin().to_degrees() * 1e10).round() / 1e10
     }
 
+    /// The pair's free-fall time `1/sqrt(G ρ̄)` (s), `ρ̄` the two bodies'
+    /// uncompressed mass over their volume: the clock of a collision's
+    /// aftermath (2356 s for basalt), in which its end time and its settle
+    /// rule count.
+    pub fn free_fall_time(&self) -> f64 {
+        let volume = |b: &CollisionBody| 4.0 / 3.0 * std::f64::consts::PI * b.radius.powi(3);
+        let mass = self.target.nominal_mass() + self.impactor.nominal_mass();
+        let density = mass / (volume(&self.target) + volume(&self.impactor));
+        1.0 / (self.gravitational_constant * density).sqrt()
+    }
+
     /// The target's particle spacing (the remnant's calipers resolve it).
     pub fn spacing(&self) -> f64 {
         self.target.spacing()

@@ -55,7 +55,12 @@ impl Grid {
 }
 
 /// Header of the results CSV.
-pub const HEADER: &str = "v,theta,particles_per_body,target,impactor,scene,mass_fraction,body_fraction,a_caliper,b_caliper,c_caliper,a_inertia,b_inertia,c_inertia,class,stop,end_time,steps,wall_s,spin_period_h,energy_error,angular_momentum_error";
+pub const HEADER: &str = "v,theta,particles_per_body,target,impactor,scene,mass_fraction,body_fraction,second_fraction,a_caliper,b_caliper,c_caliper,a_inertia,b_inertia,c_inertia,class,outcome,stop,settle_time,end_time,steps,wall_s,spin_period_h,energy_error,angular_momentum_error";
+
+/// The header of sweeps from before the bodies were in the key (the
+/// seed's bodies only, keyed on v, θ and particles per body). Their maps
+/// still draw (`sped::plot::sweep_report`); new cases go into another CSV.
+pub const HEADER_BEFORE_BODIES: &str = "v,theta,particles_per_body,mass_fraction,body_fraction,a_caliper,b_caliper,c_caliper,a_inertia,b_inertia,c_inertia,class,stop,end_time,steps,wall_s,spin_period_h,energy_error,angular_momentum_error";
 
 /// What a case is beside its speed and angle: the bodies as text a reader
 /// can use (rock, radius, particles, spin) and a digest of every setting
@@ -71,7 +76,7 @@ pub struct CaseKey {
     pub impactor: String,
     /// 16 hex digits: FNV-1a of both bodies, the scene's seed, separation,
     /// smoothing and gravitational constant, and every setting of
-    /// [`CollisionParams`] that changes the outcome (settle test, linking,
+    /// [`CollisionParams`] that changes the outcome (settle rule, linking,
     /// kernel correction, integrator, gravity's opening angle and update
     /// policy, density floor, Courant factor, remnant sampling), each
     /// written exactly.
@@ -85,7 +90,7 @@ impl CaseKey {
         let (target, impactor) = (describe(&s.target), describe(&s.impactor));
         // `{:?}` of an f64 is its shortest round-trip decimal: exact.
         let settings = format!(
-            "{target}|{impactor}|seed={}|separation={:?}|h_over_dx={:?}|G={:?}|settle={:?}|settle_fraction={:?}|\
+            "{target}|{impactor}|seed={}|separation={:?}|h_over_dx={:?}|G={:?}|settle={:?}|settle_rule={:?}|\
              linking={:?}|kernel_correction={:?}|integrator={:?}|gravity_update={:?}|opening_angle={:?}|\
              density_floor={:?}|courant={:?}|remnant_every={}",
             s.seed,
@@ -93,7 +98,7 @@ impl CaseKey {
             s.h_over_dx,
             s.gravitational_constant,
             p.settle_time,
-            p.settle_fraction,
+            p.settle,
             p.linking,
             p.kernel_correction,
             p.integrator,
@@ -158,6 +163,14 @@ pub fn check_header(csv: &Path) -> std::io::Result<()> {
         Ok(f) => match std::io::BufReader::new(f).lines().next().transpose()? {
             None => Ok(()),
             Some(first) if first == HEADER => Ok(()),
+            Some(first) if first == HEADER_BEFORE_BODIES => Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "{}: a sweep from before the bodies were in its key (older columns): `--report` still draws \
+                     it; run new cases into another --csv",
+                    csv.display()
+                ),
+            )),
             Some(_) => Err(std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
                 format!(
@@ -219,13 +232,14 @@ where
 /// The CSV line of one finished case (the columns of [`HEADER`]).
 pub fn line(v: f64, theta: f64, key: &CaseKey, r: &CollisionResult) -> String {
     format!(
-        "{v},{theta},{},{},{},{},{:.5},{:.5},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{:.1},{},{:.1},{:.3},{:.2e},{:.2e}",
+        "{v},{theta},{},{},{},{},{:.5},{:.5},{:.5},{:.1},{:.1},{:.1},{:.1},{:.1},{:.1},{},{},{},{},{:.1},{},{:.1},{:.3},{:.2e},{:.2e}",
         key.particles_per_body,
         key.target,
         key.impactor,
         key.scene,
         r.mass_fraction,
         r.body_fraction,
+        r.second_fraction,
         r.calipers.a,
         r.calipers.b,
         r.calipers.c,
@@ -233,7 +247,9 @@ pub fn line(v: f64, theta: f64, key: &CaseKey, r: &CollisionResult) -> String {
         r.inertia.b,
         r.inertia.c,
         r.class.name(),
+        r.outcome.name(),
         if r.settled { "settled" } else { "end_time" },
+        if r.settled { format!("{:.1}", r.end_time - r.contact_time) } else { String::new() },
         r.end_time,
         r.steps,
         r.wall_s,
@@ -251,7 +267,7 @@ mod tests {
     fn line_of(key: &CaseKey) -> impl Fn(f64, f64) -> String + '_ {
         move |v, th| {
             format!(
-                "{v},{th},{},{},{},{},0,0,0,0,0,0,0,0,x,end_time,0,0,0,0,0,0",
+                "{v},{th},{},{},{},{},0,0,0,0,0,0,0,0,0,x,y,end_time,,0,0,0,0,0,0",
                 key.particles_per_body, key.target, key.impactor, key.scene
             )
         }

@@ -2,7 +2,7 @@
 
 use super::{MapKey, RGBColor, Scale, Series, impact_map, plot, projections, write_text};
 use crate::analysis::estimates;
-use crate::collision::sweep::{HEADER, check_header, done};
+use crate::collision::sweep::{HEADER, HEADER_BEFORE_BODIES, check_header, done};
 use crate::collision::{CollisionResult, EnergySample, RemnantSample, RockPreset};
 use crate::prelude::GRAVITATIONAL_CONSTANT;
 use std::path::Path;
@@ -48,13 +48,23 @@ impl CollisionResult {
         };
         plot(
             &dir.join(format!("{stem}.svg")),
-            &format!("largest remnant: {} at the end", self.class.name()),
+            &format!(
+                "largest remnant: {}, {} at the end{}",
+                self.class.name(),
+                self.outcome.name().replace('_', "-"),
+                if self.settled {
+                    format!(" (settled {:.1} × 10³ s after contact)", (self.end_time - self.contact_time) / 1e3)
+                } else {
+                    String::new()
+                }
+            ),
             "time after contact (10³ s)",
             "mass over the target's, axis ratio (dimensionless)",
             (Scale::Linear, Scale::Linear),
             &[
                 series("M_lr / M_target (with bound clumps)", &|s| s.mass_fraction),
                 series("connected body / M_target", &|s| s.body_fraction),
+                series("second-largest / M_target", &|s| s.second_fraction),
                 series("caliper b/a", &|s| s.calipers.b_over_a()),
                 series("caliper c/a", &|s| s.calipers.c_over_a()),
             ],
@@ -103,26 +113,50 @@ fn class_colour(name: &str) -> RGBColor {
 /// first two for the sweep's bodies (blue). A CSV that holds cases of
 /// several bodies or settings (several `scene` keys) gets one pair of maps
 /// per key, `mass_fraction_KEY.svg` and `shape_class_KEY.svg`, titled with
-/// the bodies. A CSV with another header or no finished case is an error.
+/// the bodies. A CSV of the columns before the bodies were in the key
+/// ([`HEADER_BEFORE_BODIES`](crate::collision::sweep::HEADER_BEFORE_BODIES))
+/// is drawn as the seed's bodies; one with another header or no finished
+/// case is an error.
 pub fn sweep_report(csv: &Path) -> Result<(), Box<dyn std::error::Error>> {
-    check_header(csv)?;
-    let text = std::fs::read_to_string(csv)?;
-    let column = |name: &str| HEADER.split(',').position(|c| c == name).unwrap_or(usize::MAX);
+    let text = match std::fs::read_to_string(csv) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        r => r?,
+    };
+    // A sweep from before the bodies were in the key: the seed's bodies,
+    // its lines read into this header's columns by name.
+    let before_bodies = text.lines().next() == Some(HEADER_BEFORE_BODIES);
+    if !before_bodies {
+        check_header(csv)?;
+    }
+    let names: Vec<&str> = HEADER.split(',').collect();
+    let column = |name: &str| names.iter().position(|c| *c == name).unwrap_or(usize::MAX);
     let (v_col, theta_col, scene_col) = (column("v"), column("theta"), column("scene"));
     let (mass_col, class_col) = (column("mass_fraction"), column("class"));
     let (target_col, impactor_col) = (column("target"), column("impactor"));
+    let file_names: Vec<&str> = text.lines().next().unwrap_or_default().split(',').collect();
     // The finished cases (a line cut short by a kill has too few fields).
-    let width = HEADER.split(',').count();
     let rows: Vec<Vec<String>> = text
         .lines()
         .skip(1)
-        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
-        .filter(|r| {
-            r.len() == width && [v_col, theta_col].iter().all(|&k| r[k].parse::<f64>().is_ok_and(f64::is_finite))
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r.len() == file_names.len())
+        .map(|r| {
+            let value = |name: &str| file_names.iter().position(|c| *c == name).map(|k| r[k].to_string());
+            let seed = || format!("basalt R=50000.0 N={}", value("particles_per_body").unwrap_or_default());
+            names
+                .iter()
+                .map(|&name| match (value(name), name) {
+                    (Some(x), _) => x,
+                    (None, "target" | "impactor") => seed(),
+                    (None, "scene") => format!("seed-{}", value("particles_per_body").unwrap_or_default()),
+                    (None, _) => String::new(),
+                })
+                .collect::<Vec<_>>()
         })
+        .filter(|r| [v_col, theta_col].iter().all(|&k| r[k].parse::<f64>().is_ok_and(f64::is_finite)))
         .collect();
     // (Without a finished case there is no map: no extent, no step.)
-    if done(csv).is_empty() || rows.is_empty() {
+    if (!before_bodies && done(csv).is_empty()) || rows.is_empty() {
         return Err("no finished case in it: run the sweep first".into());
     }
     let mut scenes: Vec<&str> = rows.iter().map(|r| r[scene_col].as_str()).collect();

@@ -1,0 +1,349 @@
+//! When a collision's outcome has settled: the largest remnant's mass, its
+//! axes, its spin, its class and the outcome regime have stopped changing.
+//!
+//! The rule reads the remnant's time series ([`RemnantSample`]s, one every
+//! [`CollisionParams::remnant_every`](super::CollisionParams::remnant_every)
+//! steps): the run may stop at a sample when, over the trailing window
+//! before it, every sample's outcome is that sample's within the
+//! tolerances, and no bound satellite large enough to reshape the body is
+//! still to land. What a user reads (M_lr, the axis ratios, the spin
+//! period, the class and regime) is what the rule watches, so a stop means
+//! the answer no longer moves, whatever the internal motion still does;
+//! the run's end time after contact stays the cap.
+
+use super::{RemnantEnergy, RemnantSample};
+use crate::analysis::{Axes, Outcome, ShapeClass};
+use sped_math::bytes::{DecodeError, Decoder, Encoder};
+
+/// The settle rule (see the module documentation).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SettleRule {
+    /// Trailing window (s) over which the outcome must hold.
+    pub window: f64,
+    /// Samples the window must hold at least (its last one included).
+    pub min_samples: usize,
+    /// No stop earlier than this after contact (s): the bodies are still
+    /// in contact or their debris still falling.
+    pub earliest: f64,
+    /// Largest change of `M_lr / M_target` over the window (absolute: a
+    /// fraction of the target's mass).
+    pub mass: f64,
+    /// Largest relative change of each inertia-ellipsoid axis. (The
+    /// caliper axes are not watched: they jump by a particle spacing, 6 %
+    /// at 1000 particles per body, as single debris particles touch the
+    /// surface and leave it, while the inertia axes move smoothly.)
+    pub axes: f64,
+    /// Largest change of the spin rate `2π/P`, relative to the rate at the
+    /// stop (rates below [`SettleRule::rest_rate`] count as at rest).
+    pub spin: f64,
+    /// The spin rate below which a remnant counts as not spinning (rad/s).
+    pub rest_rate: f64,
+    /// Largest satellite still to land (a clump bound to the remnant but
+    /// not on it) over the target mass: a larger one will change the
+    /// body's shape and spin when it lands, however still they are now.
+    pub satellite: f64,
+}
+
+impl SettleRule {
+    /// The rule with the free-fall time `t_ff = 1/sqrt(G ρ)` of the bodies
+    /// as its clock: a window of one `t_ff`, no stop before two after
+    /// contact; M_lr to 1 % of the target's mass, the inertia axes and the
+    /// spin rate to 3 %, at rest below one turn in 1000 hours, and no
+    /// satellite of more than 2 % of the target's mass still to land.
+    pub fn with_free_fall_time(t_ff: f64) -> Self {
+        Self {
+            window: t_ff,
+            min_samples: 4,
+            earliest: 2.0 * t_ff,
+            mass: 0.01,
+            axes: 0.03,
+            spin: 0.03,
+            rest_rate: 2.0 * std::f64::consts::PI / (1000.0 * 3600.0),
+            satellite: 0.02,
+        }
+    }
+
+    /// The index of the first sample at which the run may stop, for a
+    /// contact at `contact` (s); `None` while the outcome still moves.
+    pub fn settled_at(&self, samples: &[RemnantSample], contact: f64) -> Option<usize> {
+        (0..samples.len()).find(|&k| self.holds(&samples[..=k], contact))
+    }
+
+    /// True when the last sample of `samples` is a place to stop.
+    pub fn holds(&self, samples: &[RemnantSample], contact: f64) -> bool {
+        let Some(last) = samples.last() else { return false };
+        if last.time - contact < self.earliest || last.satellite_fraction > self.satellite {
+            return false;
+        }
+        // The window: the samples from `window` before the last one on,
+        // which must reach back the whole window (a sample at or before
+        // its start) and hold enough samples.
+        let start = last.time - self.window;
+        let Some(first) = samples.iter().rposition(|s| s.time <= start) else { return false };
+        let window = &samples[first..];
+        if window.len() < self.min_samples {
+            return false;
+        }
+        let rate = |s: &RemnantSample| {
+            let w = 2.0 * std::f64::consts::PI / s.spin_period;
+            if w.is_finite() && w >= self.rest_rate { w } else { 0.0 }
+        };
+        let (w_last, axes_last) = (rate(last), [last.inertia.a, last.inertia.b, last.inertia.c]);
+        window.iter().all(|s| {
+            let axes = [s.inertia.a, s.inertia.b, s.inertia.c];
+            s.class == last.class
+                && s.outcome == last.outcome
+                && (s.mass_fraction - last.mass_fraction).abs() <= self.mass
+                && axes.iter().zip(&axes_last).all(|(x, y)| (x - y).abs() <= self.axes * y)
+                && (rate(s) - w_last).abs() <= self.spin * w_last.max(self.rest_rate)
+        })
+    }
+}
+
+/// The start of a collision checkpoint's user data that carries the
+/// remnant's time series (see [`checkpoint_data`]).
+const MAGIC: &[u8; 8] = b"SPEDREM1";
+
+/// The user data a collision's checkpoints store: the caller's bytes
+/// (`user`, e.g. the command's scene) and the remnant's time series so far,
+/// which the settle rule's window reads back on resume, so that a resumed
+/// run stops where the straight run stops and its history has every sample.
+pub fn checkpoint_data(user: &[u8], history: &[RemnantSample]) -> Vec<u8> {
+    let mut e = Encoder::new();
+    for &b in MAGIC {
+        e.u8(b);
+    }
+    e.blob(user);
+    e.u64(history.len() as u64);
+    for s in history {
+        e.f64(s.time);
+        e.f64(s.mass_fraction);
+        e.f64(s.body_fraction);
+        e.f64(s.second_fraction);
+        e.f64(s.satellite_fraction);
+        e.str(s.outcome.name());
+        e.u64(s.clumps as u64);
+        for axes in [&s.calipers, &s.inertia] {
+            for x in [axes.a, axes.b, axes.c] {
+                e.f64(x);
+            }
+            for d in axes.directions {
+                e.vec3(d);
+            }
+        }
+        e.f64(s.spin_period);
+        e.vec3(s.spin_axis);
+        e.str(s.class.name());
+        e.f64(s.energy.internal_kinetic);
+        e.f64(s.energy.binding);
+    }
+    e.into_bytes()
+}
+
+/// The caller's bytes and the remnant's time series of a collision
+/// checkpoint's user data ([`checkpoint_data`]); user data without the
+/// series (a checkpoint of an earlier sped) is all the caller's, with no
+/// samples.
+pub fn split_checkpoint_data(bytes: &[u8]) -> Result<(&[u8], Vec<RemnantSample>), DecodeError> {
+    if !bytes.starts_with(MAGIC) {
+        return Ok((bytes, Vec::new()));
+    }
+    let mut d = Decoder::new(&bytes[MAGIC.len()..]);
+    let user = d.blob()?;
+    // (A sample takes 298 bytes or more: no count beyond what is there.)
+    let n = d.len(d.remaining() / 200 + 1)?;
+    let mut history = Vec::with_capacity(n);
+    for _ in 0..n {
+        let (time, mass_fraction, body_fraction) = (d.f64()?, d.f64()?, d.f64()?);
+        let (second_fraction, satellite_fraction) = (d.f64()?, d.f64()?);
+        let name = d.str()?;
+        let outcome = Outcome::ALL
+            .into_iter()
+            .find(|o| o.name() == name)
+            .ok_or_else(|| d.error(format!("`{name}` is not an outcome")))?;
+        let clumps = d.u64()? as usize;
+        let mut axes = || -> Result<Axes, DecodeError> {
+            let (a, b, c) = (d.f64()?, d.f64()?, d.f64()?);
+            Ok(Axes { a, b, c, directions: [d.vec3()?, d.vec3()?, d.vec3()?] })
+        };
+        let (calipers, inertia) = (axes()?, axes()?);
+        let (spin_period, spin_axis) = (d.f64()?, d.vec3()?);
+        let name = d.str()?;
+        let class = ShapeClass::ALL
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| d.error(format!("`{name}` is not a shape class")))?;
+        let energy = RemnantEnergy { internal_kinetic: d.f64()?, binding: d.f64()? };
+        history.push(RemnantSample {
+            time,
+            mass_fraction,
+            body_fraction,
+            second_fraction,
+            satellite_fraction,
+            outcome,
+            clumps,
+            calipers,
+            inertia,
+            spin_period,
+            spin_axis,
+            class,
+            energy,
+        });
+    }
+    if d.remaining() != 0 {
+        return Err(d.error("bytes after the remnant's time series"));
+    }
+    Ok((user, history))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{Axes, Outcome, ShapeClass};
+    use crate::collision::RemnantEnergy;
+    use sped_math::DVec3;
+
+    /// A sample at `t` whose mass, long axis and spin period are given.
+    fn sample(t: f64, mass: f64, a: f64, period_h: f64, class: ShapeClass) -> RemnantSample {
+        RemnantSample {
+            time: t,
+            mass_fraction: mass,
+            body_fraction: mass,
+            second_fraction: 0.0,
+            satellite_fraction: 0.0,
+            outcome: Outcome::Accretion,
+            clumps: 1,
+            calipers: Axes { a, b: 0.8 * a, c: 0.6 * a, directions: [DVec3::X, DVec3::Y, DVec3::Z] },
+            inertia: Axes { a, b: 0.8 * a, c: 0.6 * a, directions: [DVec3::X, DVec3::Y, DVec3::Z] },
+            spin_period: period_h * 3600.0,
+            spin_axis: DVec3::Z,
+            class,
+            energy: RemnantEnergy { internal_kinetic: 0.0, binding: 1.0 },
+        }
+    }
+
+    /// A remnant relaxing as `exp(-t/τ)` settles where the change left in a
+    /// window has fallen below the tolerances, and not before.
+    #[test]
+    fn an_exponential_relaxation_settles_when_its_window_is_within_tolerance() {
+        let rule = SettleRule::with_free_fall_time(1000.0);
+        let tau = 1500.0;
+        let series: Vec<RemnantSample> = (0..=200)
+            .map(|k| {
+                let t = 100.0 * k as f64;
+                let e = (-t / tau).exp();
+                sample(t, 1.9 - 0.1 * e, 200e3 * (1.0 + 0.4 * e), 6.0 * (1.0 + 0.3 * e), ShapeClass::Elongated)
+            })
+            .collect();
+        let k = rule.settled_at(&series, 0.0).expect("settles");
+        let t = series[k].time;
+        // The largest change over a window W ending at t is that of the
+        // fastest-moving quantity: the axis, 0.4 e^{-t/τ}(e^{W/τ} − 1)
+        // relative to ≈ 1, against 3 %; the spin rate's and the mass's are
+        // smaller. The first sample past that time stops the run.
+        let w = rule.window;
+        let change = |t: f64| 0.4 * (-t / tau).exp() * ((w / tau).exp() - 1.0) / (1.0 + 0.4 * (-t / tau).exp());
+        assert!(change(t) <= rule.axes && change(t - 100.0) > rule.axes * 0.999, "t = {t}");
+        // It holds from there on (the change only shrinks).
+        assert!((k..series.len()).all(|j| rule.holds(&series[..=j], 0.0)));
+    }
+
+    /// No stop before `earliest`, nor on a window that does not reach back
+    /// its whole length, however still the series.
+    #[test]
+    fn a_still_series_waits_for_its_earliest_time_and_a_full_window() {
+        let rule = SettleRule::with_free_fall_time(1000.0);
+        let still: Vec<RemnantSample> =
+            (0..=80).map(|k| sample(250.0 * k as f64, 1.0, 1e5, 5.0, ShapeClass::Spherical)).collect();
+        let k = rule.settled_at(&still, 0.0).unwrap();
+        assert_eq!(still[k].time, rule.earliest);
+        // Contact later: the stop moves with it.
+        let k = rule.settled_at(&still, 3000.0).unwrap();
+        assert_eq!(still[k].time, 3000.0 + rule.earliest);
+        // Samples too sparse for the window: 3 in it, 4 needed.
+        let sparse: Vec<RemnantSample> =
+            (0..=20).map(|k| sample(501.0 * k as f64, 1.0, 1e5, 5.0, ShapeClass::Spherical)).collect();
+        assert!(rule.settled_at(&sparse, 0.0).is_none());
+        assert!(rule.settled_at(&[], 0.0).is_none());
+    }
+
+    /// Each quantity alone keeps a run going: a late jump of the mass (a
+    /// clump falling back), a swinging axis, a spin-up, a class that flips,
+    /// a satellite still in orbit.
+    #[test]
+    fn any_quantity_that_still_moves_keeps_the_run_going() {
+        let rule = SettleRule::with_free_fall_time(1000.0);
+        let base = |t: f64| sample(t, 1.5, 1e5, 8.0, ShapeClass::Flat);
+        let times: Vec<f64> = (0..=30).map(|k| 250.0 * k as f64).collect();
+        let with = |f: &dyn Fn(f64, RemnantSample) -> RemnantSample| -> Vec<RemnantSample> {
+            times.iter().map(|&t| f(t, base(t))).collect()
+        };
+        assert!(rule.settled_at(&with(&|_, s| s), 0.0).is_some());
+        let jump = with(&|t, mut s| {
+            if t >= 5000.0 {
+                s.mass_fraction += 0.02;
+            }
+            s
+        });
+        // (Still before it: the run would have stopped at 2000 s; here the
+        // windows that hold the jump.)
+        let at = |t: f64| jump.iter().position(|s| s.time == t).unwrap();
+        for t in [5250.0, 5500.0, 5750.0] {
+            assert!(!rule.holds(&jump[..=at(t)], 0.0), "stops at {t} across the jump at 5000 s");
+        }
+        assert!(rule.holds(&jump[..=at(6000.0)], 0.0));
+        let swing = with(&|t, mut s| {
+            s.inertia.a *= 1.0 + 0.05 * (t / 300.0).sin();
+            s
+        });
+        assert!(rule.settled_at(&swing, 0.0).is_none());
+        let spin_up = with(&|t, mut s| {
+            s.spin_period /= 1.0 + t / 5000.0;
+            s
+        });
+        assert!(rule.settled_at(&spin_up, 0.0).is_none());
+        let flip = with(&|t, mut s| {
+            if ((t / 250.0) as usize).is_multiple_of(5) {
+                s.class = ShapeClass::Spherical;
+            }
+            s
+        });
+        assert!(rule.settled_at(&flip, 0.0).is_none());
+        // A satellite still to land, however still everything else.
+        let moon = with(&|_, mut s| {
+            s.satellite_fraction = 0.4;
+            s
+        });
+        assert!(rule.settled_at(&moon, 0.0).is_none());
+        // A remnant at rest (infinite period) or spinning slower than one
+        // turn in 1000 h is still: its period's noise is not a change.
+        let rest = with(&|t, mut s| {
+            s.spin_period = if ((t / 250.0) as usize).is_multiple_of(2) { f64::INFINITY } else { 5000.0 * 3600.0 };
+            s
+        });
+        assert!(rule.settled_at(&rest, 0.0).is_some());
+    }
+
+    /// The checkpoint's user data gives back the caller's bytes and every
+    /// sample bit for bit; an earlier sped's (no series) is all the caller's.
+    #[test]
+    fn the_series_survives_a_checkpoint() {
+        let mut history: Vec<RemnantSample> =
+            (0..5).map(|k| sample(0.1 + k as f64 / 3.0, 1.0 / 7.0, 1e5 / 3.0, 5.5, ShapeClass::ALL[k])).collect();
+        history[2].spin_period = f64::INFINITY;
+        history[3].spin_axis = DVec3::new(0.6, -0.8, 0.0);
+        let user = br#"{"command":"collide"}"#;
+        let bytes = checkpoint_data(user, &history);
+        let (u, h) = split_checkpoint_data(&bytes).unwrap();
+        assert_eq!(u, user);
+        assert_eq!(h.len(), history.len());
+        for (a, b) in h.iter().zip(&history) {
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        }
+        assert_eq!(split_checkpoint_data(user).unwrap(), (&user[..], Vec::new()));
+        assert!(split_checkpoint_data(&bytes[..bytes.len() - 3]).is_err());
+        let empty = checkpoint_data(b"", &[]);
+        let (u, h) = split_checkpoint_data(&empty).unwrap();
+        assert!(u.is_empty() && h.is_empty());
+    }
+}
