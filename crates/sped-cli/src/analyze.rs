@@ -82,7 +82,9 @@ pub fn analyze(path: &Path, o: &AnalyzeOptions) -> Result<serde_json::Value, Cli
     if let Some(dir) = &o.write {
         let hbar = p.smoothing_length.iter().sum::<f64>() / n as f64;
         let clumps = find_clumps(&p.position, &p.velocity, &p.mass, o.linking * hbar);
-        let merged = merge_bound(clumps, o.gravitational_constant);
+        let mut merged = merge_bound(clumps, o.gravitational_constant);
+        // (By mass, as the census orders them: 0 is the largest remnant.)
+        merged.sort_by(|a, b| b.mass.total_cmp(&a.mass));
         let mut clump = vec![f64::NAN; n];
         for (k, c) in merged.iter().enumerate() {
             for &i in &c.members {

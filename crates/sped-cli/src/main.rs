@@ -654,7 +654,14 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
             let output = output.unwrap_or_else(|| folder.to_path_buf());
             // (A collision's checkpoint carries its remnant's series after
             // the run description.)
-            let described = collision::split_checkpoint_data(ck.user_data()).map_or(ck.user_data(), |(u, _)| u);
+            let described = collision::split_checkpoint_data(ck.user_data())
+                .map_err(|e| {
+                    CliError::Simulation(SpedError::Checkpoint {
+                        path: checkpoint.display().to_string(),
+                        message: format!("its collision's remnant time series: {e}"),
+                    })
+                })?
+                .0;
             let user: serde_json::Value = serde_json::from_slice(described).map_err(|e| {
                 CliError::Simulation(SpedError::Checkpoint {
                     path: checkpoint.display().to_string(),

@@ -238,12 +238,6 @@ fn one_scene(text: &str) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// 400 random scene files (a panic fails the case and proptest shrinks the
-/// file); at least a few of them must be valid throughout and run, or the
-/// generator has drifted into testing only the parser. The draw is the same
-/// every run, so CI is reproducible; `SPED_FUZZ=random` draws afresh (and
-/// `SPED_FUZZ_CASES=N` sets the count) to search further. A file found that
-/// way joins [`scenes_the_search_found`].
 /// Runs `f` on a thread with the `sped` binary's main-thread stack
 /// (8 MiB) rather than a test thread's 2 MiB: the command is compiled
 /// unoptimised in a test build, where a run's frames (one solver type per
@@ -255,6 +249,12 @@ fn on_a_main_thread_stack(f: impl FnOnce() + Send + 'static) {
     }
 }
 
+/// 400 random scene files (a panic fails the case and proptest shrinks the
+/// file); at least a few of them must be valid throughout and run, or the
+/// generator has drifted into testing only the parser. The draw is the same
+/// every run, so CI is reproducible; `SPED_FUZZ=random` draws afresh (and
+/// `SPED_FUZZ_CASES=N` sets the count) to search further. A file found that
+/// way joins [`scenes_the_search_found`].
 #[test]
 fn random_scene_files_end_in_a_run_or_a_typed_error() {
     on_a_main_thread_stack(random_scenes);

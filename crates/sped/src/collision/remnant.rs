@@ -1,4 +1,5 @@
-//! The largest remnant of a collision and when it has settled.
+//! The largest remnant of a collision, measured: its mass, shape, spin,
+//! class and the collision's outcome regime.
 //!
 //! These read only positions, velocities, masses, densities and smoothing
 //! lengths, so they take the particles of any rheology (`Particles<S>`):
@@ -20,40 +21,51 @@ use sped_rheology::RheologyState;
 /// mass (0 and no members for no particles).
 pub fn largest_remnant<S: RheologyState>(p: &Particles<S>, linking: f64, g: f64) -> (Vec<usize>, f64) {
     let c = census(p, linking, g);
-    (c.body, c.mass)
+    (c.body, c.largest[0] + c.largest[1])
 }
 
-/// What [`largest_remnant`] finds, with the mass of the second-largest
-/// remnant (the most massive group of clumps not bound to the largest) and
-/// the number of friends-of-friends clumps.
+/// What [`largest_remnant`] finds: the connected body, the masses of the
+/// largest and second-largest remnants split by origin (`[target's
+/// material 0, the rest]`), the largest satellite still to land and the
+/// number of friends-of-friends clumps.
 struct Census {
     body: Vec<usize>,
-    mass: f64,
-    second: f64,
+    largest: [f64; 2],
+    second: [f64; 2],
     satellite: f64,
     clumps: usize,
 }
 
 fn census<S: RheologyState>(p: &Particles<S>, linking: f64, g: f64) -> Census {
     let hbar = p.smoothing_length.iter().sum::<f64>() / p.len() as f64;
+    // (Sorted by mass, the largest first.)
     let clumps = find_clumps(&p.position, &p.velocity, &p.mass, linking * hbar);
     let count = clumps.len();
-    let body = clumps.first().map(|c| c.members.clone()).unwrap_or_default();
-    // (Each clump's first member and mass: which of them joined the body.)
-    let firsts: Vec<(usize, f64)> = clumps.iter().skip(1).map(|c| (c.members[0], c.mass)).collect();
-    let merged = merge_bound(clumps, g);
-    let largest = merged.iter().position(|c| body.first().is_some_and(|b| c.members.binary_search(b).is_ok()));
-    let mass = largest.map_or(0.0, |k| merged[k].mass);
-    let second =
-        merged.iter().enumerate().filter(|&(k, _)| Some(k) != largest).map(|(_, c)| c.mass).fold(0.0, f64::max);
-    let satellite = largest.map_or(0.0, |k| {
-        let group = &merged[k].members;
-        firsts.iter().filter(|(i, _)| group.binary_search(i).is_ok()).map(|&(_, m)| m).fold(0.0, f64::max)
-    });
-    Census { body, mass, second, satellite, clumps: count }
+    let merged = merge_bound(clumps.clone(), g);
+    // The largest remnant is the heaviest group of bound clumps (the first
+    // of equals), the second the next; the body whose shape is measured is
+    // the largest clump of the first group, the satellite its next.
+    let mut order: Vec<usize> = (0..merged.len()).collect();
+    order.sort_by(|&a, &b| merged[b].mass.total_cmp(&merged[a].mass).then(a.cmp(&b)));
+    let split = |k: Option<&usize>| {
+        k.map_or([0.0; 2], |&k| {
+            merged[k]
+                .members
+                .iter()
+                .fold([0.0; 2], |[t, r], &i| if p.material[i] == 0 { [t + p.mass[i], r] } else { [t, r + p.mass[i]] })
+        })
+    };
+    let (largest, second) = (split(order.first()), split(order.get(1)));
+    let mut in_largest = clumps
+        .into_iter()
+        .filter(|c| order.first().is_some_and(|&k| merged[k].members.binary_search(&c.members[0]).is_ok()));
+    let body = in_largest.next().map(|c| c.members).unwrap_or_default();
+    let satellite = in_largest.next().map_or(0.0, |c| c.mass);
+    Census { body, largest, second, satellite, clumps: count }
 }
 
-/// The settle criterion's two energies of a remnant (J).
+/// Two energies of a remnant (J): its internal motion against what holds it
+/// together (a diagnostic of its time series).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct RemnantEnergy {
     /// Kinetic energy beyond the rigid translation and rotation: the
@@ -74,11 +86,11 @@ impl RemnantEnergy {
     }
 }
 
-/// The settle criterion's energies of the particles `members` (e.g. the
-/// body of [`largest_remnant`]) under the gravitational constant `g`: their
-/// non-rigid kinetic energy against their binding energy. A remnant whose
-/// internal motion has decayed to a small fraction of what holds it
-/// together no longer changes shape.
+/// The two energies of the particles `members` (e.g. the body of
+/// [`largest_remnant`]) under the gravitational constant `g`: their
+/// non-rigid kinetic energy against their binding energy, in the remnant's
+/// time series as a measure of its internal motion (the run's stop reads
+/// the outcome itself: [`SettleRule`](super::SettleRule)).
 pub fn remnant_energy<S: RheologyState>(p: &Particles<S>, members: &[usize], g: f64) -> RemnantEnergy {
     let rot = remnant_rotation(p, members);
     let m: f64 = members.iter().map(|&i| p.mass[i]).sum();
@@ -129,7 +141,7 @@ pub struct RemnantSample {
     pub spin_axis: DVec3,
     /// Shape class.
     pub class: ShapeClass,
-    /// The settle criterion's energies ([`remnant_energy`]).
+    /// Its internal motion against its binding ([`remnant_energy`]).
     pub energy: RemnantEnergy,
 }
 
@@ -155,10 +167,11 @@ pub fn measure_remnant<S: RheologyState>(
     target_mass: f64,
     dx: f64,
 ) -> (RemnantSample, RemnantBody) {
-    let Census { body: members, mass: m_lr, second, satellite, clumps: count } = census(p, linking, g);
+    let Census { body: members, largest, second, satellite, clumps: count } = census(p, linking, g);
+    let (m_lr, second_mass) = (largest[0] + largest[1], second[0] + second[1]);
     // (The impactor: every particle not of the target's material 0.)
     let impactor_mass: f64 = (0..p.len()).filter(|&i| p.material[i] != 0).map(|i| p.mass[i]).sum();
-    let outcome = Outcome::of(m_lr, second, target_mass, impactor_mass);
+    let outcome = Outcome::of(largest, second, target_mass, impactor_mass);
     let pos: Vec<DVec3> = members.iter().map(|&i| p.position[i]).collect();
     let mass: Vec<f64> = members.iter().map(|&i| p.mass[i]).collect();
     let m_body: f64 = mass.iter().sum();
@@ -174,7 +187,7 @@ pub fn measure_remnant<S: RheologyState>(
         time,
         mass_fraction: fraction,
         body_fraction: m_body / target_mass,
-        second_fraction: second / target_mass,
+        second_fraction: second_mass / target_mass,
         satellite_fraction: satellite / target_mass,
         outcome,
         clumps: count,

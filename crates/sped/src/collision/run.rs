@@ -47,8 +47,9 @@ pub struct CollisionParams {
     /// before the analysis, so a failing analysis does not lose the run).
     pub final_snapshot: Option<std::path::PathBuf>,
     /// Measure the largest remnant every this many steps (and at the end)
-    /// for [`CollisionResult::remnant_history`]; the settle test reads the
-    /// samples from two free-fall times after contact.
+    /// for [`CollisionResult::remnant_history`], whose samples the settle
+    /// rule reads (it needs four in a free-fall time: 500 steps is about a
+    /// twelfth of one at 1000 particles per body, a sixth at 125).
     pub remnant_every: u64,
     /// Particle snapshots during the run.
     pub snapshots: Option<CollisionSnapshots>,
@@ -482,7 +483,7 @@ fn drive<I: Integrator>(
         remnant_damage: body.members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
         remnant_positions: body.positions,
         remnant_history: {
-            // The series ends with the result (a sample the settle test
+            // The series ends with the result (a sample the settle rule
             // took at the last step gives way to it: the particles may have
             // been reordered since, which moves sums in the last digit).
             if history.last().is_some_and(|s| s.time >= last.time) {
