@@ -12,7 +12,7 @@
 use clap::{Parser, ValueEnum};
 use sped::collision::{self, CollisionIntegrator, CollisionParams};
 use sped::parse::{impact_angle, impact_speed, non_negative, positive};
-use sped::prelude::{KernelCorrection, UpdatePolicy};
+use sped::prelude::{KernelCorrection, SignalSpeed, UpdatePolicy};
 use sped::summary::print;
 use sped_validation::output;
 
@@ -53,7 +53,7 @@ struct Args {
     kernel_correction: CorrectionArg,
     /// Reuse the gravity field while particles move less than this
     /// fraction of h (0: recompute every evaluation).
-    #[arg(long, default_value_t = 0.05, value_parser = non_negative)]
+    #[arg(long, default_value_t = 0.2, value_parser = non_negative)]
     gravity_reuse: f64,
     /// Barnes–Hut opening angle.
     #[arg(long, default_value_t = 0.4, value_parser = positive)]
@@ -62,8 +62,19 @@ struct Args {
     #[arg(long, default_value_t = 10.0, value_parser = non_negative)]
     density_floor: f64,
     /// Courant factor of the time step.
-    #[arg(long, default_value_t = 0.3, value_parser = positive)]
+    #[arg(long, default_value_t = collision::COLLISION_COURANT, value_parser = positive)]
     courant: f64,
+    /// Signal speed of the Courant limit.
+    #[arg(long, value_enum, default_value = "longitudinal")]
+    signal_speed: SignalArg,
+}
+
+#[derive(Copy, Clone, Debug, ValueEnum)]
+enum SignalArg {
+    /// The longitudinal elastic speed `c_L`.
+    Longitudinal,
+    /// The bulk sound speed `c`.
+    Bulk,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -90,6 +101,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     params.opening_angle = a.theta_open;
     params.density_floor = a.density_floor;
     params.courant = a.courant;
+    params.signal_speed = match a.signal_speed {
+        SignalArg::Longitudinal => SignalSpeed::Longitudinal,
+        SignalArg::Bulk => SignalSpeed::Bulk,
+    };
     let dir = output::dir("planetesimal_collision");
     let case_dir = dir.join(format!("v{v}_theta{theta}_{}", a.particles));
     std::fs::create_dir_all(&case_dir)?;

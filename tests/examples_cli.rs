@@ -21,10 +21,12 @@ fn code(name: &str, args: &[&str]) -> (i32, String) {
 #[test]
 fn examples_reject_unknown_flags_and_bad_values() {
     // (example, a flag its --help names, a bad value of one of its flags)
-    let cases: [(&str, &str, &[&str]); 12] = [
+    let cases: [(&str, &str, &[&str]); 14] = [
         ("bench", "--particles", &["--particles", "abc"]),
         ("cliff_collapse", "--aspects", &["--aspects", "1,-2"]),
         ("collision_sweep", "--grid", &["--grid", "huge"]),
+        ("collision_work_precision", "--signal", &["--cases", "400-5"]),
+        ("collision_work_precision", "--gravity-reuse", &["--signal", "shear"]),
         ("evrard_collapse", "--particles", &["--particles", "-3"]),
         ("gravity_accuracy", "--quick", &["--quick=maybe"]),
         ("hydrostatic_sphere", "--always", &["--always=3"]),

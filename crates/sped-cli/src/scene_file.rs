@@ -227,6 +227,20 @@ pub struct SphSection {
     pub neighbour_skin: Option<f64>,
     /// Lowest density of the continuity equation (none when absent).
     pub density_floor: Option<f64>,
+    /// The wave speed of the Courant limit.
+    #[serde(default)]
+    pub signal_speed: SignalSpeedName,
+}
+
+/// Signal speeds of the Courant limit.
+#[derive(Deserialize, Copy, Clone, Debug, Default, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SignalSpeedName {
+    /// The longitudinal elastic speed `c_L`.
+    #[default]
+    Longitudinal,
+    /// The bulk sound speed `c`.
+    Bulk,
 }
 
 impl Default for SphSection {
@@ -240,6 +254,7 @@ impl Default for SphSection {
             kernel_correction: CorrectionName::Auto,
             neighbour_skin: None,
             density_floor: None,
+            signal_speed: SignalSpeedName::Longitudinal,
         }
     }
 }
@@ -978,6 +993,10 @@ fn config(file: &SceneFile) -> Result<SphConfig, SceneError> {
     if let Some(k) = s.neighbour_skin {
         c.neighbour_skin = k;
     }
+    c.signal_speed = match s.signal_speed {
+        SignalSpeedName::Longitudinal => SignalSpeed::Longitudinal,
+        SignalSpeedName::Bulk => SignalSpeed::Bulk,
+    };
     if let Some(f) = s.density_floor {
         if !(f.is_finite() && f >= 0.0) {
             return Err(bad("sph.density_floor", f, "finite and >= 0"));

@@ -156,10 +156,11 @@ fn sections() -> impl Strategy<Value = String> {
         maybe(float(0.0, 1.0)),
         name(&["auto", "none", "velocity_gradient", "full", "consistent", "quadratic"], "best"),
         maybe(float(0.0, 1.0)),
+        name(&["longitudinal", "bulk"], "shear"),
     )
-        .prop_map(|(density, alpha, beta, stress, xsph, correction, skin)| {
+        .prop_map(|(density, alpha, beta, stress, xsph, correction, skin, signal)| {
             let mut s = format!(
-                "[sph]\ndensity = \"{density}\"\nviscosity = {{ alpha = {alpha}, beta = {beta} }}\nkernel_correction = \"{correction}\"\n"
+                "[sph]\ndensity = \"{density}\"\nviscosity = {{ alpha = {alpha}, beta = {beta} }}\nkernel_correction = \"{correction}\"\nsignal_speed = \"{signal}\"\n"
             );
             optional_keys(&mut s, [("artificial_stress", stress), ("xsph", xsph), ("neighbour_skin", skin)]);
             s

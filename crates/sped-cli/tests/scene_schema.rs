@@ -129,3 +129,12 @@ fn presets_and_their_overrides_reach_the_model() {
     let preset = AnyEos::Tillotson(Tillotson::ice());
     assert_eq!(format!("{ice:?}"), format!("{preset:?}"));
 }
+
+#[test]
+fn the_signal_speed_is_the_files() {
+    assert_eq!(Scene::parse(ROCK_BAR).unwrap().config.signal_speed, SignalSpeed::Longitudinal);
+    let bulk = ROCK_BAR.replace("[sph]\n", "[sph]\nsignal_speed = \"bulk\"\n");
+    assert_eq!(Scene::parse(&bulk).unwrap().config.signal_speed, SignalSpeed::Bulk);
+    let e = Scene::parse(&ROCK_BAR.replace("[sph]\n", "[sph]\nsignal_speed = \"shear\"\n")).unwrap_err().to_string();
+    assert!(e.contains("signal_speed") || e.contains("longitudinal"), "{e}");
+}

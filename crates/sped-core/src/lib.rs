@@ -54,7 +54,8 @@ pub mod hdf5_output {
 
 pub use checkpoint::{Checkpoint, CheckpointEvery, CheckpointHeader, CheckpointUserData};
 pub use config::{
-    ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SmoothingMode, SphConfig,
+    ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SignalSpeed, SmoothingMode,
+    SphConfig,
 };
 pub use diagnostics::{Conserved, StageTimes};
 pub use error::SpedError;

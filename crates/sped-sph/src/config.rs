@@ -112,6 +112,26 @@ pub enum KernelCorrection {
     Quadratic,
 }
 
+/// The wave speed at the head of the Courant limit's signal speed,
+/// `dt = C_cfl h / (c_s + 1.2 (α c + β max_j |μ_ij|))` (Monaghan 1992 with
+/// the factor of Monaghan & Gingold; the viscous part only where a
+/// viscosity is on).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+pub enum SignalSpeed {
+    /// The fastest wave the material carries: the longitudinal elastic
+    /// speed `c_L = (c² + 4μ/3ρ)^½` with the shear modulus the rheology
+    /// still gives (damage and yielding lower it; `c` in a fluid). Leapfrog
+    /// is stable below a Courant factor of order one on this speed
+    /// (measured in docs/verification.md).
+    #[default]
+    Longitudinal,
+    /// The bulk sound speed `c` of the equation of state, as the seed's
+    /// code and most hydrodynamic SPH write it. Longer steps in intact rock
+    /// (`c_L/c` = 2.66 for basalt at rest), whose shear waves the Courant
+    /// factor must then cover by itself.
+    Bulk,
+}
+
 /// Periodic boundaries: for each axis, `Some((lo, hi))` makes `[lo, hi)` a
 /// period.
 #[derive(Copy, Clone, Debug, PartialEq, Default)]
@@ -223,6 +243,8 @@ pub struct SphConfig {
     /// touches only particles far below their material's density, whose
     /// pressure is then that of the floor.
     pub density_floor: f64,
+    /// The wave speed of the Courant limit (default: the longitudinal).
+    pub signal_speed: SignalSpeed,
 }
 
 impl Default for SphConfig {
@@ -238,6 +260,7 @@ impl Default for SphConfig {
             neighbour_skin: 0.2,
             stress_change_floor: 0.05,
             density_floor: 0.0,
+            signal_speed: SignalSpeed::Longitudinal,
         }
     }
 }

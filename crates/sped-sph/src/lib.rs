@@ -32,7 +32,8 @@ mod system;
 pub mod terms;
 
 pub use config::{
-    ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SmoothingMode, SphConfig,
+    ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SignalSpeed, SmoothingMode,
+    SphConfig,
 };
 pub use diagnostics::{Conserved, StageTimes};
 pub use error::SpedError;

@@ -108,8 +108,9 @@ pub(crate) struct Pass1 {
 /// through and which stays in one cache line).
 #[derive(Copy, Clone, Debug, Default)]
 pub(crate) struct OwnTerms {
-    /// The longitudinal signal speed of the Courant limit (`c_L`, or `c`
-    /// where the rheology carries no shear: [`Material::signal_speed`]).
+    /// The wave speed at the head of the Courant limit's signal speed:
+    /// `c_L`, or `c` where the rheology carries no shear
+    /// ([`Material::signal_speed`]); `c` with [`crate::SignalSpeed::Bulk`].
     pub signal_longitudinal_speed: f64,
     /// `σ : ∇v / ρ`, the stress power per mass of the corrected velocity
     /// gradient ([`KernelCorrection::Consistent`]; zero otherwise).

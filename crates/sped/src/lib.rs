@@ -56,8 +56,8 @@ pub mod prelude {
     pub use sped_core::{
         ArtificialStress, ArtificialViscosity, CellList, Checkpoint, CheckpointEvery, Conserved, DensityMode, FieldSet,
         Formats, KdTree, KernelCorrection, Material, MaterialStateOf, Models, NeighbourSearch, Observation, Observer,
-        ParticleInit, ParticleKind, Particles, Periodicity, Progress, RunSummary, Schedule, Scheme, Simulation,
-        SimulationBuilder, SmoothingMode, Snapshots, SpedError, SphConfig, StepInfo, StopReason, scene,
+        ParticleInit, ParticleKind, Particles, Periodicity, Progress, RunSummary, Schedule, Scheme, SignalSpeed,
+        Simulation, SimulationBuilder, SmoothingMode, Snapshots, SpedError, SphConfig, StepInfo, StopReason, scene,
     };
     pub use sped_eos::{
         AnyEos, Compaction, EosState, EquationOfState, IdealGas, LinearElastic, PAlpha, StatePair, Tillotson,

@@ -24,7 +24,7 @@
 
 use super::stress_divergence::{OwnInput, correct_gradient, own_stress, pair_stress_x2};
 use super::{IDENTITY3, MIN_LEN, Neighbour, OwnTerms, Pairs, SphSystem, keeps_correction};
-use crate::config::{DensityMode, KernelCorrection, Periodicity};
+use crate::config::{DensityMode, KernelCorrection, Periodicity, SignalSpeed};
 use crate::material::Material;
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
@@ -55,6 +55,7 @@ impl<S: Scheme> SphSystem<S> {
         // of the full correction.
         let keep = keeps_correction(&self.config);
         let quadratic = self.config.kernel_correction == KernelCorrection::Quadratic;
+        let bulk_signal = self.config.signal_speed == SignalSpeed::Bulk;
         // Kernel values are kept only for what reads them (terms such as
         // the artificial stress and XSPH, the quadratic fit); without them
         // the pair loop evaluates the gradient factor alone.
@@ -147,6 +148,9 @@ impl<S: Scheme> SphSystem<S> {
                         }
                         (out.longitudinal_speed, own.signal_longitudinal_speed) =
                             mat.speeds(r.eos.sound_speed, rho_i, r.eos.pressure, u_i, EosStateOf::<S>::rheology(state));
+                        if bulk_signal {
+                            own.signal_longitudinal_speed = r.eos.sound_speed;
+                        }
                         // What the neighbours read in pass 2.
                         let particle = Particle {
                             density: rho_i,

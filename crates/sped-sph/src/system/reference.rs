@@ -12,7 +12,9 @@
 
 use super::stress_divergence::correction_weight;
 use super::*;
-use crate::config::{ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SphConfig};
+use crate::config::{
+    ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SignalSpeed, SphConfig,
+};
 use crate::neighbours::CellList;
 use crate::particles::ParticleInit;
 use crate::terms::{Xsph, standard_terms};
@@ -265,7 +267,10 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
             stress_power,
             density_rate: if summation { 0.0 } else { -rho * grad.trace() },
             stress_rate: resp.stress_rate,
-            signal_longitudinal: mat.speeds(eos.sound_speed, rho, eos.pressure, p.energy[i], &()).1,
+            signal_longitudinal: match config.signal_speed {
+                SignalSpeed::Longitudinal => mat.speeds(eos.sound_speed, rho, eos.pressure, p.energy[i], &()).1,
+                SignalSpeed::Bulk => eos.sound_speed,
+            },
             support: w,
         });
     }
@@ -364,6 +369,9 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
                     viscosity,
                     artificial_stress: artificial,
                     xsph,
+                    // The bulk signal speed with the terms, the longitudinal
+                    // without: both against the naive loop.
+                    signal_speed: if viscosity.is_some() { SignalSpeed::Bulk } else { SignalSpeed::Longitudinal },
                     ..SphConfig::default()
                 }
                 .resolved(true);
@@ -432,6 +440,19 @@ fn compare<D: Dimension, K: Kernel>(side: usize, seed: u64) {
                         "{case}: artificial stress at {a}, viscosity at {v}"
                     );
                     assert!(want.iter().any(|r| r.xsph != DVec3::ZERO));
+                    // The two signal speeds differ by `c_L − c` alone (the
+                    // test's rock has its full shear modulus everywhere).
+                    let long = SphConfig { signal_speed: SignalSpeed::Longitudinal, ..config };
+                    let other = evaluate::<D, K, _>(start.clone(), &ranges, long, standard_terms(&long));
+                    for i in 0..want.len() {
+                        let gap = other.pass2[i].signal_speed - p2[i].signal_speed;
+                        let want_gap = p1[i].longitudinal_speed - system.particles.sound_speed[i];
+                        assert!(want_gap > 0.0, "{case}: c_L {} <= c", p1[i].longitudinal_speed);
+                        assert!(
+                            (gap - want_gap).abs() <= 1e-12 * other.pass2[i].signal_speed,
+                            "{case}: {gap} vs {want_gap}"
+                        );
+                    }
                 }
                 // The fragment is sparse enough that its correction is partial
                 // or off (with the continuity equation: summation gives its

@@ -43,6 +43,12 @@ pub struct CollisionParams {
     pub density_floor: f64,
     /// Courant factor of the time step.
     pub courant: f64,
+    /// Largest relative change of density or deviatoric stress per step
+    /// ([`TimeStepControl::relative_change`]).
+    pub relative_change: f64,
+    /// The wave speed the Courant limit reads (the longitudinal `c_L`, or
+    /// the seed code's bulk sound speed `c`).
+    pub signal_speed: SignalSpeed,
     /// Write the final state of all particles to this CSV snapshot (written
     /// before the analysis, so a failing analysis does not lose the run).
     pub final_snapshot: Option<std::path::PathBuf>,
@@ -150,10 +156,12 @@ impl CollisionParams {
             kernel_correction: KernelCorrection::Consistent,
             integrator: CollisionIntegrator::Leapfrog,
             energy_every: 100,
-            gravity_update: UpdatePolicy::Displacement { fraction: 0.05, max_reuse: 20 },
+            gravity_update: COLLISION_GRAVITY_UPDATE,
             opening_angle: 0.4,
             density_floor: 10.0,
-            courant: TimeStepControl::default().courant,
+            courant: COLLISION_COURANT,
+            relative_change: TimeStepControl::default().relative_change,
+            signal_speed: SignalSpeed::Longitudinal,
             final_snapshot: None,
             remnant_every: 500,
             snapshots: None,
@@ -225,6 +233,9 @@ pub struct CollisionResult {
     pub mass_error: f64,
     /// Seconds per stage of the right-hand side.
     pub stage_times: crate::core::StageTimes,
+    /// Gravity evaluations that walked the tree, and those that reused
+    /// (extrapolated) the last field, in this sitting.
+    pub gravity_evaluations: (u64, u64),
     /// Seconds in the remnant analysis (settle checks and the final one).
     pub analysis_s: f64,
     /// Of those, the final analysis after the run (outside `wall_s`).
@@ -243,6 +254,19 @@ pub struct CollisionResult {
 /// viscosity alone, compiled in (no artificial stress or XSPH record in the
 /// neighbour records).
 pub type CollisionTerms = ArtificialViscosity;
+
+/// The collision's Courant factor: half the measured stability limit of
+/// leapfrog on the intact rock's longitudinal wave (`dt ≈ 0.27 h/c_L`
+/// against ≈ 0.5), the largest at which the three cases of the collision's
+/// work–precision study keep their outcome to the digits that matter
+/// (docs/verification.md, "Work–precision of the collision").
+pub const COLLISION_COURANT: f64 = 0.5;
+
+/// When the collision's gravity is recomputed: once a particle has moved
+/// 0.2 h since the last full field (at most 20 evaluations apart), the
+/// reused field extrapolated in time (the same study: the outcome as with
+/// 0.05 h, 1.2–1.4× faster).
+pub const COLLISION_GRAVITY_UPDATE: UpdatePolicy = UpdatePolicy::Displacement { fraction: 0.2, max_reuse: 20 };
 
 /// The collision's viscosity: α = 1, β = 2, ε = 0.01.
 pub const COLLISION_VISCOSITY: ArtificialViscosity = ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 };
@@ -267,6 +291,7 @@ pub fn sph_config(p: &CollisionParams) -> SphConfig {
         artificial_stress: None,
         kernel_correction: p.kernel_correction,
         density_floor: p.density_floor,
+        signal_speed: p.signal_speed,
         ..Default::default()
     }
 }
@@ -274,7 +299,7 @@ pub fn sph_config(p: &CollisionParams) -> SphConfig {
 /// The collision scene's builder for `particles` (the scene's own, or
 /// `Particles::new()` to resume from a checkpoint): the seed's rock in
 /// both bodies, artificial viscosity α = 1, β = 2, Barnes–Hut gravity
-/// (θ = 0.4, quadrupoles, reused while particles move < 0.05 h, the reused
+/// (θ = 0.4, quadrupoles, reused while particles move < 0.2 h, the reused
 /// field extrapolated in time).
 pub fn setup(p: &CollisionParams, particles: Particles<DamageState>) -> Result<CollisionSetup, SpedError> {
     let (target_eos, target_rock) = p.scene.target.material.models()?;
@@ -287,6 +312,7 @@ pub fn setup(p: &CollisionParams, particles: Particles<DamageState>) -> Result<C
         .with_update(p.gravity_update)?;
     let mut control = TimeStepControl::default();
     control.courant = p.courant;
+    control.relative_change = p.relative_change;
     Ok(SimulationBuilder::new(D3, CubicSpline, materials, particles)
         .config(config)
         .terms(COLLISION_VISCOSITY)
@@ -478,6 +504,10 @@ fn drive<I: Integrator>(
         criteria_after_contact: criteria,
         mass_error: (c1.mass - c0.mass).abs() / c0.mass,
         stage_times: sim.stage_times(),
+        gravity_evaluations: {
+            let g = sim.gravity().stats();
+            (g.full, g.reused)
+        },
         analysis_s,
         final_analysis_s,
         remnant_damage: body.members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
@@ -605,6 +635,10 @@ impl CollisionResult {
             if r.first_step > 0 { r.first_step.into() } else { serde_json::Value::Null },
         );
         e.insert("criteria_after_contact".into(), serde_json::json!(r.criteria_after_contact));
+        e.insert(
+            "gravity_evaluations".into(),
+            serde_json::json!({"full": r.gravity_evaluations.0, "reused": r.gravity_evaluations.1}),
+        );
         h
     }
 

@@ -18,6 +18,7 @@
 //! `sped::plot::sweep_report` (cargo feature `plot`).
 
 use super::{CollisionBody, CollisionParams, CollisionResult};
+use crate::prelude::{SignalSpeed, TimeStepControl};
 use std::fs::OpenOptions;
 use std::io::Write;
 use std::path::Path;
@@ -108,6 +109,15 @@ impl CaseKey {
             p.courant,
             p.remnant_every
         );
+        // (Settings added later enter only away from their default, so the
+        // keys of the cases run before them stay.)
+        let mut settings = settings;
+        if p.signal_speed != SignalSpeed::Longitudinal {
+            settings += &format!("|signal_speed={:?}", p.signal_speed);
+        }
+        if p.relative_change != TimeStepControl::default().relative_change {
+            settings += &format!("|relative_change={:?}", p.relative_change);
+        }
         let scene = format!("{:016x}", sped_math::bytes::fnv1a(settings.as_bytes()));
         Self { particles_per_body: s.target.particles, target, impactor, scene }
     }
@@ -293,6 +303,12 @@ mod tests {
         other.push(CaseKey::of(&p));
         let mut p = CollisionParams::new(1000, 200.0, 15.0);
         p.courant *= 1.5;
+        other.push(CaseKey::of(&p));
+        let mut p = CollisionParams::new(1000, 200.0, 15.0);
+        p.signal_speed = SignalSpeed::Bulk;
+        other.push(CaseKey::of(&p));
+        let mut p = CollisionParams::new(1000, 200.0, 15.0);
+        p.relative_change = 0.3;
         other.push(CaseKey::of(&p));
         let mut p = CollisionParams::new(1000, 200.0, 15.0);
         p.scene = CollisionBuilder::two_bodies(
