@@ -379,8 +379,8 @@ fn setting_name(j: &serde_json::Value) -> String {
 /// The step the setting takes at rest relative to the most careful, for
 /// ordering: the Courant factor over the signal speed it divides by.
 fn step_scale(j: &serde_json::Value) -> f64 {
-    // Basalt at rest: c = 3145 m/s, c_L = 8370 m/s; the viscous term adds 1.2 c.
-    let (c, cl) = (3145.0, 8370.0);
+    // Basalt at rest: c = 3145 m/s, c_L = 4594 m/s; the viscous term adds 1.2 c.
+    let (c, cl) = (3145.0, 4594.0);
     let head = if j["signal"] == "bulk" { c } else { cl };
     f(j, "courant") / (head + 1.2 * c)
 }

@@ -127,7 +127,7 @@ pub enum SignalSpeed {
     Longitudinal,
     /// The bulk sound speed `c` of the equation of state, as the seed's
     /// code and most hydrodynamic SPH write it. Longer steps in intact rock
-    /// (`c_L/c` = 2.66 for basalt at rest), whose shear waves the Courant
+    /// (`c_L/c` = 1.46 for basalt at rest), whose shear waves the Courant
     /// factor must then cover by itself.
     Bulk,
 }
