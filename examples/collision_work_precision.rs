@@ -16,7 +16,8 @@
 //! cargo run --release --example collision_work_precision -- --stability [--particles 500] [--courant …]
 //! ```
 //!
-//! Every finished run appends one JSON line to `runs.jsonl` in the output
+//! Every finished run appends one JSON line to `collision_runs.jsonl`
+//! (`stability_runs.jsonl` for `--stability`) in the output
 //! folder (`output/collision_work_precision/`), and a run already there is
 //! not run again: the study continues where it was stopped. Each sitting
 //! ends with the report of everything in the file: `table.md` (one line per
@@ -210,6 +211,7 @@ fn record(s: &Setting, p: &CollisionParams, key: &str, r: &CollisionResult) -> s
     m.insert("gravity_reuse".into(), s.reuse.into());
     m.insert("relative_change".into(), s.relative_change.into());
     m.insert("separation".into(), p.scene.separation_factor.into());
+    m.insert("run_after_contact_s".into(), p.settle_time.into());
     m.insert("b_over_a_inertia".into(), r.inertia.b_over_a().into());
     m.insert("c_over_a_inertia".into(), r.inertia.c_over_a().into());
     m.insert("b_over_a_caliper".into(), r.calipers.b_over_a().into());
@@ -251,7 +253,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     // (Runs at the seed's separation keep the keys they had before it was
     // a setting.)
-    let study = if a.separation == 2.0 { study.to_string() } else { format!("{study}|separation={}", a.separation) };
+    let mut study =
+        if a.separation == 2.0 { study.to_string() } else { format!("{study}|separation={}", a.separation) };
+    if !a.stability && a.free_fall_times != 8.0 {
+        study += &format!("|free_fall_times={}", a.free_fall_times);
+    }
     let study = study.as_str();
     let todo: Vec<&Setting> = settings.iter().filter(|s| !runs.contains_key(&s.key(study))).collect();
     if !a.report {
@@ -354,6 +360,17 @@ fn default_rest(j: &serde_json::Value) -> bool {
     f(j, "opening_angle") == 0.4 && f(j, "gravity_reuse") == 0.05 && rel(j) == RELATIVE_CHANGE
 }
 
+/// Steps after contact that criterion `c` bound.
+fn crit(j: &serde_json::Value, c: &str) -> u64 {
+    j["criteria_after_contact"][c].as_u64().unwrap_or(0)
+}
+
+/// Criterion `c`'s share of the steps after contact (%).
+fn share(j: &serde_json::Value, c: &str) -> f64 {
+    let steps: u64 = ["courant", "force", "relative_change", "growth"].iter().map(|c| crit(j, c)).sum();
+    100.0 * crit(j, c) as f64 / steps.max(1) as f64
+}
+
 fn case_name(j: &serde_json::Value) -> String {
     format!("{}/{}", f(j, "v"), f(j, "theta"))
 }
@@ -395,7 +412,6 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
          b_over_a_caliper,c_over_a_caliper,spin_period_h,class,outcome,energy_error,orbital_angular_momentum_error,\
          courant_steps,force_steps,relative_change_steps,growth_steps\n",
     );
-    let crit = |j: &serde_json::Value, c: &str| j["criteria_after_contact"][c].as_u64().unwrap_or(0);
     for j in &ok {
         writeln!(
             csv,
@@ -446,8 +462,7 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     for j in &sorted {
-        let steps: u64 = ["courant", "force", "relative_change", "growth"].iter().map(|c| crit(j, c)).sum();
-        let pc = |c: &str| 100.0 * crit(j, c) as f64 / steps.max(1) as f64;
+        let pc = |c: &str| share(j, c);
         writeln!(
             table,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {:.1e} | {:.1e} | {:.0}/{:.0}/{:.0}/{:.0} |",
@@ -615,14 +630,7 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
         // (The Courant scans alone: lines of three points or more.)
         for (n, l) in lines.iter().filter(|(_, l)| l.len() >= 3) {
             for cr in ["courant", "force", "relative_change"] {
-                let mut pts: Vec<(f64, f64)> = l
-                    .iter()
-                    .map(|j| {
-                        let steps: u64 =
-                            ["courant", "force", "relative_change", "growth"].iter().map(|c| crit(j, c)).sum();
-                        (f(j, "courant"), 100.0 * crit(j, cr) as f64 / steps.max(1) as f64)
-                    })
-                    .collect();
+                let mut pts: Vec<(f64, f64)> = l.iter().map(|j| (f(j, "courant"), share(j, cr))).collect();
                 pts.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
                 crit_series.push(Series { name: format!("{n}: {cr}"), points: pts });
             }

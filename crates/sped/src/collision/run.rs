@@ -234,7 +234,8 @@ pub struct CollisionResult {
     /// Seconds per stage of the right-hand side.
     pub stage_times: crate::core::StageTimes,
     /// Gravity evaluations that walked the tree, and those that reused
-    /// (extrapolated) the last field, in this sitting.
+    /// (extrapolated) the last field, over the whole run (a checkpoint
+    /// carries the counts, so a resumed run's include the sittings before).
     pub gravity_evaluations: (u64, u64),
     /// Seconds in the remnant analysis (settle checks and the final one).
     pub analysis_s: f64,

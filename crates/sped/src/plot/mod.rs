@@ -150,12 +150,25 @@ pub fn plot(
             y1 = y1.max(y);
         }
     }
-    if !(x0 < x1) {
-        (x0, x1) = (x0 - 1.0, x0 + 1.0);
-    }
-    if !(y0 < y1) {
-        (y0, y1) = (y0 - 1.0, y0 + 1.0);
-    }
+    // No drawable point (an empty plot): a unit range; one value: a range
+    // around it that stays positive on a log axis.
+    let widen = |lo: f64, hi: f64, s: Scale| {
+        if !lo.is_finite() {
+            match s {
+                Scale::Log => (1.0, 10.0),
+                Scale::Linear => (0.0, 1.0),
+            }
+        } else if lo < hi {
+            (lo, hi)
+        } else {
+            match s {
+                Scale::Log => (lo / 2.0, lo * 2.0),
+                Scale::Linear => (lo - 1.0, lo + 1.0),
+            }
+        }
+    };
+    let (x0, x1) = widen(x0, x1, scales.0);
+    let (y0, y1) = widen(y0, y1, scales.1);
     let pad = |lo: f64, hi: f64, s: Scale| match s {
         Scale::Log => (lo / 1.5, hi * 1.5),
         Scale::Linear => (lo - 0.05 * (hi - lo), hi + 0.05 * (hi - lo)),
@@ -412,4 +425,25 @@ pub fn impact_map(
         }
     });
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plot_without_points_or_with_one_is_drawn() {
+        let dir = std::env::temp_dir().join(format!("sped-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let one = [Series { name: "one".into(), points: vec![(0.5, 0.5)] }];
+        let none = [Series { name: "none".into(), points: vec![(f64::NAN, 1.0)] }];
+        for (k, series) in [&one[..], &none[..], &[]].into_iter().enumerate() {
+            for scales in [(Scale::Log, Scale::Log), (Scale::Linear, Scale::Linear), (Scale::Linear, Scale::Log)] {
+                let path = dir.join(format!("plot_{k}.svg"));
+                plot(&path, "t", "x", "y", scales, series).unwrap();
+                assert!(std::fs::metadata(&path).unwrap().len() > 0);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
