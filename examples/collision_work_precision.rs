@@ -22,7 +22,8 @@
 //! not run again: the study continues where it was stopped. Each sitting
 //! ends with the report of everything in the file: `table.md` (one line per
 //! run, the deviation of each setting from the most careful one at its
-//! resolution, against the spread between resolutions), `runs.csv`, and SVG
+//! case and resolution, against the spread between resolutions of the most
+//! careful setting run at more than one), `runs.csv`, and SVG
 //! plots per case (the remnant's mass, axes and spin against wall time, the
 //! energy error against wall time, the share of steps each criterion bound
 //! against the Courant factor).
@@ -280,6 +281,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let mut j = record(s, &p, &key, &r);
                     if a.stability {
                         add_stability(&mut j, &p, &r);
+                    } else {
+                        j["free_fall_times"] = a.free_fall_times.into();
                     }
                     j
                 }
@@ -355,11 +358,6 @@ fn rel(j: &serde_json::Value) -> f64 {
     j["relative_change"].as_f64().unwrap_or(RELATIVE_CHANGE)
 }
 
-/// A run at the default gravity and relative-change settings.
-fn default_rest(j: &serde_json::Value) -> bool {
-    f(j, "opening_angle") == 0.4 && f(j, "gravity_reuse") == 0.05 && rel(j) == RELATIVE_CHANGE
-}
-
 /// Steps after contact that criterion `c` bound.
 fn crit(j: &serde_json::Value, c: &str) -> u64 {
     j["criteria_after_contact"][c].as_u64().unwrap_or(0)
@@ -371,14 +369,36 @@ fn share(j: &serde_json::Value, c: &str) -> f64 {
     100.0 * crit(j, c) as f64 / steps.max(1) as f64
 }
 
+/// The case, `v/θ`, with its start and run length where those are not
+/// the seed's separation of 2 (R1 + R2) and 8 free-fall times (lines
+/// written before either was a setting ran at them): runs compared with
+/// one another share all three.
 fn case_name(j: &serde_json::Value) -> String {
-    format!("{}/{}", f(j, "v"), f(j, "theta"))
+    let mut name = format!("{}/{}", f(j, "v"), f(j, "theta"));
+    match j["separation"].as_f64() {
+        Some(s) if s != 2.0 => name += &format!(" from {s} (R1 + R2)"),
+        _ => {}
+    }
+    match j["free_fall_times"].as_f64() {
+        Some(t) if t != 8.0 => name += &format!(" to {t} t_ff"),
+        _ => {}
+    }
+    name
 }
 
-/// `400 m/s, 5°` for a case name `400/5`.
+/// Orders settings from the most careful: the shortest step at rest, then
+/// the smallest opening angle, gravity reuse and relative change.
+fn carefulness(a: &serde_json::Value, b: &serde_json::Value) -> std::cmp::Ordering {
+    let key = |j: &serde_json::Value| [step_scale(j), f(j, "opening_angle"), f(j, "gravity_reuse"), rel(j)];
+    let (ka, kb) = (key(a), key(b));
+    ka.iter().zip(kb.iter()).map(|(x, y)| x.total_cmp(y)).find(|o| o.is_ne()).unwrap_or(std::cmp::Ordering::Equal)
+}
+
+/// `400 m/s, 5°` for a case name `400/5` (and what follows it).
 fn title(case: &str) -> String {
-    let (v, t) = case.split_once('/').unwrap_or((case, "?"));
-    format!("{v} m/s, {t}°")
+    let (v, rest) = case.split_once('/').unwrap_or((case, "?"));
+    let (t, more) = rest.split_once(' ').unwrap_or((rest, ""));
+    if more.is_empty() { format!("{v} m/s, {t}°") } else { format!("{v} m/s, {t}°, {more}") }
 }
 
 /// The setting's label without the case and the resolution.
@@ -450,16 +470,9 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
     );
     let mut sorted = ok.clone();
     sorted.sort_by(|a, b| {
-        (case_name(a), a["per_body"].as_u64(), -step_scale(a), f(a, "opening_angle"), f(a, "gravity_reuse"), rel(a))
-            .partial_cmp(&(
-                case_name(b),
-                b["per_body"].as_u64(),
-                -step_scale(b),
-                f(b, "opening_angle"),
-                f(b, "gravity_reuse"),
-                rel(b),
-            ))
-            .unwrap_or(std::cmp::Ordering::Equal)
+        (case_name(a), a["per_body"].as_u64())
+            .cmp(&(case_name(b), b["per_body"].as_u64()))
+            .then_with(|| carefulness(b, a))
     });
     for j in &sorted {
         let pc = |c: &str| share(j, c);
@@ -506,18 +519,29 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
     // than one resolution, the range of each quantity over the resolutions.
     let mut verdict = String::new();
     let mut spreads: BTreeMap<String, [f64; 5]> = BTreeMap::new();
+    let mut spread_settings: BTreeMap<String, String> = BTreeMap::new();
     for c in &cases {
-        let mine: Vec<&&serde_json::Value> = ok.iter().filter(|j| &case_name(j) == c && default_rest(j)).collect();
-        let careful = mine.iter().map(|j| step_scale(j)).fold(f64::INFINITY, f64::min);
-        let at: Vec<&&&serde_json::Value> =
-            mine.iter().filter(|j| step_scale(j) == careful && default_rest(j)).collect();
+        // The settings of this case, each with the runs at its resolutions;
+        // the most careful one run at more than one resolution.
+        let mut by_setting: BTreeMap<String, Vec<&serde_json::Value>> = BTreeMap::new();
+        for j in ok.iter().filter(|j| &case_name(j) == c) {
+            by_setting.entry(setting_name(j)).or_default().push(j);
+        }
+        let resolutions = |g: &Vec<&serde_json::Value>| {
+            let mut n: Vec<u64> = g.iter().filter_map(|j| j["per_body"].as_u64()).collect();
+            n.sort_unstable();
+            n.dedup();
+            n.len()
+        };
+        let chosen = by_setting.values().filter(|g| resolutions(g) > 1).min_by(|a, b| carefulness(a[0], b[0]));
         let mut s = [f64::NAN; 5];
-        if at.len() > 1 {
+        if let Some(at) = chosen {
             for (q, (_, read)) in QUANTITIES.iter().enumerate() {
                 let vals: Vec<f64> = at.iter().map(|j| read(j)).collect();
                 s[q] = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max)
                     - vals.iter().copied().fold(f64::INFINITY, f64::min);
             }
+            spread_settings.insert(c.clone(), setting_name(at[0]));
         }
         spreads.insert(c.clone(), s);
     }
@@ -532,10 +556,9 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
         groups.entry((case_name(j), j["per_body"].as_u64().unwrap_or(0))).or_default().push(j);
     }
     for ((c, n), mut g) in groups {
-        g.sort_by(|a, b| step_scale(a).partial_cmp(&step_scale(b)).unwrap_or(std::cmp::Ordering::Equal));
-        let Some(reference) = g.iter().find(|j| default_rest(j)) else {
-            continue;
-        };
+        // Against the most careful setting run at this case and resolution.
+        g.sort_by(|a, b| carefulness(a, b));
+        let reference = g[0];
         let spread = spreads.get(&c).copied().unwrap_or([f64::NAN; 5]);
         for j in &g {
             let d: Vec<f64> = QUANTITIES.iter().map(|(_, read)| read(j) - read(reference)).collect();
@@ -563,10 +586,12 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
             )?;
         }
     }
-    let mut spread_table =
-        String::from("| case | ΔM_lr | Δconnected | Δb/a | Δc/a | Δspin rate (1/h) |\n|---|---|---|---|---|---|\n");
+    let mut spread_table = String::from(
+        "| case | setting | ΔM_lr | Δconnected | Δb/a | Δc/a | Δspin rate (1/h) |\n|---|---|---|---|---|---|---|\n",
+    );
     for (c, s) in &spreads {
-        writeln!(spread_table, "| {c} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} |", s[0], s[1], s[2], s[3], s[4])?;
+        let at = spread_settings.get(c).map_or("(one resolution only)", String::as_str);
+        writeln!(spread_table, "| {c} | {at} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4} |", s[0], s[1], s[2], s[3], s[4])?;
     }
     let text = format!(
         "## Runs\n\n{table}\n## The resolution's own spread (most careful setting, over the resolutions run)\n\n{spread_table}\n\
@@ -593,7 +618,7 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
             }
         }
         for l in lines.values_mut() {
-            l.sort_by(|a, b| f(a, "wall_s").partial_cmp(&f(b, "wall_s")).unwrap_or(std::cmp::Ordering::Equal));
+            l.sort_by(|a, b| f(a, "wall_s").total_cmp(&f(b, "wall_s")));
         }
         let stem = c.replace('/', "_");
         for (q, (name, read)) in QUANTITIES.iter().enumerate() {
@@ -631,7 +656,7 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
         for (n, l) in lines.iter().filter(|(_, l)| l.len() >= 3) {
             for cr in ["courant", "force", "relative_change"] {
                 let mut pts: Vec<(f64, f64)> = l.iter().map(|j| (f(j, "courant"), share(j, cr))).collect();
-                pts.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                 crit_series.push(Series { name: format!("{n}: {cr}"), points: pts });
             }
         }
@@ -655,14 +680,6 @@ fn report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::erro
     Ok(())
 }
 
-/// The case with its separation where that is not the seed's.
-fn placed(j: &serde_json::Value) -> String {
-    match j["separation"].as_f64() {
-        Some(s) if s != 2.0 => format!("{} from {s} (R1 + R2)", case_name(j)),
-        _ => case_name(j),
-    }
-}
-
 fn stability_report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn std::error::Error>> {
     let mut table = String::from(
         "| case | N/body | signal | C | mean dt c_L/h | steps to contact | |ΔE|/E at contact | damaged (D > 0.5) | outcome |\n\
@@ -670,9 +687,9 @@ fn stability_report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn
     );
     let mut sorted: Vec<&serde_json::Value> = all.iter().collect();
     sorted.sort_by(|a, b| {
-        (placed(a), a["per_body"].as_u64(), a["signal"].as_str(), f(a, "courant"))
-            .partial_cmp(&(placed(b), b["per_body"].as_u64(), b["signal"].as_str(), f(b, "courant")))
-            .unwrap_or(std::cmp::Ordering::Equal)
+        (case_name(a), a["per_body"].as_u64(), a["signal"].as_str())
+            .cmp(&(case_name(b), b["per_body"].as_u64(), b["signal"].as_str()))
+            .then_with(|| f(a, "courant").total_cmp(&f(b, "courant")))
     });
     let mut series: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for j in &sorted {
@@ -680,7 +697,7 @@ fn stability_report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn
         writeln!(
             table,
             "| {} | {} | {} | {} | {:.3} | {} | {:.2e} | {:.3} | {} |",
-            placed(j),
+            case_name(j),
             j["per_body"],
             j["signal"].as_str().unwrap_or(""),
             f(j, "courant"),
@@ -692,7 +709,7 @@ fn stability_report(dir: &Path, all: &[serde_json::Value]) -> Result<(), Box<dyn
         )?;
         if failed.is_none() {
             series
-                .entry(format!("{} N={} {}", j["signal"].as_str().unwrap_or(""), j["per_body"], placed(j)))
+                .entry(format!("{} N={} {}", j["signal"].as_str().unwrap_or(""), j["per_body"], case_name(j)))
                 .or_default()
                 .push((f(j, "mean_dt_cl_over_h"), f(j, "energy_error").max(1e-16)));
         }

@@ -19,12 +19,20 @@
 //! material = "ice"
 //! spin_period_h = 6.0
 //! spin_axis = [0.0, 0.0, 1.0]
+//!
+//! [solver]                 # optional; omitted keys keep the collision's defaults
+//! courant = 0.5            # Courant factor of the time step
+//! signal_speed = "longitudinal"  # or "bulk" (the seed code's c)
+//! opening_angle = 0.4      # Barnes–Hut θ
+//! gravity_reuse = 0.2      # reuse gravity until a particle moved this × h (0: never)
+//! relative_change = 0.1    # largest relative change of ρ or S per step
 //! ```
 
 use crate::error::CliError;
 use serde::{Deserialize, Serialize};
 use sped::collision::{
-    CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots, MIN_PARTICLES_PER_BODY, RockPreset,
+    COLLISION_GRAVITY_UPDATE, CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots,
+    MIN_PARTICLES_PER_BODY, RockPreset,
 };
 use sped::core::Formats;
 use sped::prelude::*;
@@ -39,6 +47,90 @@ pub struct CollisionFile {
     /// What is written, and where.
     #[serde(default)]
     pub output: CollisionOutput,
+    /// The time step and gravity settings (omitted: the collision's defaults).
+    #[serde(default, skip_serializing_if = "SolverSection::is_default")]
+    pub solver: SolverSection,
+}
+
+/// The `[solver]` table: the settings the collision's work–precision study
+/// varies (docs/verification.md). Each key omitted keeps its default,
+/// [`CollisionParams::new`]'s (`COLLISION_COURANT`, `COLLISION_GRAVITY_UPDATE`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSection {
+    /// Courant factor of the time step, in (0, 1].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub courant: Option<f64>,
+    /// The wave speed at the head of the Courant limit: `longitudinal`
+    /// (`c_L`, the default) or `bulk` (the seed code's `c`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signal_speed: Option<String>,
+    /// Barnes–Hut opening angle, in (0, 1.2].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub opening_angle: Option<f64>,
+    /// Gravity is reused while every particle moved less than this many
+    /// smoothing lengths (at most 20 evaluations in a row), in [0, 1]; 0
+    /// computes it at every evaluation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_reuse: Option<f64>,
+    /// Largest relative change of density or deviatoric stress per step, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative_change: Option<f64>,
+}
+
+impl SolverSection {
+    fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// These settings applied to `p`, each checked and named by its key.
+    pub fn apply(&self, p: &mut CollisionParams) -> Result<(), CliError> {
+        if let Some(c) = self.courant {
+            if !(c.is_finite() && c > 0.0 && c <= 1.0) {
+                return Err(usage("solver.courant", format!("{c} is not a Courant factor in (0, 1]")));
+            }
+            p.courant = c;
+        }
+        if let Some(s) = &self.signal_speed {
+            p.signal_speed = match s.as_str() {
+                "longitudinal" => SignalSpeed::Longitudinal,
+                "bulk" => SignalSpeed::Bulk,
+                other => {
+                    return Err(usage("solver.signal_speed", format!("unknown `{other}` (longitudinal or bulk)")));
+                }
+            };
+        }
+        if let Some(t) = self.opening_angle {
+            if !(t.is_finite() && t > 0.0 && t <= 1.2) {
+                return Err(usage("solver.opening_angle", format!("{t} is not an opening angle in (0, 1.2]")));
+            }
+            p.opening_angle = t;
+        }
+        if let Some(r) = self.gravity_reuse {
+            if !(r.is_finite() && (0.0..=1.0).contains(&r)) {
+                return Err(usage(
+                    "solver.gravity_reuse",
+                    format!("{r} is not a displacement in smoothing lengths in [0, 1]"),
+                ));
+            }
+            p.gravity_update = if r > 0.0 {
+                let max_reuse = match COLLISION_GRAVITY_UPDATE {
+                    UpdatePolicy::Displacement { max_reuse, .. } => max_reuse,
+                    _ => 20,
+                };
+                UpdatePolicy::Displacement { fraction: r, max_reuse }
+            } else {
+                UpdatePolicy::Always
+            };
+        }
+        if let Some(r) = self.relative_change {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(usage("solver.relative_change", format!("{r} is not a positive fraction")));
+            }
+            p.relative_change = r;
+        }
+        Ok(())
+    }
 }
 
 /// The `[collision]` table.
@@ -174,7 +266,7 @@ fn check_positive(key: &str, v: f64) -> Result<f64, CliError> {
 }
 
 /// A scene file's key as the flag of `sped collide` that sets it.
-const FLAGS: [(&str, &str); 21] = [
+const FLAGS: [(&str, &str); 26] = [
     ("collision.speed", "--v"),
     ("collision.angle", "--theta"),
     ("collision.impact_parameter", "--impact-parameter"),
@@ -196,6 +288,11 @@ const FLAGS: [(&str, &str); 21] = [
     ("output.snapshot_interval", "--snapshot-interval"),
     ("output.snapshot_formats", "--snapshot-format"),
     ("output.remnant_every", "--remnant-every"),
+    ("solver.courant", "--courant"),
+    ("solver.signal_speed", "--signal-speed"),
+    ("solver.opening_angle", "--opening-angle"),
+    ("solver.gravity_reuse", "--gravity-reuse"),
+    ("solver.relative_change", "--relative-change"),
 ];
 
 /// An error about a scene file's key, reworded for the flags that made
@@ -228,6 +325,7 @@ impl CollisionFile {
                 impactor: BodySection::seed_body(None),
             },
             output: CollisionOutput::default(),
+            solver: SolverSection::default(),
         }
     }
 
@@ -236,6 +334,7 @@ impl CollisionFile {
         let file: Self = toml::from_str(text).map_err(|e| CliError::Usage(e.to_string()))?;
         file.collision_builder()?;
         file.snapshots(Path::new("."))?;
+        file.solver.apply(&mut CollisionParams::for_scene(file.collision_builder()?))?;
         Ok(file)
     }
 
@@ -371,6 +470,7 @@ impl CollisionFile {
         if !self.collision.stop_when_settled {
             p.settle = None;
         }
+        self.solver.apply(&mut p)?;
         if self.output.remnant_every == 0 {
             return Err(usage("output.remnant_every", "0 steps: at least 1"));
         }
@@ -391,5 +491,50 @@ impl CollisionFile {
                 Some((output.join("checkpoint.sped"), CheckpointEvery::Steps(n), user.to_string().into_bytes()));
         }
         Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SEED: &str = "[collision]\nspeed = 200.0\nangle = 15.0\n[collision.target]\nradius = 50e3\nparticles = 100\n\
+                        [collision.impactor]\nradius = 50e3\n";
+
+    /// The `[solver]` table sets what it names, keeps the defaults for the
+    /// rest, survives the round trip through TOML, and refuses values
+    /// outside its ranges naming the key.
+    #[test]
+    fn the_solver_table_sets_the_step_and_gravity() {
+        let plain = CollisionFile::parse(SEED).unwrap();
+        assert!(!plain.to_toml().contains("[solver]"), "a file without the table writes none");
+        let p = plain.params(true, Path::new(".")).unwrap();
+        assert_eq!(
+            (p.courant, p.gravity_update, p.signal_speed),
+            (0.5, COLLISION_GRAVITY_UPDATE, SignalSpeed::Longitudinal)
+        );
+        let text = format!(
+            "{SEED}[solver]\ncourant = 0.3\nsignal_speed = \"bulk\"\ngravity_reuse = 0.0\nopening_angle = 0.6\n"
+        );
+        let file = CollisionFile::parse(&text).unwrap();
+        assert_eq!(CollisionFile::parse(&file.to_toml()).unwrap(), file);
+        let p = file.params(true, Path::new(".")).unwrap();
+        assert_eq!((p.courant, p.signal_speed, p.opening_angle), (0.3, SignalSpeed::Bulk, 0.6));
+        assert_eq!(p.gravity_update, UpdatePolicy::Always);
+        assert_eq!(p.relative_change, CollisionParams::for_scene(file.collision_builder().unwrap()).relative_change);
+        for (key, value) in [
+            ("courant", "0.0"),
+            ("courant", "1.01"),
+            ("signal_speed", "\"shear\""),
+            ("opening_angle", "1.5"),
+            ("gravity_reuse", "-0.1"),
+            ("gravity_reuse", "nan"),
+            ("relative_change", "0.0"),
+        ] {
+            let e = CollisionFile::parse(&format!("{SEED}[solver]\n{key} = {value}\n")).unwrap_err().to_string();
+            assert!(e.contains(&format!("solver.{key}")), "{key} = {value}: {e}");
+        }
+        let e = CollisionFile::parse(&format!("{SEED}[solver]\ncourrant = 0.3\n")).unwrap_err().to_string();
+        assert!(e.contains("courrant"), "{e}");
     }
 }

@@ -7,7 +7,7 @@ use sped::collision::{self, CollisionParams};
 use sped::parse::{impact_angle, impact_speed, positive};
 use sped::prelude::*;
 use sped_cli::analyze::{AnalyzeOptions, analyze};
-use sped_cli::collision_file::{BodySection, CollisionFile, CollisionOutput, as_flags};
+use sped_cli::collision_file::{BodySection, CollisionFile, CollisionOutput, SolverSection, as_flags};
 use sped_cli::error::{CliError, EXIT_OK};
 use sped_cli::runner::{Existing, check_memory, output_folder, run_files, writable_dir};
 use sped_cli::{RunOptions, Scene, run_scene};
@@ -206,6 +206,26 @@ struct CollideArgs {
     /// Measure the largest remnant every N steps (its time series).
     #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..))]
     remnant_every: u64,
+    /// Courant factor of the time step, in (0, 1] (default 0.5: past it
+    /// the remnant drifts with the step; past ≈ 0.9 leapfrog loses the
+    /// intact rock's longitudinal wave, docs/verification.md).
+    #[arg(long, allow_negative_numbers = true)]
+    courant: Option<f64>,
+    /// The wave speed at the head of the Courant limit (default
+    /// longitudinal, c_L; bulk is the seed code's c).
+    #[arg(long, value_parser = ["longitudinal", "bulk"])]
+    signal_speed: Option<String>,
+    /// Barnes–Hut opening angle, in (0, 1.2] (default 0.4).
+    #[arg(long, allow_negative_numbers = true)]
+    opening_angle: Option<f64>,
+    /// Reuse the gravity field until a particle has moved this many
+    /// smoothing lengths, in [0, 1] (default 0.2; 0: every evaluation).
+    #[arg(long, allow_negative_numbers = true)]
+    gravity_reuse: Option<f64>,
+    /// Largest relative change of density or deviatoric stress per step
+    /// (default 0.1).
+    #[arg(long, allow_negative_numbers = true)]
+    relative_change: Option<f64>,
     /// Output folder (default: the scene file's `output.dir`, else output/collide).
     #[arg(long)]
     output: Option<PathBuf>,
@@ -221,7 +241,7 @@ struct CollideArgs {
 }
 
 /// The flags a collision scene file replaces.
-const SCENE_FLAGS: [&str; 21] = [
+const SCENE_FLAGS: [&str; 26] = [
     "v",
     "theta",
     "impact_parameter",
@@ -242,6 +262,11 @@ const SCENE_FLAGS: [&str; 21] = [
     "snapshot_interval",
     "snapshot_format",
     "remnant_every",
+    "courant",
+    "signal_speed",
+    "opening_angle",
+    "gravity_reuse",
+    "relative_change",
     "write_scene",
 ];
 
@@ -314,9 +339,17 @@ impl CollideArgs {
                 (o.snapshot_every, o.snapshot_interval) = (self.snapshot_every, self.snapshot_interval);
                 o.snapshot_formats = self.snapshot_format.clone();
                 o.remnant_every = self.remnant_every;
+                f.solver = SolverSection {
+                    courant: self.courant,
+                    signal_speed: self.signal_speed.clone(),
+                    opening_angle: self.opening_angle,
+                    gravity_reuse: self.gravity_reuse,
+                    relative_change: self.relative_change,
+                };
                 // (The same checks as a file's, naming the flags.)
-                f.collision_builder().map_err(as_flags)?;
+                let scene = f.collision_builder().map_err(as_flags)?;
                 f.snapshots(Path::new(".")).map_err(as_flags)?;
+                f.solver.apply(&mut CollisionParams::for_scene(scene)).map_err(as_flags)?;
                 f
             }
         };
@@ -434,6 +467,14 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
             "spin_rad_s": t.spin.to_array()},
         "impactor": {"radius_m": i.radius, "material": i.material.name(), "particles": i.particles,
             "spin_rad_s": i.spin.to_array()}});
+    // The settings of the solver that ran (the `[solver]` table's keys).
+    let reuse = match p.gravity_update {
+        UpdatePolicy::Displacement { fraction, .. } => fraction,
+        _ => 0.0,
+    };
+    line["solver"] = serde_json::json!({"courant": p.courant,
+        "signal_speed": match p.signal_speed { SignalSpeed::Bulk => "bulk", _ => "longitudinal" },
+        "opening_angle": p.opening_angle, "gravity_reuse": reuse, "relative_change": p.relative_change});
     emit(&line)?;
     if let Err(e) = r.write_energy(output, &format!("energy_v{v}_theta{theta}")) {
         eprintln!("sped: warning: the energy history was not written: {e}");

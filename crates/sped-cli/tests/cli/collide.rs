@@ -11,8 +11,13 @@ use super::*;
 #[test]
 fn collision_and_analysis_parameters_exit_2_naming_the_flag() {
     let dir = tmp("params");
-    let bad: [&[&str]; 13] = [
+    let bad: [&[&str]; 18] = [
         &["collide", "--settle", "NaN"],
+        &["collide", "--courant", "0"],
+        &["collide", "--courant", "1.5"],
+        &["collide", "--signal-speed", "sound"],
+        &["collide", "--gravity-reuse", "-0.1"],
+        &["collide", "--opening-angle", "NaN"],
         &["collide", "--settle", "-1"],
         &["collide", "--settle", "0"],
         &["collide", "--particles", "0"],
@@ -110,6 +115,12 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
         "vtu,csv",
         "--remnant-every",
         "40",
+        "--courant",
+        "0.4",
+        "--signal-speed",
+        "bulk",
+        "--gravity-reuse",
+        "0.1",
     ];
     let run_dir = dir.join("flags");
     let o = sped().args(["-q", "collide"]).args(flags).arg("--output").arg(&run_dir).output().unwrap();
@@ -118,6 +129,10 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     assert_eq!(line["bodies"]["impactor"]["material"], "ice");
     assert_eq!(line["bodies"]["impactor"]["particles"], 50);
     assert_eq!(line["bodies"]["target"]["radius_m"], 50e3);
+    // The solver's settings: the flags', the rest the defaults.
+    let solver = &line["solver"];
+    assert_eq!((solver["courant"].as_f64(), solver["signal_speed"].as_str()), (Some(0.4), Some("bulk")), "{line}");
+    assert_eq!((solver["gravity_reuse"].as_f64(), solver["opening_angle"].as_f64()), (Some(0.1), Some(0.4)));
     // b = 0.5 is θ = 30° (asin rounded to 1e-10°, so that file names read 30).
     assert_eq!(line["theta"].as_f64().unwrap(), 30.0, "{line}");
     // The impactor spins with an 8 h period about (1, 0, 1)/√2.
@@ -155,10 +170,11 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let text = std::fs::read_to_string(&file).unwrap();
     assert!(text.contains("[collision.impactor]") && text.contains("material = \"ice\""), "{text}");
+    assert!(text.contains("[solver]") && text.contains("signal_speed = \"bulk\""), "{text}");
     let o = sped().args(["-q", "run"]).arg(&file).arg("--output").arg(dir.join("file")).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let from_file = json(&o);
-    for key in ["measured", "steps", "energy_error", "b_caliper_m"] {
+    for key in ["measured", "steps", "energy_error", "b_caliper_m", "solver"] {
         assert_eq!(from_file[key], line[key], "{key}");
     }
     // Checkpointed, and resumed from its last checkpoint: the same end.
