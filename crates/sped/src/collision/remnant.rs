@@ -8,7 +8,7 @@
 
 use crate::analysis::{Axes, Outcome, ShapeClass, ShapeRules, caliper_axes, classify, inertia_axes};
 use crate::prelude::*;
-use sped_analysis::{Rotation, find_clumps, merge_bound, rotation};
+use sped_analysis::{Clump, Rotation, find_clumps, merge_bound, rotation};
 use sped_rheology::RheologyState;
 
 /// The largest remnant: the largest friends-of-friends clump (the connected
@@ -26,8 +26,9 @@ pub fn largest_remnant<S: RheologyState>(p: &Particles<S>, linking: f64, g: f64)
 
 /// What [`largest_remnant`] finds: the connected body, the masses of the
 /// largest and second-largest remnants split by origin (`[target's
-/// material 0, the rest]`), the largest satellite still to land and the
-/// number of friends-of-friends clumps.
+/// material 0, the rest]`), the largest satellite still to land (bound to
+/// the body on an orbit that reaches it) and the number of
+/// friends-of-friends clumps.
 struct Census {
     body: Vec<usize>,
     largest: [f64; 2],
@@ -59,9 +60,42 @@ fn census<S: RheologyState>(p: &Particles<S>, linking: f64, g: f64) -> Census {
     let mut in_largest = clumps
         .into_iter()
         .filter(|c| order.first().is_some_and(|&k| merged[k].members.binary_search(&c.members[0]).is_ok()));
-    let body = in_largest.next().map(|c| c.members).unwrap_or_default();
-    let satellite = in_largest.next().map_or(0.0, |c| c.mass);
-    Census { body, largest, second, satellite, clumps: count }
+    let body = in_largest.next();
+    // The heaviest of the others whose orbit about the body reaches it (in
+    // mass order, the first that lands); one on an orbit that stays clear
+    // is a lasting satellite, part of M_lr but no reason to wait.
+    let satellite = body.as_ref().map_or(0.0, |b| {
+        let reach =
+            |c: &Clump| c.members.iter().map(|&i| (p.position[i] - c.centre_of_mass).length()).fold(0.0, f64::max);
+        let r_body = reach(b);
+        in_largest.find(|c| lands(b, c, r_body + reach(c) + hbar, g)).map_or(0.0, |c| c.mass)
+    });
+    Census { body: body.map(|c| c.members).unwrap_or_default(), largest, second, satellite, clumps: count }
+}
+
+/// Whether `satellite` falls onto `body`: its Kepler orbit about the body
+/// (the two-body problem of their centres of mass, gravitational constant
+/// `g`) comes within `contact` of the body's centre. The pericentre is
+/// `q = ℓ²/(μ(1 + e))` with `μ = g(M + m)`, `ℓ = |r × v|`, `e² = 1 + 2εℓ²/μ²`
+/// and `ε = v²/2 − μ/r` (e.g. Murray & Dermott 1999, §2.4); an unbound
+/// orbit already receding never returns. `contact` is the two clumps'
+/// largest extents from their centres plus a smoothing length, so that an
+/// elongated body counts every orbit that could graze its ends.
+fn lands(body: &Clump, satellite: &Clump, contact: f64, g: f64) -> bool {
+    let r = satellite.centre_of_mass - body.centre_of_mass;
+    let v = satellite.velocity - body.velocity;
+    let d = r.length();
+    if d <= contact {
+        return true;
+    }
+    let mu = g * (body.mass + satellite.mass);
+    let energy = 0.5 * v.length_squared() - mu / d;
+    if energy >= 0.0 && r.dot(v) >= 0.0 {
+        return false;
+    }
+    let l2 = r.cross(v).length_squared();
+    let e = (1.0 + 2.0 * energy * l2 / (mu * mu)).max(0.0).sqrt();
+    l2 / (mu * (1.0 + e)) <= contact
 }
 
 /// Two energies of a remnant (J): its internal motion against what holds it
@@ -122,9 +156,11 @@ pub struct RemnantSample {
     /// Mass of the second-largest remnant (the most massive group of bound
     /// clumps apart from the largest's) over the target mass.
     pub second_fraction: f64,
-    /// Mass of the largest clump bound to the remnant but not yet on it (a
-    /// satellite, which changes the body's shape and spin when it lands)
-    /// over the target mass.
+    /// Mass of the largest clump bound to the remnant, not yet on it and on
+    /// an orbit that reaches it (a satellite, which changes the body's shape
+    /// and spin when it lands) over the target mass. A clump whose orbit's
+    /// pericentre stays clear of the body is a lasting satellite: its mass
+    /// is in `mass_fraction`, not here.
     pub satellite_fraction: f64,
     /// The collision's outcome regime ([`Outcome::of`] of the two
     /// remnants, the target and the impactor, material 1 and above).
@@ -238,4 +274,70 @@ pub fn remnant_csv(samples: &[RemnantSample]) -> String {
         );
     }
     csv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rheology::DamageState;
+
+    const G: f64 = 6.674e-11;
+
+    /// A 5 km sphere of 1 km cubes of 3000 kg/m³ at the origin, at rest,
+    /// and a 7-particle satellite 20 km out along x moving along y at
+    /// `v_sat`: the body, its mass and the satellite's.
+    fn body_and_satellite(v_sat: f64) -> (Particles<DamageState>, f64, f64) {
+        let (dx, rho, h) = (1e3, 3000.0, 1.3e3);
+        let m = rho * dx * dx * dx;
+        let mut p = Particles::new();
+        let mut body = 0.0;
+        for i in -5..=5 {
+            for j in -5..=5 {
+                for k in -5..=5 {
+                    let x = DVec3::new(i as f64, j as f64, k as f64) * dx;
+                    if x.length() <= 5e3 {
+                        p.push(ParticleInit::new(x, m, rho, h, 0));
+                        body += m;
+                    }
+                }
+            }
+        }
+        let centre = DVec3::new(20e3, 0.0, 0.0);
+        let offsets = [DVec3::ZERO, DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z];
+        for o in offsets {
+            let mut q = ParticleInit::new(centre + o * dx, m, rho, h, 1);
+            q.velocity = DVec3::new(0.0, v_sat, 0.0);
+            p.push(q);
+        }
+        (p, body, offsets.len() as f64 * m)
+    }
+
+    /// A bound satellite counts as still to land only where its Kepler
+    /// orbit reaches the body: at rest (radial infall) and on an orbit of
+    /// pericentre 2.9 km it does; on the circular orbit at 20 km and on one
+    /// of pericentre 13.6 km (beyond the 5 km body, its 1 km satellite and
+    /// a smoothing length) it does not, and in every case its mass is in
+    /// M_lr; past the escape speed it is neither.
+    #[test]
+    fn a_satellite_is_still_to_land_only_on_an_orbit_that_reaches_the_body() {
+        let (_, body, sat) = body_and_satellite(0.0);
+        let mu = G * (body + sat);
+        let v_circ = (mu / 20e3).sqrt();
+        // Tangential speed v at apocentre r: q = r k/(2 − k), k = v² r/μ.
+        let pericentre = |f: f64| 20.0 * f * f / (2.0 - f * f);
+        assert!((pericentre(0.5) - 2.857).abs() < 1e-3 && (pericentre(0.9) - 13.61).abs() < 1e-2);
+        for (fraction, lands) in [(0.0, true), (0.5, true), (0.9, false), (1.0, false)] {
+            let (p, body, sat) = body_and_satellite(fraction * v_circ);
+            let (s, b) = measure_remnant(&p, 0.0, 1.5, G, body, 1e3);
+            assert_eq!(b.members.len(), p.len() - 7, "the body is one clump, the satellite another");
+            // (The masses are sums of the same particle masses in another
+            // order: to a few ulp.)
+            assert!((s.mass_fraction - (body + sat) / body).abs() < 1e-12, "v = {fraction} v_circ: {s:?}");
+            let expected = if lands { sat / body } else { 0.0 };
+            assert!((s.satellite_fraction - expected).abs() < 1e-12, "v = {fraction} v_circ: {}", s.satellite_fraction);
+        }
+        let (p, body, _) = body_and_satellite(1.5 * v_circ);
+        let (s, _) = measure_remnant(&p, 0.0, 1.5, G, body, 1e3);
+        assert!((s.mass_fraction - 1.0).abs() < 1e-12 && s.satellite_fraction == 0.0, "{s:?}");
+    }
 }
