@@ -3,9 +3,10 @@
 //! at 5° and 15°, 200 m/s at 15°), each run with the remnant sampled every
 //! 100 steps to 16 free-fall times after contact, the outcome where the
 //! default run stops (the rule's stop, or the cap at 8 free-fall times)
-//! has the class and regime of the outcome twice as long after contact,
-//! and where the rule stopped it, M_lr/M_target within the rule's
-//! tolerance and the axes and the spin rate within 10 %. (A stopped run
+//! has the regime of the outcome twice as long after contact; where the
+//! rule stopped it, the class, M_lr/M_target within the rule's tolerance
+//! and the axes and the spin rate within 10 %; at the cap, the class where
+//! no satellite is still to land, M_lr where one is. (A stopped run
 //! and one twice as long are the same trajectory up to the stop, so one
 //! long run gives both.) About 15 minutes on 2 cores: `cargo test
 //! --release --test physics settle:: -- --ignored --nocapture`.
@@ -69,22 +70,34 @@ fn the_outcome_at_the_stop_is_the_outcome_of_a_run_twice_as_long() {
             twice.class.name(),
             twice.outcome.name()
         );
-        // The class and the regime hold from the stop on. Where the rule
-        // stopped the run, M_lr holds to the rule's own tolerance (10
-        // particles of 1000) and the shape and spin, which go on creeping
-        // as the rubble pile compacts, to 10 %: below the spread between
-        // resolutions (inertia b/a 0.32 at 500 and 0.37 at 1000 particles
-        // per body at 200 m/s, 15°: 15 %, docs/collisions.md). Where the run
-        // reached its cap unsettled, its JSON line says so (`stop`:
-        // `end_time`, with the satellite still to land): the changes to
-        // twice the cap are what that warning is about (docs/collisions.md).
-        assert_eq!((stop.class, stop.outcome), (twice.class, twice.outcome), "{v} m/s, {theta}°");
+        // The regime holds from the stop on, and so does the class where
+        // the rule stopped the run or where the run reached its cap with no
+        // satellite still to land. Where the rule stopped it, M_lr holds to
+        // the rule's own tolerance (10 particles of 1000) and the shape and
+        // spin, which go on creeping as the rubble pile compacts, to 10 %:
+        // below the spread between resolutions (inertia b/a 0.32 at 500 and
+        // 0.37 at 1000 particles per body at 200 m/s, 15°: 15 %,
+        // docs/collisions.md). Where the run reached its cap unsettled, its
+        // JSON line says so (`stop`: `end_time`); with a satellite still to
+        // land (its orbit reaching the body) the shape is provisional, as
+        // the line's `satellite_fraction` warns (at 200 m/s, 15° a satellite
+        // of 0.4 of a body lands at 11 t_ff), but M_lr, which counts every
+        // bound clump, holds to the rule's tolerance.
+        assert_eq!(stop.outcome, twice.outcome, "{v} m/s, {theta}°");
         if settled.is_some() {
+            assert_eq!(stop.class, twice.class, "{v} m/s, {theta}°");
             assert!((stop.mass_fraction - twice.mass_fraction).abs() <= rule.mass, "{v} m/s, {theta}°");
             assert!(axis_change <= 0.1, "{v} m/s, {theta}°");
             assert!(spin_change <= 0.1, "{v} m/s, {theta}°");
+        } else if stop.satellite_fraction > rule.satellite {
+            eprintln!(
+                "  unsettled at the cap: satellite {:.3} of the target still to land (the shape provisional)",
+                stop.satellite_fraction
+            );
+            assert!((stop.mass_fraction - twice.mass_fraction).abs() <= rule.mass, "{v} m/s, {theta}°");
         } else {
-            eprintln!("  unsettled at the cap: satellite {:.3} of the target still to land", stop.satellite_fraction);
+            eprintln!("  unsettled at the cap, no satellite still to land ({:.3})", stop.satellite_fraction);
+            assert_eq!(stop.class, twice.class, "{v} m/s, {theta}°");
         }
     }
 }
