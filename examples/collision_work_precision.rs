@@ -37,7 +37,7 @@
 use clap::{Parser, ValueEnum};
 use sped::collision::{self, CollisionParams, CollisionResult};
 use sped::plot::{self, Scale, Series};
-use sped::prelude::{SignalSpeed, UpdatePolicy};
+use sped::prelude::SignalSpeed;
 use sped_validation::output;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -160,11 +160,7 @@ impl Setting {
         p.signal_speed = self.signal.speed();
         p.relative_change = self.relative_change;
         p.opening_angle = self.opening_angle;
-        p.gravity_update = if self.reuse > 0.0 {
-            UpdatePolicy::Displacement { fraction: self.reuse, max_reuse: 20 }
-        } else {
-            UpdatePolicy::Always
-        };
+        p.set_gravity_reuse(self.reuse);
         p.progress = false;
         p
     }

@@ -12,7 +12,7 @@
 use clap::{Parser, ValueEnum};
 use sped::collision::{self, CollisionIntegrator, CollisionParams};
 use sped::parse::{impact_angle, impact_speed, non_negative, positive};
-use sped::prelude::{KernelCorrection, SignalSpeed, UpdatePolicy};
+use sped::prelude::{KernelCorrection, SignalSpeed};
 use sped::summary::print;
 use sped_validation::output;
 
@@ -93,11 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         CorrectionArg::VelocityGradient => KernelCorrection::VelocityGradient,
         CorrectionArg::Consistent => KernelCorrection::Consistent,
     };
-    params.gravity_update = if a.gravity_reuse > 0.0 {
-        UpdatePolicy::Displacement { fraction: a.gravity_reuse, max_reuse: 20 }
-    } else {
-        UpdatePolicy::Always
-    };
+    params.set_gravity_reuse(a.gravity_reuse);
     params.opening_angle = a.theta_open;
     params.density_floor = a.density_floor;
     params.courant = a.courant;

@@ -31,8 +31,7 @@
 use crate::error::CliError;
 use serde::{Deserialize, Serialize};
 use sped::collision::{
-    COLLISION_GRAVITY_UPDATE, CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots,
-    MIN_PARTICLES_PER_BODY, RockPreset,
+    CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots, MIN_PARTICLES_PER_BODY, RockPreset,
 };
 use sped::core::Formats;
 use sped::prelude::*;
@@ -54,7 +53,7 @@ pub struct CollisionFile {
 
 /// The `[solver]` table: the settings the collision's work–precision study
 /// varies (docs/verification.md). Each key omitted keeps its default,
-/// [`CollisionParams::new`]'s (`COLLISION_COURANT`, `COLLISION_GRAVITY_UPDATE`).
+/// [`CollisionParams::new`]'s (`sped::collision::COLLISION_COURANT`, `COLLISION_GRAVITY_UPDATE`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSection {
@@ -92,13 +91,8 @@ impl SolverSection {
             p.courant = c;
         }
         if let Some(s) = &self.signal_speed {
-            p.signal_speed = match s.as_str() {
-                "longitudinal" => SignalSpeed::Longitudinal,
-                "bulk" => SignalSpeed::Bulk,
-                other => {
-                    return Err(usage("solver.signal_speed", format!("unknown `{other}` (longitudinal or bulk)")));
-                }
-            };
+            p.signal_speed = SignalSpeed::from_name(s)
+                .ok_or_else(|| usage("solver.signal_speed", format!("unknown `{s}` (longitudinal or bulk)")))?;
         }
         if let Some(t) = self.opening_angle {
             if !(t.is_finite() && t > 0.0 && t <= 1.2) {
@@ -113,15 +107,7 @@ impl SolverSection {
                     format!("{r} is not a displacement in smoothing lengths in [0, 1]"),
                 ));
             }
-            p.gravity_update = if r > 0.0 {
-                let max_reuse = match COLLISION_GRAVITY_UPDATE {
-                    UpdatePolicy::Displacement { max_reuse, .. } => max_reuse,
-                    _ => 20,
-                };
-                UpdatePolicy::Displacement { fraction: r, max_reuse }
-            } else {
-                UpdatePolicy::Always
-            };
+            p.set_gravity_reuse(r);
         }
         if let Some(r) = self.relative_change {
             if !(r.is_finite() && r > 0.0) {
@@ -497,6 +483,7 @@ impl CollisionFile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sped::collision::COLLISION_GRAVITY_UPDATE;
 
     const SEED: &str = "[collision]\nspeed = 200.0\nangle = 15.0\n[collision.target]\nradius = 50e3\nparticles = 100\n\
                         [collision.impactor]\nradius = 50e3\n";

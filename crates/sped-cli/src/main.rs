@@ -468,13 +468,8 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
         "impactor": {"radius_m": i.radius, "material": i.material.name(), "particles": i.particles,
             "spin_rad_s": i.spin.to_array()}});
     // The settings of the solver that ran (the `[solver]` table's keys).
-    let reuse = match p.gravity_update {
-        UpdatePolicy::Displacement { fraction, .. } => fraction,
-        _ => 0.0,
-    };
-    line["solver"] = serde_json::json!({"courant": p.courant,
-        "signal_speed": match p.signal_speed { SignalSpeed::Bulk => "bulk", _ => "longitudinal" },
-        "opening_angle": p.opening_angle, "gravity_reuse": reuse, "relative_change": p.relative_change});
+    line["solver"] = serde_json::json!({"courant": p.courant, "signal_speed": p.signal_speed.name(),
+        "opening_angle": p.opening_angle, "gravity_reuse": p.gravity_reuse(), "relative_change": p.relative_change});
     emit(&line)?;
     if let Err(e) = r.write_energy(output, &format!("energy_v{v}_theta{theta}")) {
         eprintln!("sped: warning: the energy history was not written: {e}");

@@ -132,6 +132,24 @@ pub enum SignalSpeed {
     Bulk,
 }
 
+impl SignalSpeed {
+    /// Both, in the order of their names.
+    pub const ALL: [Self; 2] = [Self::Longitudinal, Self::Bulk];
+
+    /// The name scene files and flags use: `longitudinal` or `bulk`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Longitudinal => "longitudinal",
+            Self::Bulk => "bulk",
+        }
+    }
+
+    /// The signal speed of a [`name`](Self::name).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
+}
+
 /// Periodic boundaries: for each axis, `Some((lo, hi))` makes `[lo, hi)` a
 /// period.
 #[derive(Copy, Clone, Debug, PartialEq, Default)]
@@ -294,6 +312,14 @@ impl SphConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn signal_speeds_read_back_from_their_names() {
+        for s in SignalSpeed::ALL {
+            assert_eq!(SignalSpeed::from_name(s.name()), Some(s));
+        }
+        assert_eq!(SignalSpeed::from_name("shear"), None);
+    }
 
     #[test]
     fn minimum_image_and_wrap() {

@@ -267,7 +267,33 @@ pub const COLLISION_COURANT: f64 = 0.5;
 /// 0.2 h since the last full field (at most 20 evaluations apart), the
 /// reused field extrapolated in time (the same study: the outcome as with
 /// 0.05 h, 1.2–1.4× faster).
-pub const COLLISION_GRAVITY_UPDATE: UpdatePolicy = UpdatePolicy::Displacement { fraction: 0.2, max_reuse: 20 };
+pub const COLLISION_GRAVITY_UPDATE: UpdatePolicy =
+    UpdatePolicy::Displacement { fraction: 0.2, max_reuse: GRAVITY_MAX_REUSE };
+
+/// The longest run of reused gravity fields in a collision.
+const GRAVITY_MAX_REUSE: u32 = 20;
+
+impl CollisionParams {
+    /// Reuse the gravity field until a particle has moved `fraction`
+    /// smoothing lengths (at most 20 evaluations in a row, as
+    /// [`COLLISION_GRAVITY_UPDATE`]); 0 recomputes it at every evaluation.
+    pub fn set_gravity_reuse(&mut self, fraction: f64) {
+        self.gravity_update = if fraction > 0.0 {
+            UpdatePolicy::Displacement { fraction, max_reuse: GRAVITY_MAX_REUSE }
+        } else {
+            UpdatePolicy::Always
+        };
+    }
+
+    /// The displacement (smoothing lengths) after which gravity is
+    /// recomputed; 0 where it is recomputed at every evaluation.
+    pub fn gravity_reuse(&self) -> f64 {
+        match self.gravity_update {
+            UpdatePolicy::Displacement { fraction, .. } => fraction,
+            UpdatePolicy::Always => 0.0,
+        }
+    }
+}
 
 /// The collision's viscosity: α = 1, β = 2, ε = 0.01.
 pub const COLLISION_VISCOSITY: ArtificialViscosity = ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 };
