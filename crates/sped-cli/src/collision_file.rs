@@ -131,9 +131,15 @@ pub struct CollisionSection {
     /// Impact parameter at contact over `R1 + R2` (`sin θ`, in [0, 1)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_parameter: Option<f64>,
-    /// Longest run after contact (s); default eight free-fall times.
+    /// Run after contact (s); default eight free-fall times (longer while
+    /// a satellite is still to land, up to `landing_limit`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settle: Option<f64>,
+    /// Longest run after contact while a satellite is still to land or
+    /// has just landed (s, not below `settle`); default sixteen free-fall
+    /// times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landing_limit: Option<f64>,
     /// Stop where the remnant's mass, axes, spin and class have settled
     /// (default); `false` runs to the end time.
     #[serde(default = "yes", skip_serializing_if = "is_yes")]
@@ -252,11 +258,12 @@ fn check_positive(key: &str, v: f64) -> Result<f64, CliError> {
 }
 
 /// A scene file's key as the flag of `sped collide` that sets it.
-const FLAGS: [(&str, &str); 26] = [
+const FLAGS: [(&str, &str); 27] = [
     ("collision.speed", "--v"),
     ("collision.angle", "--theta"),
     ("collision.impact_parameter", "--impact-parameter"),
     ("collision.settle", "--settle"),
+    ("collision.landing_limit", "--landing-limit"),
     ("collision.stop_when_settled", "--run-to-end"),
     ("collision.target.radius", "--target-radius"),
     ("collision.target.material", "--target-material"),
@@ -305,6 +312,7 @@ impl CollisionFile {
                 angle: Some(angle),
                 impact_parameter: None,
                 settle: None,
+                landing_limit: None,
                 stop_when_settled: true,
                 seed: 1,
                 target: BodySection::seed_body(Some(particles)),
@@ -445,17 +453,33 @@ impl CollisionFile {
         Ok(Some(CollisionSnapshots { dir: dir.to_path_buf(), every, formats, hdf5 }))
     }
 
+    /// The run's length and stop (`collision.settle`,
+    /// `collision.landing_limit`, `collision.stop_when_settled`) in `p`.
+    pub fn apply_run_length(&self, p: &mut CollisionParams) -> Result<(), CliError> {
+        if let Some(s) = self.collision.settle {
+            p.settle_time = check_positive("collision.settle", s)?;
+        }
+        if let Some(l) = self.collision.landing_limit {
+            p.landing_limit = check_positive("collision.landing_limit", l)?;
+            if l < p.settle_time {
+                return Err(usage(
+                    "collision.landing_limit",
+                    format!("{l} s ends before the run's end time after contact, {} s", p.settle_time),
+                ));
+            }
+        }
+        if !self.collision.stop_when_settled {
+            p.settle = None;
+        }
+        Ok(())
+    }
+
     /// The run's parameters, writing into `output`.
     pub fn params(&self, quiet: bool, output: &Path) -> Result<CollisionParams, CliError> {
         let scene = self.collision_builder()?;
         let (v, theta) = (scene.speed, scene.angle_deg);
         let mut p = CollisionParams::for_scene(scene);
-        if let Some(s) = self.collision.settle {
-            p.settle_time = check_positive("collision.settle", s)?;
-        }
-        if !self.collision.stop_when_settled {
-            p.settle = None;
-        }
+        self.apply_run_length(&mut p)?;
         self.solver.apply(&mut p)?;
         if self.output.remnant_every == 0 {
             return Err(usage("output.remnant_every", "0 steps: at least 1"));

@@ -186,9 +186,14 @@ struct CollideArgs {
     /// Impactor spin axis (x,y,z).
     #[arg(long, value_parser = axis, default_value = "0,0,1", requires = "impactor_spin_period")]
     impactor_spin_axis: Axis,
-    /// Longest run after contact (s, > 0; default eight free-fall times).
+    /// Run after contact (s, > 0; default eight free-fall times), longer
+    /// while a satellite is still to land (up to --landing-limit).
     #[arg(long, value_parser = positive)]
     settle: Option<f64>,
+    /// Longest run after contact while a satellite is still to land or has
+    /// just landed (s, not below --settle; default sixteen free-fall times).
+    #[arg(long, value_parser = positive)]
+    landing_limit: Option<f64>,
     /// Run to that end time, not stopping where the remnant's mass, axes,
     /// spin and class have settled.
     #[arg(long)]
@@ -241,7 +246,7 @@ struct CollideArgs {
 }
 
 /// The flags a collision scene file replaces.
-const SCENE_FLAGS: [&str; 26] = [
+const SCENE_FLAGS: [&str; 27] = [
     "v",
     "theta",
     "impact_parameter",
@@ -257,6 +262,7 @@ const SCENE_FLAGS: [&str; 26] = [
     "impactor_spin_period",
     "impactor_spin_axis",
     "settle",
+    "landing_limit",
     "run_to_end",
     "snapshot_every",
     "snapshot_interval",
@@ -320,6 +326,7 @@ impl CollideArgs {
                     (c.angle, c.impact_parameter) = (None, Some(b));
                 }
                 c.settle = self.settle;
+                c.landing_limit = self.landing_limit;
                 c.stop_when_settled = !self.run_to_end;
                 c.target = body(
                     self.target_radius,
@@ -349,7 +356,9 @@ impl CollideArgs {
                 // (The same checks as a file's, naming the flags.)
                 let scene = f.collision_builder().map_err(as_flags)?;
                 f.snapshots(Path::new(".")).map_err(as_flags)?;
-                f.solver.apply(&mut CollisionParams::for_scene(scene)).map_err(as_flags)?;
+                let mut p = CollisionParams::for_scene(scene);
+                f.apply_run_length(&mut p).map_err(as_flags)?;
+                f.solver.apply(&mut p).map_err(as_flags)?;
                 f
             }
         };

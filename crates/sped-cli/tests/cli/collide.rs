@@ -11,8 +11,10 @@ use super::*;
 #[test]
 fn collision_and_analysis_parameters_exit_2_naming_the_flag() {
     let dir = tmp("params");
-    let bad: [&[&str]; 18] = [
+    let bad: [&[&str]; 20] = [
         &["collide", "--settle", "NaN"],
+        &["collide", "--landing-limit", "0"],
+        &["collide", "--landing-limit", "50", "--settle", "100"],
         &["collide", "--courant", "0"],
         &["collide", "--courant", "1.5"],
         &["collide", "--signal-speed", "sound"],

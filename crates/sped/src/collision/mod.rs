@@ -7,7 +7,8 @@
 //!   bodies placed by back-integration so that they meet at the intended
 //!   speed and angle;
 //! - the run ([`CollisionParams`], [`run`], [`run_from`], [`CollisionResult`]):
-//!   up to an end time after contact, or until the largest remnant settles;
+//!   up to an end time after contact (later while a satellite is still to
+//!   land), or until the largest remnant settles;
 //! - the remnant ([`largest_remnant`], [`measure_remnant`],
 //!   [`remnant_rotation`]): the friends-of-friends body with its bound
 //!   clumps, its axes, spin and class, sampled as a time series;
@@ -48,4 +49,4 @@ pub use run::{
 pub use scene::{
     CollisionBody, CollisionBuilder, MIN_PARTICLES_PER_BODY, Placement, Rock, RockPreset, place_bodies, two_body_until,
 };
-pub use settle::{SettleRule, checkpoint_data, split_checkpoint_data};
+pub use settle::{SettleRule, Stop, checkpoint_data, split_checkpoint_data};

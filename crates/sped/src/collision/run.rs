@@ -12,8 +12,16 @@ use crate::summary::Headline;
 pub struct CollisionParams {
     /// The scene.
     pub scene: CollisionBuilder,
-    /// Time after contact to stop at the latest (s).
+    /// Time after contact to stop at (s), unless the settle rule stops the
+    /// run earlier or a satellite still to land keeps it going (up to
+    /// [`CollisionParams::landing_limit`]).
     pub settle_time: f64,
+    /// Time after contact up to which a run goes on past `settle_time`
+    /// while a satellite is still to land or has just landed (s; see
+    /// [`SettleRule::stop`](super::SettleRule::stop)); at or below
+    /// `settle_time`, and without a settle rule, the run ends at
+    /// `settle_time`.
+    pub landing_limit: f64,
     /// Stop earlier when the remnant's outcome (mass, axes, spin, class)
     /// has stopped changing ([`SettleRule`](super::SettleRule), read on the
     /// samples of [`CollisionParams::remnant_every`]); `None` runs to the
@@ -140,15 +148,18 @@ impl CollisionParams {
         Self::for_scene(CollisionBuilder::equal_basalt(particles, speed, angle_deg))
     }
 
-    /// The run of `scene`: up to 8 free-fall times after contact
-    /// ([`CollisionBuilder::free_fall_time`], 2356 s for basalt), or until
-    /// the remnant's outcome has settled
-    /// ([`SettleRule::with_free_fall_time`](super::SettleRule::with_free_fall_time)).
+    /// The run of `scene`: until the remnant's outcome has settled
+    /// ([`SettleRule::with_free_fall_time`](super::SettleRule::with_free_fall_time)),
+    /// or to 8 free-fall times after contact
+    /// ([`CollisionBuilder::free_fall_time`], 2356 s for basalt), or past
+    /// that while a satellite is still to land, up to 16 (200 m/s at 15°,
+    /// 2 × 1000 particles: a satellite of 0.4 of a body lands at 11.2).
     pub fn for_scene(scene: CollisionBuilder) -> Self {
         let t_ff = scene.free_fall_time();
         Self {
             scene,
             settle_time: 8.0 * t_ff,
+            landing_limit: 16.0 * t_ff,
             settle: Some(super::SettleRule::with_free_fall_time(t_ff)),
             linking: 1.5,
             progress: true,
@@ -197,8 +208,11 @@ pub struct CollisionResult {
     pub end_time: f64,
     /// Time of contact (s).
     pub contact_time: f64,
-    /// True when the settle condition stopped the run, false at the end time.
+    /// True when the settle condition stopped the run (`stop` is
+    /// [`Stop::Settled`](super::Stop::Settled)).
     pub settled: bool,
+    /// Why the run stopped.
+    pub stop: super::Stop,
     /// Steps.
     pub steps: u64,
     /// Wall seconds.
@@ -408,6 +422,9 @@ fn drive<I: Integrator>(
     };
     let c0 = sim.initial_conserved();
     let end = contact + p.settle_time;
+    // Past the end time only while a satellite is still to land, which
+    // only the settle rule watches.
+    let limit = if p.settle.is_some() { contact + p.landing_limit.max(p.settle_time) } else { end };
     if p.progress {
         sim.observe(Schedule::Steps(100), Progress::new("collision", end));
     }
@@ -441,9 +458,10 @@ fn drive<I: Integrator>(
             ));
         }
     }
-    // A run that had settled when it was checkpointed goes no further.
-    let holds = |history: &[RemnantSample]| p.settle.is_some_and(|rule| rule.holds(history, contact));
-    let mut settled = holds(&history);
+    // Why the run stops at the last sample (`None`: it goes on). A run
+    // that had stopped when it was checkpointed goes no further.
+    let decide = |history: &[RemnantSample]| p.settle.and_then(|rule| rule.stop(history, contact, end, limit));
+    let mut stop = decide(&history);
     let first_step = sim.step_count();
     let mut analysis_s = 0.0;
     let linking = p.linking;
@@ -451,16 +469,21 @@ fn drive<I: Integrator>(
     let every = p.remnant_every.max(1);
     let (mut dt_before, mut dt_after) = (f64::INFINITY, f64::INFINITY);
     let mut criteria = std::collections::BTreeMap::new();
-    let steps = if settled { Some(0) } else { None };
-    let outcome = sim.run(Some(end), steps, |info, ps| {
+    let steps = if stop.is_some() { Some(0) } else { None };
+    // The first step at or past the end time is sampled, where the run
+    // stops unless a satellite keeps it going.
+    let mut past_end = sim.time() >= end;
+    let outcome = sim.run(Some(limit), steps, |info, ps| {
         if info.time < contact {
             dt_before = dt_before.min(info.dt);
-        } else if info.time < end {
-            // (The last step is cut to land on the end time.)
+        } else if info.time < limit {
+            // (The last step is cut to land on the limit.)
             dt_after = dt_after.min(info.dt);
             *criteria.entry(info.criterion.to_string()).or_insert(0u64) += 1;
         }
-        if info.step % every == 0 {
+        let at_end = !past_end && info.time >= end;
+        past_end |= at_end;
+        if info.step % every == 0 || at_end {
             let t = std::time::Instant::now();
             let (sample, _) = measure_remnant(ps, info.time, linking, g, target_mass, dx);
             analysis_s += t.elapsed().as_secs_f64();
@@ -469,13 +492,14 @@ fn drive<I: Integrator>(
             if let (Some(data), Some((_, _, user))) = (&user_data, &p.checkpoint) {
                 data.set(super::settle::checkpoint_data(user, &history));
             }
-            if holds(&history) {
-                settled = true;
-                return true;
-            }
+            stop = decide(&history);
+            return stop.is_some();
         }
         false
     });
+    // (A run without a settle rule, or past its landing limit.)
+    let stop = stop.unwrap_or(if limit > end { super::Stop::LandingLimit } else { super::Stop::EndTime });
+    let settled = stop == super::Stop::Settled;
     if let Err(e) = outcome {
         // Keep the state the run stopped in (the particle the error names
         // is in it) before reporting the error.
@@ -515,6 +539,7 @@ fn drive<I: Integrator>(
         end_time: sim.time(),
         contact_time: contact,
         settled,
+        stop,
         steps: sim.step_count(),
         wall_s: sim.wall_seconds(),
         momentum_error: (c1.momentum - c0.momentum).length() / c0.momentum_scale,
@@ -580,7 +605,7 @@ impl CollisionResult {
             r.inertia.c_over_a(),
             r.spin_period / 3600.0,
             r.class.name(),
-            if r.settled { "settled" } else { "end time" },
+            r.stop.name(),
             r.end_time,
             r.steps,
             r.wall_s,
@@ -636,9 +661,9 @@ impl CollisionResult {
         e.insert("second_fraction".into(), r.second_fraction.into());
         e.insert("satellite_fraction".into(), r.remnant_history.last().map_or(0.0, |s| s.satellite_fraction).into());
         e.insert("end_time_s".into(), r.end_time.into());
-        e.insert("stop".into(), if r.settled { "settled" } else { "end_time" }.into());
+        e.insert("stop".into(), r.stop.name().into());
         // Time after contact at which the outcome had settled (null: the
-        // run reached its end time unsettled).
+        // run stopped for another reason, `stop`).
         e.insert(
             "settle_time_s".into(),
             if r.settled { (r.end_time - r.contact_time).into() } else { serde_json::Value::Null },

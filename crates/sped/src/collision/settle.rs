@@ -5,11 +5,18 @@
 //! [`CollisionParams::remnant_every`](super::CollisionParams::remnant_every)
 //! steps): the run may stop at a sample when, over the trailing window
 //! before it, every sample's outcome is that sample's within the
-//! tolerances, and no bound satellite large enough to reshape the body is
-//! still to land. What a user reads (M_lr, the axis ratios, the spin
+//! tolerances, the trend over the window carried on for as long again as
+//! the run has been since contact stays within them too (a run twice as
+//! long would read the same), and no bound satellite large enough to
+//! reshape the body was still to land at any of them. What a user reads (M_lr, the axis ratios, the spin
 //! period, the class and regime) is what the rule watches, so a stop means
-//! the answer no longer moves, whatever the internal motion still does;
-//! the run's end time after contact stays the cap.
+//! the answer no longer moves, whatever the internal motion still does.
+//!
+//! A run the rule has not stopped ends at its end time after contact (the
+//! cap), unless a satellite is still to land then or landed within the
+//! rule's `earliest` before it: such a run goes on until that satellite has
+//! landed and the body has had `earliest` to take it (or the rule holds),
+//! up to a landing limit ([`SettleRule::stop`], [`Stop`]).
 
 use super::{RemnantEnergy, RemnantSample};
 use crate::analysis::{Axes, Outcome, ShapeClass};
@@ -26,7 +33,9 @@ pub struct SettleRule {
     /// in contact or their debris still falling.
     pub earliest: f64,
     /// Largest change of `M_lr / M_target` over the window (absolute: a
-    /// fraction of the target's mass).
+    /// fraction of the target's mass), and largest change its trend over
+    /// the window (the least-squares slope) makes over as long again as
+    /// the run has been since contact; the same for `axes` and `spin`.
     pub mass: f64,
     /// Largest relative change of each inertia-ellipsoid axis. (The
     /// caliper axes are not watched: they jump by a particle spacing, 6 %
@@ -48,7 +57,8 @@ impl SettleRule {
     /// The rule with the free-fall time `t_ff = 1/sqrt(G ρ)` of the bodies
     /// as its clock: a window of one `t_ff`, no stop before two after
     /// contact; M_lr to 1 % of the target's mass, the inertia axes and the
-    /// spin rate to 3 %, at rest below one turn in 1000 hours, and no
+    /// spin rate to 3 % (over the window and by their trend), at rest
+    /// below one turn in 1000 hours, and no
     /// satellite of more than 2 % of the target's mass still to land.
     pub fn with_free_fall_time(t_ff: f64) -> Self {
         Self {
@@ -69,10 +79,43 @@ impl SettleRule {
         (0..samples.len()).find(|&k| self.holds(&samples[..=k], contact))
     }
 
+    /// Whether a run stops at the last sample of `samples`, for a contact
+    /// at `contact`, an end time `end` and a landing limit `limit` (all
+    /// times in s, `limit` ≥ `end`), and why; `None` runs on.
+    ///
+    /// - The rule holds: [`Stop::Settled`].
+    /// - Before `end`: `None`.
+    /// - From `end` on, once no satellite above [`SettleRule::satellite`]
+    ///   has been still to land for `earliest` (the time the rule gives
+    ///   debris to fall back after contact: a landing is a small contact;
+    ///   at 200 m/s, 15° a body reshapes over 2 free-fall times after a
+    ///   satellite of 0.4 of it lands, docs/collisions.md):
+    ///   [`Stop::EndTime`] where that held at `end` already,
+    ///   [`Stop::Landed`] where the run had to wait past `end` for it.
+    /// - At `limit` with a landing still that recent: [`Stop::LandingLimit`].
+    pub fn stop(&self, samples: &[RemnantSample], contact: f64, end: f64, limit: f64) -> Option<Stop> {
+        let last = samples.last()?;
+        if self.holds(samples, contact) {
+            return Some(Stop::Settled);
+        }
+        if last.time < end {
+            return None;
+        }
+        let pending = samples.iter().rev().find(|s| s.satellite_fraction > self.satellite).map(|s| s.time);
+        match pending {
+            None => Some(Stop::EndTime),
+            Some(t) if last.time - t >= self.earliest => {
+                Some(if t + self.earliest > end { Stop::Landed } else { Stop::EndTime })
+            }
+            Some(_) if last.time >= limit => Some(Stop::LandingLimit),
+            Some(_) => None,
+        }
+    }
+
     /// True when the last sample of `samples` is a place to stop.
     pub fn holds(&self, samples: &[RemnantSample], contact: f64) -> bool {
         let Some(last) = samples.last() else { return false };
-        if last.time - contact < self.earliest || last.satellite_fraction > self.satellite {
+        if last.time - contact < self.earliest {
             return false;
         }
         // The window: the samples from `window` before the last one on,
@@ -89,14 +132,77 @@ impl SettleRule {
             if w.is_finite() && w >= self.rest_rate { w } else { 0.0 }
         };
         let (w_last, axes_last) = (rate(last), [last.inertia.a, last.inertia.b, last.inertia.c]);
-        window.iter().all(|s| {
-            let axes = [s.inertia.a, s.inertia.b, s.inertia.c];
-            s.class == last.class
-                && s.outcome == last.outcome
-                && (s.mass_fraction - last.mass_fraction).abs() <= self.mass
-                && axes.iter().zip(&axes_last).all(|(x, y)| (x - y).abs() <= self.axes * y)
-                && (rate(s) - w_last).abs() <= self.spin * w_last.max(self.rest_rate)
-        })
+        // The trend: the least-squares slope over the window, carried on
+        // for as long again as the run has been since contact, must stay
+        // within the same tolerances, so that a run twice as long reads
+        // the same (a slow drift passes any window: lasting satellites
+        // leave M_lr at 0.004 of the target's mass per free-fall time at
+        // 400 m/s, 5°, 2 × 1000, 0.04 by twice the time, docs/collisions.md).
+        let since = last.time - contact;
+        let drift = |f: &dyn Fn(&RemnantSample) -> f64| slope(window, f).abs() * since;
+        let trend_holds = drift(&|s| s.mass_fraction) <= self.mass
+            && [|s: &RemnantSample| s.inertia.a, |s: &RemnantSample| s.inertia.b, |s: &RemnantSample| s.inertia.c]
+                .iter()
+                .zip(&axes_last)
+                .all(|(f, y)| drift(f) <= self.axes * y)
+            && drift(&rate) <= self.spin * w_last.max(self.rest_rate);
+        trend_holds
+            && window.iter().all(|s| {
+                let axes = [s.inertia.a, s.inertia.b, s.inertia.c];
+                s.satellite_fraction <= self.satellite
+                    && s.class == last.class
+                    && s.outcome == last.outcome
+                    && (s.mass_fraction - last.mass_fraction).abs() <= self.mass
+                    && axes.iter().zip(&axes_last).all(|(x, y)| (x - y).abs() <= self.axes * y)
+                    && (rate(s) - w_last).abs() <= self.spin * w_last.max(self.rest_rate)
+            })
+    }
+}
+
+/// The least-squares slope of `f` over `samples` in time (per s; 0 where
+/// the samples share one time).
+fn slope(samples: &[RemnantSample], f: &dyn Fn(&RemnantSample) -> f64) -> f64 {
+    let n = samples.len() as f64;
+    let t_mean = samples.iter().map(|s| s.time).sum::<f64>() / n;
+    let f_mean = samples.iter().map(f).sum::<f64>() / n;
+    let (mut tf, mut tt) = (0.0, 0.0);
+    for s in samples {
+        let dt = s.time - t_mean;
+        tf += dt * (f(s) - f_mean);
+        tt += dt * dt;
+    }
+    if tt > 0.0 { tf / tt } else { 0.0 }
+}
+
+/// Why a collision run stopped ([`SettleRule::stop`]).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Stop {
+    /// The settle rule held: the outcome no longer moves.
+    Settled,
+    /// The end time after contact, with nothing still to land (or no
+    /// settle rule).
+    EndTime,
+    /// Past the end time, once the last satellite still to land there had
+    /// landed and the body had had the rule's `earliest` to take it.
+    Landed,
+    /// The landing limit, with a satellite still to land or just landed:
+    /// the shape is provisional.
+    LandingLimit,
+}
+
+impl Stop {
+    /// Every stop.
+    pub const ALL: [Stop; 4] = [Stop::Settled, Stop::EndTime, Stop::Landed, Stop::LandingLimit];
+
+    /// The name in the JSON line and the sweep's CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stop::Settled => "settled",
+            Stop::EndTime => "end_time",
+            Stop::Landed => "landed",
+            Stop::LandingLimit => "landing_limit",
+        }
     }
 }
 
@@ -223,7 +329,8 @@ mod tests {
     }
 
     /// A remnant relaxing as `exp(-t/τ)` settles where the change left in a
-    /// window has fallen below the tolerances, and not before.
+    /// window, and its trend carried on over the time since contact, have
+    /// fallen below the tolerances, and not before.
     #[test]
     fn an_exponential_relaxation_settles_when_its_window_is_within_tolerance() {
         let rule = SettleRule::with_free_fall_time(1000.0);
@@ -237,13 +344,25 @@ mod tests {
             .collect();
         let k = rule.settled_at(&series, 0.0).expect("settles");
         let t = series[k].time;
-        // The largest change over a window W ending at t is that of the
-        // fastest-moving quantity: the axis, 0.4 e^{-t/τ}(e^{W/τ} − 1)
-        // relative to ≈ 1, against 3 %; the spin rate's and the mass's are
-        // smaller. The first sample past that time stops the run.
+        // The fastest-moving quantity is the axis (0.4 e^{-t/τ} relative to
+        // ≈ 1 against 3 %; the spin rate's 0.3 and the mass's 0.1 against
+        // 0.01 are slower). Its largest change over a window W ending at t
+        // is 0.4 e^{-t/τ}(e^{W/τ} − 1); its trend, the least-squares slope
+        // over the window, is the slope at the window's middle times
+        // 3(x cosh x − sinh x)/x³ with x = W/2τ (1.0098 here, for a
+        // continuous window; the 11 samples of this one differ by less
+        // than 1 %), carried on over t: 0.4 (t/τ) e^{-(t − W/2)/τ} times
+        // that factor. The trend binds here (at t ≈ 4.4 τ, the window at
+        // 2.5 τ); the first sample past it stops the run. The 2 % margin
+        // on the trend is the discrete window's difference.
         let w = rule.window;
-        let change = |t: f64| 0.4 * (-t / tau).exp() * ((w / tau).exp() - 1.0) / (1.0 + 0.4 * (-t / tau).exp());
-        assert!(change(t) <= rule.axes && change(t - 100.0) > rule.axes * 0.999, "t = {t}");
+        let e = |t: f64| 0.4 * (-t / tau).exp();
+        let change = |t: f64| e(t) * ((w / tau).exp() - 1.0) / (1.0 + e(t));
+        let x = w / (2.0 * tau);
+        let factor = 3.0 * (x * x.cosh() - x.sinh()) / x.powi(3);
+        let trend = |t: f64| e(t - w / 2.0) * factor * (t / tau) / (1.0 + e(t));
+        assert!(change(t) <= rule.axes && trend(t) <= rule.axes * 1.02, "t = {t}");
+        assert!(trend(t - 100.0) > rule.axes * 0.98, "t = {t}: it could have stopped earlier");
         // It holds from there on (the change only shrinks).
         assert!((k..series.len()).all(|j| rule.holds(&series[..=j], 0.0)));
     }
@@ -302,6 +421,17 @@ mod tests {
             s
         });
         assert!(rule.settled_at(&spin_up, 0.0).is_none());
+        // A slow drift that every window passes (0.004 of the target's mass
+        // per 1000 s, against 0.01 per window) but that a run twice as
+        // long would see: it holds at 2000 s, its earliest stop (the drift
+        // carried on over the time since contact is 0.008 there), and not
+        // once that exceeds 0.01, past 2500 s.
+        let drift = with(&|t, mut s| {
+            s.mass_fraction -= 4e-6 * t;
+            s
+        });
+        assert_eq!(rule.settled_at(&drift, 0.0), Some(8));
+        assert!((11..drift.len()).all(|k| !rule.holds(&drift[..=k], 0.0)));
         let flip = with(&|t, mut s| {
             if ((t / 250.0) as usize).is_multiple_of(5) {
                 s.class = ShapeClass::Spherical;
@@ -322,6 +452,55 @@ mod tests {
             s
         });
         assert!(rule.settled_at(&rest, 0.0).is_some());
+    }
+
+    /// Past the end time a run waits for a satellite still to land, and
+    /// for the body to take it, up to the landing limit; one with nothing
+    /// to land stops at the end time.
+    #[test]
+    fn past_the_end_time_a_run_waits_for_its_satellite_to_land() {
+        let rule = SettleRule::with_free_fall_time(1000.0);
+        let (end, limit) = (8000.0, 16000.0);
+        // A class that flips every fifth sample: the rule never holds.
+        let series = |landing: f64| -> Vec<RemnantSample> {
+            (0..=80)
+                .map(|k| {
+                    let t = 250.0 * k as f64;
+                    let class = if k % 5 == 0 { ShapeClass::Flat } else { ShapeClass::Elongated };
+                    let mut s = sample(t, 1.5, 1e5, 8.0, class);
+                    if t < landing {
+                        s.satellite_fraction = 0.3;
+                    }
+                    s
+                })
+                .collect()
+        };
+        // The first sample at which the run stops, and why.
+        let stop = |h: &[RemnantSample]| {
+            (0..h.len()).find_map(|k| rule.stop(&h[..=k], 0.0, end, limit).map(|s| (h[k].time, s)))
+        };
+        assert_eq!(stop(&series(0.0)), Some((end, Stop::EndTime)));
+        // Landed `earliest` (2000 s) before the end time or earlier: the end time.
+        assert_eq!(stop(&series(6000.0)), Some((end, Stop::EndTime)));
+        // Landed later: `earliest` after the last sample still to land
+        // (1500 s before `landing` + 250).
+        assert_eq!(stop(&series(7000.0)), Some((6750.0 + rule.earliest, Stop::Landed)));
+        assert_eq!(stop(&series(11000.0)), Some((10750.0 + rule.earliest, Stop::Landed)));
+        // Never landed, or too late to have been taken: the limit.
+        assert_eq!(stop(&series(f64::INFINITY)), Some((limit, Stop::LandingLimit)));
+        assert_eq!(stop(&series(15000.0)), Some((limit, Stop::LandingLimit)));
+        // No room past the end time: the end time, as the landing limit.
+        assert_eq!((0..=80).find_map(|k| rule.stop(&series(11000.0)[..=k], 0.0, end, end)), Some(Stop::LandingLimit));
+        // A still outcome settles, but not while a satellite is still to
+        // land, nor over a window that held one.
+        let mut still: Vec<RemnantSample> =
+            (0..=80).map(|k| sample(250.0 * k as f64, 1.5, 1e5, 8.0, ShapeClass::Flat)).collect();
+        assert_eq!(stop(&still), Some((rule.earliest, Stop::Settled)));
+        for s in &mut still[..40] {
+            s.satellite_fraction = 0.3;
+        }
+        assert_eq!(stop(&still), Some((10000.0 + rule.window, Stop::Settled)));
+        assert_eq!(Stop::ALL.map(Stop::name), ["settled", "end_time", "landed", "landing_limit"]);
     }
 
     /// The checkpoint's user data gives back the caller's bytes and every

@@ -258,7 +258,7 @@ pub fn line(v: f64, theta: f64, key: &CaseKey, r: &CollisionResult) -> String {
         r.inertia.c,
         r.class.name(),
         r.outcome.name(),
-        if r.settled { "settled" } else { "end_time" },
+        r.stop.name(),
         if r.settled { format!("{:.1}", r.end_time - r.contact_time) } else { String::new() },
         r.end_time,
         r.steps,

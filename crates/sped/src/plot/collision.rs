@@ -52,10 +52,16 @@ impl CollisionResult {
                 "largest remnant: {}, {} at the end{}",
                 self.class.name(),
                 self.outcome.name().replace('_', "-"),
-                if self.settled {
-                    format!(" (settled {:.1} × 10³ s after contact)", (self.end_time - self.contact_time) / 1e3)
-                } else {
-                    String::new()
+                match self.stop {
+                    crate::collision::Stop::Settled => {
+                        format!(" (settled {:.1} × 10³ s after contact)", (self.end_time - self.contact_time) / 1e3)
+                    }
+                    crate::collision::Stop::Landed => format!(
+                        " (stopped {:.1} × 10³ s after contact, its satellites landed)",
+                        (self.end_time - self.contact_time) / 1e3
+                    ),
+                    crate::collision::Stop::LandingLimit => " (a satellite still to land)".into(),
+                    _ => String::new(),
                 }
             ),
             "time after contact (10³ s)",
