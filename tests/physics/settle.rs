@@ -98,11 +98,16 @@ fn the_outcome_at_the_stop_is_the_outcome_of_a_run_twice_as_long() {
                 assert!(spin_change <= 0.1, "{v} m/s, {theta}°");
             }
             Stop::EndTime | Stop::Landed => {
+                // At the end time the run stops at its first sample past
+                // the cap; after a landing it has waited past that one.
+                let h = &r.remnant_history;
+                let before = h[h.len() - 2].time - contact;
                 assert!(t_stop >= cap, "{v} m/s, {theta}°: stopped before the cap");
+                assert_eq!(before >= cap, r.stop == Stop::Landed, "{v} m/s, {theta}°: {:?}", r.stop);
                 assert_eq!(stop.class, twice.class, "{v} m/s, {theta}°");
             }
             Stop::LandingLimit => {
-                assert!(t_stop >= p.landing_limit * (1.0 - 1e-9), "{v} m/s, {theta}°: before the landing limit");
+                assert!(t_stop >= p.landing_time() * (1.0 - 1e-9), "{v} m/s, {theta}°: before the landing limit");
                 assert!(mass_holds, "{v} m/s, {theta}°: M_lr");
             }
             other => panic!("{v} m/s, {theta}°: stopped by {other:?}"),

@@ -136,8 +136,8 @@ pub struct CollisionSection {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settle: Option<f64>,
     /// Longest run after contact while a satellite is still to land or
-    /// has just landed (s, not below `settle`); default sixteen free-fall
-    /// times.
+    /// has just landed (s, not below `settle`); default twice `settle`
+    /// (sixteen free-fall times).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub landing_limit: Option<f64>,
     /// Stop where the remnant's mass, axes, spin and class have settled
@@ -460,13 +460,24 @@ impl CollisionFile {
             p.settle_time = check_positive("collision.settle", s)?;
         }
         if let Some(l) = self.collision.landing_limit {
-            p.landing_limit = check_positive("collision.landing_limit", l)?;
-            if l < p.settle_time {
+            check_positive("collision.landing_limit", l)?;
+            if !self.collision.stop_when_settled {
                 return Err(usage(
                     "collision.landing_limit",
-                    format!("{l} s ends before the run's end time after contact, {} s", p.settle_time),
+                    "a run to the end time (collision.stop_when_settled = false) has no landing limit",
                 ));
             }
+            if l < p.settle_time {
+                let whose = if self.collision.settle.is_some() { "" } else { " (the default, eight free-fall times)" };
+                return Err(usage(
+                    "collision.landing_limit",
+                    format!(
+                        "{l} s ends before the run's end time after contact, {} s{whose}: lower collision.settle or raise this",
+                        p.settle_time
+                    ),
+                ));
+            }
+            p.landing_limit = Some(l);
         }
         if !self.collision.stop_when_settled {
             p.settle = None;

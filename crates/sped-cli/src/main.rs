@@ -191,8 +191,9 @@ struct CollideArgs {
     #[arg(long, value_parser = positive)]
     settle: Option<f64>,
     /// Longest run after contact while a satellite is still to land or has
-    /// just landed (s, not below --settle; default sixteen free-fall times).
-    #[arg(long, value_parser = positive)]
+    /// just landed (s, not below --settle; default twice --settle, sixteen
+    /// free-fall times).
+    #[arg(long, value_parser = positive, conflicts_with = "run_to_end")]
     landing_limit: Option<f64>,
     /// Run to that end time, not stopping where the remnant's mass, axes,
     /// spin and class have settled.

@@ -11,10 +11,13 @@ use super::*;
 #[test]
 fn collision_and_analysis_parameters_exit_2_naming_the_flag() {
     let dir = tmp("params");
-    let bad: [&[&str]; 20] = [
+    let bad: [&[&str]; 22] = [
         &["collide", "--settle", "NaN"],
         &["collide", "--landing-limit", "0"],
         &["collide", "--landing-limit", "50", "--settle", "100"],
+        // (Below the default end time, eight free-fall times: 18 850 s.)
+        &["collide", "--landing-limit", "1000"],
+        &["collide", "--landing-limit", "5e4", "--run-to-end"],
         &["collide", "--courant", "0"],
         &["collide", "--courant", "1.5"],
         &["collide", "--signal-speed", "sound"],

@@ -18,10 +18,11 @@ pub struct CollisionParams {
     pub settle_time: f64,
     /// Time after contact up to which a run goes on past `settle_time`
     /// while a satellite is still to land or has just landed (s; see
-    /// [`SettleRule::stop`](super::SettleRule::stop)); at or below
+    /// [`SettleRule::stop`](super::SettleRule::stop)); `None`: twice
+    /// `settle_time` ([`CollisionParams::landing_time`]). At or below
     /// `settle_time`, and without a settle rule, the run ends at
     /// `settle_time`.
-    pub landing_limit: f64,
+    pub landing_limit: Option<f64>,
     /// Stop earlier when the remnant's outcome (mass, axes, spin, class)
     /// has stopped changing ([`SettleRule`](super::SettleRule), read on the
     /// samples of [`CollisionParams::remnant_every`]); `None` runs to the
@@ -148,6 +149,16 @@ impl CollisionParams {
         Self::for_scene(CollisionBuilder::equal_basalt(particles, speed, angle_deg))
     }
 
+    /// Time after contact at which the run ends at the latest (s): the
+    /// landing limit (by default twice `settle_time`) with a settle rule,
+    /// else `settle_time`.
+    pub fn landing_time(&self) -> f64 {
+        match self.settle {
+            Some(_) => self.landing_limit.unwrap_or(2.0 * self.settle_time).max(self.settle_time),
+            None => self.settle_time,
+        }
+    }
+
     /// The run of `scene`: until the remnant's outcome has settled
     /// ([`SettleRule::with_free_fall_time`](super::SettleRule::with_free_fall_time)),
     /// or to 8 free-fall times after contact
@@ -159,7 +170,7 @@ impl CollisionParams {
         Self {
             scene,
             settle_time: 8.0 * t_ff,
-            landing_limit: 16.0 * t_ff,
+            landing_limit: None,
             settle: Some(super::SettleRule::with_free_fall_time(t_ff)),
             linking: 1.5,
             progress: true,
@@ -424,7 +435,7 @@ fn drive<I: Integrator>(
     let end = contact + p.settle_time;
     // Past the end time only while a satellite is still to land, which
     // only the settle rule watches.
-    let limit = if p.settle.is_some() { contact + p.landing_limit.max(p.settle_time) } else { end };
+    let limit = contact + p.landing_time();
     if p.progress {
         sim.observe(Schedule::Steps(100), Progress::new("collision", end));
     }
@@ -481,9 +492,10 @@ fn drive<I: Integrator>(
             dt_after = dt_after.min(info.dt);
             *criteria.entry(info.criterion.to_string()).or_insert(0u64) += 1;
         }
+        // (And the last step, on the limit, where the stop is decided.)
         let at_end = !past_end && info.time >= end;
         past_end |= at_end;
-        if info.step % every == 0 || at_end {
+        if info.step % every == 0 || at_end || info.time >= limit {
             let t = std::time::Instant::now();
             let (sample, _) = measure_remnant(ps, info.time, linking, g, target_mass, dx);
             analysis_s += t.elapsed().as_secs_f64();

@@ -90,8 +90,8 @@ impl SettleRule {
     ///   debris to fall back after contact: a landing is a small contact;
     ///   at 200 m/s, 15° a body reshapes over 2 free-fall times after a
     ///   satellite of 0.4 of it lands, docs/collisions.md):
-    ///   [`Stop::EndTime`] where that held at `end` already,
-    ///   [`Stop::Landed`] where the run had to wait past `end` for it.
+    ///   [`Stop::EndTime`] where that held at the first sample at or past
+    ///   `end` already, [`Stop::Landed`] where the run had to wait longer.
     /// - At `limit` with a landing still that recent: [`Stop::LandingLimit`].
     pub fn stop(&self, samples: &[RemnantSample], contact: f64, end: f64, limit: f64) -> Option<Stop> {
         let last = samples.last()?;
@@ -102,13 +102,13 @@ impl SettleRule {
             return None;
         }
         let pending = samples.iter().rev().find(|s| s.satellite_fraction > self.satellite).map(|s| s.time);
+        // (The first sample at or past the end time: where a run with
+        // nothing to wait for stops.)
+        let at_end = samples.iter().find(|s| s.time >= end).map_or(last.time, |s| s.time);
         match pending {
-            None => Some(Stop::EndTime),
-            Some(t) if last.time - t >= self.earliest => {
-                Some(if t + self.earliest > end { Stop::Landed } else { Stop::EndTime })
-            }
-            Some(_) if last.time >= limit => Some(Stop::LandingLimit),
-            Some(_) => None,
+            Some(t) if last.time - t < self.earliest => (last.time >= limit).then_some(Stop::LandingLimit),
+            _ if last.time > at_end => Some(Stop::Landed),
+            _ => Some(Stop::EndTime),
         }
     }
 
@@ -181,7 +181,8 @@ pub enum Stop {
     /// The settle rule held: the outcome no longer moves.
     Settled,
     /// The end time after contact, with nothing still to land (or no
-    /// settle rule).
+    /// settle rule; with a satellite still to land there where the landing
+    /// limit is the end time, [`Stop::LandingLimit`]).
     EndTime,
     /// Past the end time, once the last satellite still to land there had
     /// landed and the body had had the rule's `earliest` to take it.
@@ -486,6 +487,12 @@ mod tests {
         // (1500 s before `landing` + 250).
         assert_eq!(stop(&series(7000.0)), Some((6750.0 + rule.earliest, Stop::Landed)));
         assert_eq!(stop(&series(11000.0)), Some((10750.0 + rule.earliest, Stop::Landed)));
+        // Taken between the end time and the first sample past it: the
+        // end time (the run would have stopped at that sample anyway).
+        assert_eq!(
+            (0..=80).find_map(|k| rule.stop(&series(6400.0)[..=k], 0.0, 8100.0, limit).map(|s| (k, s))),
+            Some((33, Stop::EndTime))
+        );
         // Never landed, or too late to have been taken: the limit.
         assert_eq!(stop(&series(f64::INFINITY)), Some((limit, Stop::LandingLimit)));
         assert_eq!(stop(&series(15000.0)), Some((limit, Stop::LandingLimit)));

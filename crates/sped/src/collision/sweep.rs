@@ -118,6 +118,11 @@ impl CaseKey {
         if p.relative_change != TimeStepControl::default().relative_change {
             settings += &format!("|relative_change={:?}", p.relative_change);
         }
+        // The stop that waits for landings and the settle rule's trend test
+        // (session 19) change every run the rule watches: those keys change.
+        if p.settle.is_some() {
+            settings += &format!("|stop=landing,trend|landing_limit={:?}", p.landing_time());
+        }
         let scene = format!("{:016x}", sped_math::bytes::fnv1a(settings.as_bytes()));
         Self { particles_per_body: s.target.particles, target, impactor, scene }
     }

@@ -60,7 +60,7 @@ impl CollisionResult {
                         " (stopped {:.1} × 10³ s after contact, its satellites landed)",
                         (self.end_time - self.contact_time) / 1e3
                     ),
-                    crate::collision::Stop::LandingLimit => " (a satellite still to land)".into(),
+                    crate::collision::Stop::LandingLimit => " (a satellite still to land or just landed)".into(),
                     _ => String::new(),
                 }
             ),
