@@ -219,10 +219,8 @@ pub struct CollisionResult {
     pub end_time: f64,
     /// Time of contact (s).
     pub contact_time: f64,
-    /// True when the settle condition stopped the run (`stop` is
-    /// [`Stop::Settled`](super::Stop::Settled)).
-    pub settled: bool,
-    /// Why the run stopped.
+    /// Why the run stopped ([`Stop::Settled`](super::Stop::Settled): the
+    /// settle rule held).
     pub stop: super::Stop,
     /// Steps.
     pub steps: u64,
@@ -509,9 +507,9 @@ fn drive<I: Integrator>(
         }
         false
     });
-    // (A run without a settle rule, or past its landing limit.)
-    let stop = stop.unwrap_or(if limit > end { super::Stop::LandingLimit } else { super::Stop::EndTime });
-    let settled = stop == super::Stop::Settled;
+    // (A run without a settle rule: the rule decides at every sample,
+    // the last step on the limit included.)
+    let stop = stop.unwrap_or(super::Stop::EndTime);
     if let Err(e) = outcome {
         // Keep the state the run stopped in (the particle the error names
         // is in it) before reporting the error.
@@ -550,7 +548,6 @@ fn drive<I: Integrator>(
         class: last.class,
         end_time: sim.time(),
         contact_time: contact,
-        settled,
         stop,
         steps: sim.step_count(),
         wall_s: sim.wall_seconds(),
@@ -678,7 +675,7 @@ impl CollisionResult {
         // run stopped for another reason, `stop`).
         e.insert(
             "settle_time_s".into(),
-            if r.settled { (r.end_time - r.contact_time).into() } else { serde_json::Value::Null },
+            if r.stop == super::Stop::Settled { (r.end_time - r.contact_time).into() } else { serde_json::Value::Null },
         );
         e.insert("contact_time_s".into(), r.contact_time.into());
         e.insert("momentum_error".into(), r.momentum_error.into());

@@ -131,7 +131,8 @@ impl SettleRule {
             let w = 2.0 * std::f64::consts::PI / s.spin_period;
             if w.is_finite() && w >= self.rest_rate { w } else { 0.0 }
         };
-        let (w_last, axes_last) = (rate(last), [last.inertia.a, last.inertia.b, last.inertia.c]);
+        let axes = |s: &RemnantSample| [s.inertia.a, s.inertia.b, s.inertia.c];
+        let (w_last, axes_last) = (rate(last), axes(last));
         // The trend: the least-squares slope over the window, carried on
         // for as long again as the run has been since contact, must stay
         // within the same tolerances, so that a run twice as long reads
@@ -141,19 +142,15 @@ impl SettleRule {
         let since = last.time - contact;
         let drift = |f: &dyn Fn(&RemnantSample) -> f64| slope(window, f).abs() * since;
         let trend_holds = drift(&|s| s.mass_fraction) <= self.mass
-            && [|s: &RemnantSample| s.inertia.a, |s: &RemnantSample| s.inertia.b, |s: &RemnantSample| s.inertia.c]
-                .iter()
-                .zip(&axes_last)
-                .all(|(f, y)| drift(f) <= self.axes * y)
+            && (0..3).all(|i| drift(&|s| axes(s)[i]) <= self.axes * axes_last[i])
             && drift(&rate) <= self.spin * w_last.max(self.rest_rate);
         trend_holds
             && window.iter().all(|s| {
-                let axes = [s.inertia.a, s.inertia.b, s.inertia.c];
                 s.satellite_fraction <= self.satellite
                     && s.class == last.class
                     && s.outcome == last.outcome
                     && (s.mass_fraction - last.mass_fraction).abs() <= self.mass
-                    && axes.iter().zip(&axes_last).all(|(x, y)| (x - y).abs() <= self.axes * y)
+                    && axes(s).iter().zip(&axes_last).all(|(x, y)| (x - y).abs() <= self.axes * y)
                     && (rate(s) - w_last).abs() <= self.spin * w_last.max(self.rest_rate)
             })
     }

@@ -264,7 +264,7 @@ pub fn line(v: f64, theta: f64, key: &CaseKey, r: &CollisionResult) -> String {
         r.class.name(),
         r.outcome.name(),
         r.stop.name(),
-        if r.settled { format!("{:.1}", r.end_time - r.contact_time) } else { String::new() },
+        if r.stop == super::Stop::Settled { format!("{:.1}", r.end_time - r.contact_time) } else { String::new() },
         r.end_time,
         r.steps,
         r.wall_s,
