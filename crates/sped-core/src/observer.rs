@@ -80,6 +80,9 @@ pub struct Progress {
     bar: indicatif::ProgressBar,
     end: f64,
     steps: Option<u64>,
+    /// A run that may go on past `end`: up to this time, and what it waits
+    /// for there ([`Progress::past_end`]).
+    beyond: Option<(f64, String)>,
     /// Lines for a batch log (stderr not a terminal).
     batch: Option<BatchLog>,
 }
@@ -131,7 +134,18 @@ impl Progress {
                 .progress_chars("=> "),
         );
         bar.set_prefix(label.to_string());
-        Self { bar, end, steps: None, batch }
+        Self { bar, end, steps: None, beyond: None, batch }
+    }
+
+    /// A run that may go on past its end time, up to `limit`, while it
+    /// waits for `reason` (e.g. "a satellite to land"): past the end time
+    /// the bar runs to `limit` and its message says what the run waits for,
+    /// instead of standing at 100 %.
+    pub fn past_end(mut self, limit: f64, reason: &str) -> Self {
+        if limit > self.end {
+            self.beyond = Some((limit, reason.to_string()));
+        }
+        self
     }
 
     /// Wall time between two lines of a batch log (unless
@@ -154,13 +168,9 @@ impl Progress {
     /// Shows time `time` and step `step` (for drivers other than
     /// [`crate::Simulation`], which calls it through [`Observer`]).
     pub fn update(&self, time: f64, step: u64, dt: f64, criterion: &str) {
-        let frac = match self.steps {
-            Some(n) if n > 0 => (step as f64 / n as f64).clamp(0.0, 1.0),
-            _ if self.end > 0.0 => (time / self.end).clamp(0.0, 1.0),
-            _ => 0.0,
-        };
+        let (frac, waiting) = (self.fraction(time, step), self.waiting(time));
         self.bar.set_position((frac * 1000.0) as u64);
-        self.bar.set_message(format!("t={time:.3e} step {step} dt={dt:.2e} ({criterion})"));
+        self.bar.set_message(format!("t={time:.3e} step {step} dt={dt:.2e} ({criterion}){waiting}"));
         if let Some(b) = &self.batch {
             b.seen.set((time, step, frac));
             let now = std::time::Instant::now();
@@ -169,12 +179,35 @@ impl Progress {
                 let elapsed = now.duration_since(b.start).as_secs_f64();
                 let eta = if frac > 0.0 { format!("{:.0} s", elapsed * (1.0 - frac) / frac) } else { "?".into() };
                 eprintln!(
-                    "{}: {:5.1} % t={time:.4e} s step {step} dt={dt:.3e} s ({criterion}) wall {elapsed:.0} s eta {eta}",
+                    "{}: {:5.1} % t={time:.4e} s step {step} dt={dt:.3e} s ({criterion}) wall {elapsed:.0} s eta {eta}{waiting}",
                     b.label,
                     100.0 * frac
                 );
             }
         }
+    }
+
+    /// The fraction done at `time`, step `step`: of the steps, else of the
+    /// end time, past it (a run that may go on) of the limit.
+    fn fraction(&self, time: f64, step: u64) -> f64 {
+        match (self.steps, self.past(time)) {
+            (Some(n), _) if n > 0 => (step as f64 / n as f64).clamp(0.0, 1.0),
+            (_, Some((limit, _))) => (time / limit).clamp(0.0, 1.0),
+            _ if self.end > 0.0 => (time / self.end).clamp(0.0, 1.0),
+            _ => 0.0,
+        }
+    }
+
+    /// The limit and reason of a run past its end time that may go on.
+    fn past(&self, time: f64) -> Option<&(f64, String)> {
+        self.beyond.as_ref().filter(|_| self.steps.is_none() && time > self.end)
+    }
+
+    /// What the message adds past the end time (empty before it).
+    fn waiting(&self, time: f64) -> String {
+        self.past(time).map_or(String::new(), |(limit, reason)| {
+            format!(" past the end time {:.4e} s, waiting for {reason} (up to {limit:.4e} s)", self.end)
+        })
     }
 
     /// Removes the bar; in a batch log, the closing line.
@@ -490,6 +523,24 @@ impl Checkpointing {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bar_that_may_run_past_its_end_time_runs_to_its_limit_there() {
+        let plain = Progress::new("run", 10.0);
+        assert_eq!((plain.fraction(5.0, 7), plain.fraction(15.0, 9)), (0.5, 1.0));
+        assert!(plain.waiting(15.0).is_empty());
+        // Up to the end time as before; past it, against the limit, and
+        // the message says what the run waits for.
+        let p = Progress::new("run", 10.0).past_end(20.0, "a satellite to land");
+        assert_eq!((p.fraction(5.0, 7), p.fraction(10.0, 8)), (0.5, 1.0));
+        assert_eq!((p.fraction(15.0, 9), p.fraction(25.0, 9)), (0.75, 1.0));
+        assert!(p.waiting(10.0).is_empty());
+        assert!(p.waiting(15.0).contains("waiting for a satellite to land"), "{}", p.waiting(15.0));
+        // A limit not past the end time changes nothing.
+        let same = Progress::new("run", 10.0).past_end(10.0, "x");
+        assert!(same.waiting(15.0).is_empty());
+        assert_eq!(same.fraction(15.0, 1), 1.0);
+    }
 
     #[test]
     fn a_resumed_series_keeps_the_frames_before_the_resume_time() {

@@ -435,7 +435,10 @@ fn drive<I: Integrator>(
     // only the settle rule watches.
     let limit = contact + p.landing_time();
     if p.progress {
-        sim.observe(Schedule::Steps(100), Progress::new("collision", end));
+        let progress = Progress::new("collision", end);
+        // (Past the end time only while a satellite is to land: say so.)
+        let progress = if p.settle.is_some() { progress.past_end(limit, "a satellite to land") } else { progress };
+        sim.observe(Schedule::Steps(100), progress);
     }
     let energy = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     sim.observe(Schedule::Steps(p.energy_every.max(1)), EnergyRecorder(energy.clone()));
