@@ -27,6 +27,25 @@ fn neighbours(c: &mut Criterion) {
     g.bench_function("cell_list", |b| b.iter(|| cells.build::<D3>(black_box(&positions), radius, &Periodicity::NONE)));
     let mut tree = KdTree::default();
     g.bench_function("kd_tree", |b| b.iter(|| tree.build::<D3>(black_box(&positions), radius, &Periodicity::NONE)));
+    // A late collision: one particle in ten flung over a box a thousand
+    // times the body's size (the cell list's hashed cells).
+    let mut s: u64 = 7;
+    let mut rnd = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    let side = SIDE as f64 * 10.0;
+    let scattered: Vec<DVec3> = positions
+        .iter()
+        .enumerate()
+        .map(|(i, &x)| if i % 10 == 0 { DVec3::new(rnd(), rnd(), rnd()) * (1000.0 * side) } else { x })
+        .collect();
+    g.bench_function("cell_list_scattered", |b| {
+        b.iter(|| cells.build::<D3>(black_box(&scattered), radius, &Periodicity::NONE))
+    });
+    g.bench_function("kd_tree_scattered", |b| {
+        b.iter(|| tree.build::<D3>(black_box(&scattered), radius, &Periodicity::NONE))
+    });
     g.finish();
 }
 

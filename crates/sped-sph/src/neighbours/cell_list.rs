@@ -10,6 +10,16 @@ use sped_math::{DVec3, Dimension};
 /// sort, then each particle scans the 3^d cells around its own. Buffers are
 /// reused, so a rebuild allocates nothing once the sizes have settled.
 ///
+/// Where the grid over the cloud's bounding box would hold more than about
+/// four cells per particle (a collision's debris flung thousands of
+/// kilometres from a remnant a few hundred across), the cells keep their
+/// side and are hashed into a table of about two buckets per particle
+/// instead: the cells stay one search radius wide wherever the particles
+/// are, so the scan stays local, where coarser cells would put a whole
+/// remnant into a few cells and make the search quadratic. Particles of
+/// other cells that share a bucket are dropped by the distance test, and a
+/// bucket two cells around a particle share is scanned once.
+///
 /// ```
 /// use sped_sph::{CellList, KdTree, NeighbourSearch, Periodicity};
 /// use sped_math::{D3, DVec3};
@@ -37,6 +47,9 @@ struct Grid {
     inv_size: DVec3,
     n: [usize; 3],
     periodic: [bool; 3],
+    /// `None`: one bucket per cell (the dense grid); `Some(mask)`: cells
+    /// hashed into `mask + 1` buckets (a power of two).
+    hashed: Option<usize>,
 }
 
 impl Grid {
@@ -49,9 +62,23 @@ impl Grid {
         }
         c
     }
+    /// The bucket of cell `c`.
     #[inline(always)]
-    fn index(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
+    fn bucket(&self, c: [usize; 3]) -> usize {
+        match self.hashed {
+            None => (c[2] * self.n[1] + c[1]) * self.n[0] + c[0],
+            Some(mask) => {
+                // Each coordinate by its own odd constant, then a
+                // finalising mix (splitmix64's), so that cells in a row
+                // or a plane spread over the table.
+                let mut h = (c[0] as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                    ^ (c[1] as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+                    ^ (c[2] as u64).wrapping_mul(0x1656_67B1_9E37_79F9);
+                h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                (h ^ (h >> 31)) as usize & mask
+            }
+        }
     }
     /// Distinct neighbour cells along one axis: at most 3, fewer when the
     /// axis has fewer cells (so no cell is visited twice through a period).
@@ -117,26 +144,22 @@ impl NeighbourSearch for CellList {
                 cells[k] = ((hi[k] - lo[k]) / radius).floor().max(1.0) as usize;
             }
         }
-        // Keep the grid no larger than ~4 cells per particle (sparse clouds).
-        // A cloud spread over a vast extent (a blown-up state, far
-        // fragments) has per-axis counts near `usize::MAX`: their product is
-        // taken saturating, never wrapping to a small number.
+        // A grid of more than ~4 cells per particle (a sparse cloud) is
+        // hashed into ~2 buckets per particle instead (see the type's
+        // documentation). A cloud spread over a vast extent (a blown-up
+        // state, far fragments) has per-axis counts near `usize::MAX`:
+        // their product is taken saturating, never wrapping to a small
+        // number.
         let limit = 4 * n + 64;
-        for c in cells.iter_mut() {
-            *c = (*c).min(limit);
-        }
-        while cells.iter().fold(1usize, |a, &c| a.saturating_mul(c)) > limit {
-            for c in cells.iter_mut().take(D::DIM) {
-                *c = (*c / 2).max(1);
-            }
-        }
+        let cells_total = cells.iter().fold(1usize, |a, &c| a.saturating_mul(c));
+        let hashed = (cells_total > limit).then(|| (2 * n).next_power_of_two().max(64) - 1);
         let mut inv = DVec3::ZERO;
         for k in 0..3 {
             let ext = hi[k] - lo[k];
             inv[k] = if ext > 0.0 { cells[k] as f64 / ext } else { 0.0 };
         }
-        let grid = Grid { lo, inv_size: inv, n: cells, periodic: per };
-        let ncell = cells.iter().product::<usize>();
+        let grid = Grid { lo, inv_size: inv, n: cells, periodic: per, hashed };
+        let ncell = hashed.map_or(cells_total, |mask| mask + 1);
 
         // Counting sort of particles by cell (stable: by index within a cell).
         self.cell_of.resize(n, 0);
@@ -144,7 +167,7 @@ impl NeighbourSearch for CellList {
             .par_iter_mut()
             .zip(positions.par_iter())
             .with_min_len(4096)
-            .for_each(|(c, x)| *c = grid.index(grid.coord(*x)) as u32);
+            .for_each(|(c, x)| *c = grid.bucket(grid.coord(*x)) as u32);
         self.cell_start.clear();
         self.cell_start.resize(ncell + 1, 0);
         for &c in &self.cell_of {
@@ -173,10 +196,21 @@ impl NeighbourSearch for CellList {
             let (ay, ny) = grid.around(1, c[1]);
             let (az, nz) = grid.around(2, c[2]);
             let mut found = 0usize;
+            // The buckets scanned so far (hashed cells only: two cells
+            // around a particle may share one).
+            let mut seen = [usize::MAX; 27];
+            let mut nseen = 0;
             for &cz in &az[..nz] {
                 for &cy in &ay[..ny] {
                     for &cx in &ax[..nx] {
-                        let cell = grid.index([cx, cy, cz]);
+                        let cell = grid.bucket([cx, cy, cz]);
+                        if grid.hashed.is_some() {
+                            if seen[..nseen].contains(&cell) {
+                                continue;
+                            }
+                            seen[nseen] = cell;
+                            nseen += 1;
+                        }
                         for &j in &sorted[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
                             if j as usize == i {
                                 continue;

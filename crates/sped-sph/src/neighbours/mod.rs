@@ -208,6 +208,70 @@ mod tests {
         check::<KdTree>(&pos, 1.5, &Periodicity::NONE);
     }
 
+    /// A compact body with debris flung far from it (a late collision: a
+    /// bounding box thousands of times the search radius): the grid is
+    /// hashed, and the lists are brute force's, for the body, for debris
+    /// near each other far out, and for a cloud so small that cells around
+    /// one particle share buckets.
+    #[test]
+    fn a_body_with_far_debris_is_searched_by_hashed_cells() {
+        let mut pos = lattice(7, 1.0, 0.3);
+        let far = [1e4, -3e3, 7.5e3];
+        for (k, &x) in far.iter().enumerate() {
+            // A pair of debris particles within the radius of each other,
+            // and a lone one.
+            pos.push(DVec3::new(x, 0.5 * x, -0.25 * x));
+            pos.push(DVec3::new(x + 0.7, 0.5 * x - 0.4, -0.25 * x + 0.3));
+            pos.push(DVec3::new(-x, 2e3 * k as f64, x));
+        }
+        for r in [1.0, 1.5, 2.4] {
+            check::<CellList>(&pos, r, &Periodicity::NONE);
+            let per = Periodicity::NONE.with_axis(0, -2e4, 2e4);
+            check::<CellList>(&pos, r, &per);
+        }
+        // 11 particles: 64 buckets for the 27 cells around each one.
+        let mut small: Vec<DVec3> =
+            (0..8).map(|k| DVec3::new((k % 2) as f64, (k / 2 % 2) as f64, (k / 4) as f64)).collect();
+        small.extend([DVec3::splat(5e3), DVec3::new(-4e3, 1e3, 2.0), DVec3::new(-4e3 + 0.9, 1e3, 2.0)]);
+        for r in [0.9, 1.2, 1.8] {
+            check::<CellList>(&small, r, &Periodicity::NONE);
+        }
+    }
+
+    proptest::proptest! {
+        /// Clouds of any spread, compact to a few dense clumps scattered
+        /// over a vast extent (the dense grid and the hashed one), give
+        /// brute force's lists.
+        #[test]
+        fn cell_lists_match_brute_force_on_scattered_clumps(
+            clumps in proptest::collection::vec(
+                (proptest::array::uniform3(-1e4f64..1e4), 1usize..30, 0.3f64..3.0),
+                1..6,
+            ),
+            seed in 0u64..1000,
+            r in 0.5f64..2.5,
+        ) {
+            let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+            let mut rnd = || {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            };
+            let mut pos = Vec::new();
+            for (centre, count, size) in clumps {
+                let c = DVec3::from_array(centre);
+                for _ in 0..count {
+                    pos.push(c + DVec3::new(rnd(), rnd(), rnd()) * size);
+                }
+            }
+            let mut cells = CellList::default();
+            cells.build::<D3>(&pos, r, &Periodicity::NONE).unwrap();
+            let want = brute_force(&pos, r, &Periodicity::NONE);
+            for (i, w) in want.iter().enumerate() {
+                proptest::prop_assert_eq!(cells.lists().of(i), &w[..], "particle {}", i);
+            }
+        }
+    }
+
     #[test]
     fn two_dimensional_lattice() {
         let pos: Vec<DVec3> = (0..400).map(|k| DVec3::new((k % 20) as f64 * 0.1, (k / 20) as f64 * 0.1, 0.0)).collect();
