@@ -47,6 +47,63 @@ fn kd_tree_and_cell_list_agree() {
     }
 }
 
+/// The Verlet skin is shared by a pair's two displacements: the lists are
+/// rebuilt once the two largest displacements (of two particles) add up to
+/// the skin. A particle flying past a block at 500 m/s (the debris of a
+/// collision) gains and loses neighbours while the block barely moves:
+/// the run is bit for bit the run that rebuilds its lists every step (no
+/// pair is ever missed), and it rebuilds about once per skin of the fast
+/// particle's travel, half as often as the rule on twice the largest
+/// displacement did.
+#[test]
+fn the_skin_is_used_by_a_pairs_two_displacements_together() {
+    let build = |skin: f64| {
+        let (materials, mut particles) = random_block(8);
+        let n = particles.len();
+        let (mut hi, mut lo) = (DVec3::splat(f64::NEG_INFINITY), DVec3::splat(f64::INFINITY));
+        for x in &particles.position {
+            (hi, lo) = (hi.max(*x), lo.min(*x));
+        }
+        let h = particles.smoothing_length[0];
+        // 12 m off the block's last layer in x (inside the 2h = 26 m
+        // support), starting well outside the lists' reach in y.
+        let start = DVec3::new(hi.x + 12.0, lo.y - 2.0 * h - 0.2 * h - 2.0, 0.5 * (lo.z + hi.z));
+        let mut fast = ParticleInit::new(start, particles.mass[0], 2700.0, h, 0);
+        fast.velocity = DVec3::new(0.0, 500.0, 0.0);
+        particles.push(fast);
+        assert_eq!(particles.len(), n + 1);
+        let config = SphConfig { neighbour_skin: skin, ..block_config() };
+        SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).build().unwrap()
+    };
+    let steps = 400;
+    let mut every = build(0.0);
+    let mut skin = build(0.2);
+    every.run_steps(steps).unwrap();
+    // The fast particle (the build sorts the particles): its path, step by step.
+    let p = skin.particles();
+    let k = (0..p.len()).max_by(|&a, &b| p.velocity[a].length().total_cmp(&p.velocity[b].length())).unwrap();
+    let (mut path, mut closest) = (0.0, f64::INFINITY);
+    for _ in 0..steps {
+        let before = skin.particles().position[k];
+        skin.run_steps(1).unwrap();
+        let p = skin.particles();
+        path += (p.position[k] - before).length();
+        let others = (0..p.len()).filter(|&j| j != k);
+        closest = others.map(|j| (p.position[j] - p.position[k]).length()).fold(closest, f64::min);
+    }
+    assert_eq!(every.neighbour_rebuilds(), steps + 1, "a zero skin rebuilds every evaluation");
+    assert_eq!(every.state_hash(), skin.state_hash(), "a pair was missed between rebuilds");
+    // It came within the support of the block's particles (and went on).
+    let h = skin.particles().smoothing_length[0];
+    assert!(closest < 2.0 * h, "closest approach {closest} m, support {} m", 2.0 * h);
+    // Rebuilds: one per `0.2 h` of the fast particle's path, less the
+    // block's own motion (±5 m/s, 1 % of its speed); twice as many under
+    // the rule on twice the largest displacement.
+    let per_skin = path / (0.2 * h);
+    let rebuilds = skin.neighbour_rebuilds() as f64;
+    assert!(rebuilds <= 1.1 * per_skin + 2.0, "{rebuilds} rebuilds for {per_skin:.1} skins of travel");
+    assert!(rebuilds >= 0.9 * per_skin, "{rebuilds} rebuilds for {per_skin:.1} skins of travel");
+}
 #[test]
 fn coincident_particles_are_rejected() {
     let (materials, mut particles) = random_block(4);

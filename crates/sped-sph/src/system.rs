@@ -132,6 +132,13 @@ pub(crate) struct Pass2 {
     pub drift: DVec3,
 }
 
+/// The largest and second largest of the values two pairs `(largest,
+/// second)` of disjoint sets stand for: the same pair whatever the order
+/// of the reduction (parallel equals serial).
+fn largest_two(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    if a.0 >= b.0 { (a.0, a.1.max(b.0)) } else { (b.0, b.1.max(a.0)) }
+}
+
 /// Neighbour-list bookkeeping for the Verlet skin.
 #[derive(Clone, Debug, Default)]
 struct ListState {
@@ -344,19 +351,27 @@ impl<S: Scheme> SphSystem<S> {
         let need = if !self.lists.valid || self.lists.built_position.len() != p.len() {
             true
         } else {
+            // A pair not listed was at least `radius` apart at the build;
+            // it comes within the support only once it has closed by the
+            // skin less the support's growth, which takes the two particles'
+            // displacements together: at most the two largest (of two
+            // different particles). One debris particle flying fast no
+            // longer rebuilds the lists twice as often as the rest need.
             let skin = self.lists.radius - S::Kernel::SUPPORT * self.lists.built_hmax;
             let any = per.any();
-            let max_disp2 = p
+            let (first, second) = p
                 .position
                 .par_iter()
                 .zip(self.lists.built_position.par_iter())
                 .with_min_len(4096)
                 .map(|(x, x0)| {
                     let d = *x - *x0;
-                    if any { per.minimum_image(d, lengths).length_squared() } else { d.length_squared() }
+                    let d2 = if any { per.minimum_image(d, lengths).length_squared() } else { d.length_squared() };
+                    // (A non-finite position rebuilds; the state check reports it.)
+                    (if d2.is_nan() { f64::INFINITY } else { d2 }, 0.0)
                 })
-                .reduce(|| 0.0, f64::max);
-            2.0 * max_disp2.sqrt() + S::Kernel::SUPPORT * (hmax - self.lists.built_hmax).max(0.0) >= skin
+                .reduce(|| (0.0, 0.0), largest_two);
+            first.sqrt() + second.sqrt() + S::Kernel::SUPPORT * (hmax - self.lists.built_hmax).max(0.0) >= skin
         };
         if need {
             let mut radius = support + self.config.neighbour_skin * hmax;
@@ -854,6 +869,22 @@ impl<S: Scheme> System for SphSystem<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The two largest values, whatever the split of the reduction:
+        /// a serial fold and a parallel reduce agree with a sort.
+        #[test]
+        fn the_two_largest_do_not_depend_on_the_reduction_order(
+            v in proptest::collection::vec(0.0f64..1e3, 2..300),
+        ) {
+            let mut sorted = v.clone();
+            sorted.sort_by(|a, b| b.total_cmp(a));
+            let serial = v.iter().map(|&x| (x, 0.0)).fold((0.0, 0.0), largest_two);
+            let parallel = v.par_iter().with_max_len(3).map(|&x| (x, 0.0)).reduce(|| (0.0, 0.0), largest_two);
+            proptest::prop_assert_eq!(serial, (sorted[0], sorted[1]));
+            proptest::prop_assert_eq!(parallel, serial);
+        }
+    }
 
     #[test]
     fn pair_stress_returns_what_each_form_stored() {
