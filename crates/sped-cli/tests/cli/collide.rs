@@ -197,6 +197,11 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     let resumed = json(&o);
     assert_eq!(resumed["measured"], line["measured"]);
     assert_eq!(resumed["steps"], line["steps"]);
+    // Resumed after contact, the sitting took no step of the intact
+    // bodies: the summary says so (it printed "NaN" before).
+    let text = stderr(&o);
+    assert!(resumed["step_ratio"].is_null(), "resumed before contact: {text}");
+    assert!(text.contains("not seen") && !text.contains("NaN"), "{text}");
 }
 
 /// Bodies that do not fit the regime are refused before anything is built,

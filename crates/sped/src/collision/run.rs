@@ -604,8 +604,7 @@ impl CollisionResult {
              {:.0} s\n\
              {per:.2} µs per particle-step of wall time on {threads} threads ({:.2} per thread); shares of the run: \
              neighbours {:.0} %, pass 1 {:.0} %, pass 2 {:.0} %, gravity {:.0} %, checks {:.0} %, analysis {:.1} %\n\
-             energy max |E − E0|/|E0| {:.2e}; |ΔL|/|L0| {:.2e} (tree's share {:.2e}, the rest {:.2e}); smallest step after contact {:.2} \
-             of the intact bodies'",
+             energy max |E − E0|/|E0| {:.2e}; |ΔL|/|L0| {:.2e} (tree's share {:.2e}, the rest {:.2e}); smallest step after contact {}",
             r.mass_fraction,
             r.body_fraction,
             r.calipers.a / 1e3,
@@ -632,7 +631,11 @@ impl CollisionResult {
             r.orbital_angular_momentum_error,
             r.tree_angular_momentum_error,
             r.sph_angular_momentum_error,
-            r.step_ratio
+            if r.step_ratio.is_finite() {
+                format!("{:.2} of the intact bodies'", r.step_ratio)
+            } else {
+                "against the intact bodies': not seen (this sitting took no step before contact)".to_string()
+            }
         )
     }
 
