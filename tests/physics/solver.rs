@@ -104,6 +104,84 @@ fn the_skin_is_used_by_a_pairs_two_displacements_together() {
     assert!(rebuilds <= 1.1 * per_skin + 2.0, "{rebuilds} rebuilds for {per_skin:.1} skins of travel");
     assert!(rebuilds >= 0.9 * per_skin, "{rebuilds} rebuilds for {per_skin:.1} skins of travel");
 }
+
+/// The rule's second term: two particles passing each other at ±500 m/s
+/// close on each other twice as fast as either moves, so a rule on the
+/// largest displacement alone lets such a pair, unlisted at one build,
+/// come within the support before the next one. Eight pairs, started at
+/// distances spread over 2.4 skins so that they meet the rebuilds at every
+/// phase: the run is bit for bit the run that rebuilds every step, each
+/// pair comes within the support of its partner, and the lists are rebuilt
+/// once per half skin of one particle's travel (the pair shares the skin).
+#[test]
+fn pairs_passing_each_other_share_the_skin_and_are_never_missed() {
+    let pairs = 8;
+    let build = |skin: f64| {
+        let (materials, mut particles) = random_block(4);
+        let hi = particles.position.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, x| a.max(*x));
+        let h = particles.smoothing_length[0];
+        let (m, radius) = (particles.mass[0], 2.0 * h + 0.2 * h);
+        for k in 0..pairs {
+            // 40 m apart in x (beyond the radius of another pair) and 0.5 h
+            // apart across their paths; 1 m to 1 m + 2.4 skins beyond the
+            // lists' radius along them.
+            let x = hi.x + 60.0 + 40.0 * k as f64;
+            let gap = radius + 1.0 + 2.4 * 0.2 * h * k as f64 / (pairs - 1) as f64;
+            for (dx, dy, vy) in [(0.0, -0.5 * gap, 500.0), (0.5 * h, 0.5 * gap, -500.0)] {
+                let mut p = ParticleInit::new(DVec3::new(x + dx, dy, 0.5 * hi.z), m, 2700.0, h, 0);
+                p.velocity = DVec3::new(0.0, vy, 0.0);
+                particles.push(p);
+            }
+        }
+        let config = SphConfig { neighbour_skin: skin, ..block_config() };
+        SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).build().unwrap()
+    };
+    let steps = 300;
+    let mut every = build(0.0);
+    let mut skin = build(0.2);
+    every.run_steps(steps).unwrap();
+    // The fast particles (the build sorts the particles) and their partners.
+    let fast: Vec<usize> = {
+        let p = skin.particles();
+        (0..p.len()).filter(|&i| p.velocity[i].y.abs() > 400.0).collect()
+    };
+    assert_eq!(fast.len(), 2 * pairs);
+    let partner = |p: &Particles<_>, i: usize| {
+        *fast
+            .iter()
+            .filter(|&&j| j != i)
+            .min_by(|&&a, &&b| {
+                let d = |j: usize| (p.position[j].x - p.position[i].x).abs();
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap()
+    };
+    let partners: Vec<usize> = fast.iter().map(|&i| partner(skin.particles(), i)).collect();
+    let (mut path, mut closest) = (0.0, vec![f64::INFINITY; fast.len()]);
+    for _ in 0..steps {
+        let before = skin.particles().position[fast[0]];
+        skin.run_steps(1).unwrap();
+        let p = skin.particles();
+        path += (p.position[fast[0]] - before).length();
+        for (c, (&i, &j)) in closest.iter_mut().zip(fast.iter().zip(&partners)) {
+            *c = c.min((p.position[i] - p.position[j]).length());
+        }
+    }
+    assert_eq!(every.neighbour_rebuilds(), steps + 1, "a zero skin rebuilds every evaluation");
+    assert_eq!(every.state_hash(), skin.state_hash(), "a passing pair was missed between rebuilds");
+    let h = skin.particles().smoothing_length[0];
+    for (k, c) in closest.iter().enumerate() {
+        assert!(*c < 2.0 * h, "fast particle {k}: closest approach to its partner {c} m, support {} m", 2.0 * h);
+    }
+    // One rebuild per 0.1 h of one particle's path (the pair closes at
+    // twice its speed; the block's ±5 m/s adds 1 %).
+    let per_half_skin = path / (0.1 * h);
+    let rebuilds = skin.neighbour_rebuilds() as f64;
+    eprintln!("{rebuilds} rebuilds for {per_half_skin:.1} half skins; closest approaches {closest:.2?} m");
+    assert!(rebuilds <= 1.1 * per_half_skin + 2.0, "{rebuilds} rebuilds for {per_half_skin:.1} half skins");
+    assert!(rebuilds >= 0.9 * per_half_skin, "{rebuilds} rebuilds for {per_half_skin:.1} half skins");
+}
+
 #[test]
 fn coincident_particles_are_rejected() {
     let (materials, mut particles) = random_block(4);
