@@ -108,11 +108,13 @@ fn the_skin_is_used_by_a_pairs_two_displacements_together() {
 /// The rule's second term: two particles passing each other at ±500 m/s
 /// close on each other twice as fast as either moves, so a rule on the
 /// largest displacement alone lets such a pair, unlisted at one build,
-/// come within the support before the next one. Eight pairs, started at
-/// distances spread over 2.4 skins so that they meet the rebuilds at every
-/// phase: the run is bit for bit the run that rebuilds every step, each
-/// pair comes within the support of its partner, and the lists are rebuilt
-/// once per half skin of one particle's travel (the pair shares the skin).
+/// come within the support before the next one (the first pair below,
+/// 1 m beyond the lists' radius, comes to about 25 m, inside the 26 m
+/// support, before that rule's first rebuild; the others meet the
+/// rebuilds at phases spread over 2.4 skins).
+/// The run is bit for bit the run that rebuilds every step; each pair
+/// passes within the support of its partner and of no other particle; and
+/// the lists are rebuilt once per half skin of one particle's travel.
 #[test]
 fn pairs_passing_each_other_share_the_skin_and_are_never_missed() {
     let pairs = 8;
@@ -122,12 +124,14 @@ fn pairs_passing_each_other_share_the_skin_and_are_never_missed() {
         let h = particles.smoothing_length[0];
         let (m, radius) = (particles.mass[0], 2.0 * h + 0.2 * h);
         for k in 0..pairs {
-            // 40 m apart in x (beyond the radius of another pair) and 0.5 h
-            // apart across their paths; 1 m to 1 m + 2.4 skins beyond the
-            // lists' radius along them.
-            let x = hi.x + 60.0 + 40.0 * k as f64;
-            let gap = radius + 1.0 + 2.4 * 0.2 * h * k as f64 / (pairs - 1) as f64;
-            for (dx, dy, vy) in [(0.0, -0.5 * gap, 500.0), (0.5 * h, 0.5 * gap, -500.0)] {
+            // Pairs 60 m apart in x (47 m between their nearest members,
+            // well beyond the support as their encounters push them
+            // apart), the partners h apart across their paths and 1 m to
+            // 1 m + 2.4 skins beyond the lists' radius.
+            let x = hi.x + 60.0 + 60.0 * k as f64;
+            let distance = radius + 1.0 + 2.4 * 0.2 * h * k as f64 / (pairs - 1) as f64;
+            let gap = (distance * distance - h * h).sqrt();
+            for (dx, dy, vy) in [(0.0, -0.5 * gap, 500.0), (h, 0.5 * gap, -500.0)] {
                 let mut p = ParticleInit::new(DVec3::new(x + dx, dy, 0.5 * hi.z), m, 2700.0, h, 0);
                 p.velocity = DVec3::new(0.0, vy, 0.0);
                 particles.push(p);
@@ -140,44 +144,54 @@ fn pairs_passing_each_other_share_the_skin_and_are_never_missed() {
     let mut every = build(0.0);
     let mut skin = build(0.2);
     every.run_steps(steps).unwrap();
-    // The fast particles (the build sorts the particles) and their partners.
+    // The fast particles (the build sorts the particles, once) and their
+    // partners, the nearest fast particle in x (13 m against 47 m).
     let fast: Vec<usize> = {
         let p = skin.particles();
         (0..p.len()).filter(|&i| p.velocity[i].y.abs() > 400.0).collect()
     };
     assert_eq!(fast.len(), 2 * pairs);
-    let partner = |p: &Particles<_>, i: usize| {
-        *fast
-            .iter()
-            .filter(|&&j| j != i)
-            .min_by(|&&a, &&b| {
-                let d = |j: usize| (p.position[j].x - p.position[i].x).abs();
-                d(a).total_cmp(&d(b))
-            })
-            .unwrap()
+    let partners: Vec<usize> = {
+        let p = skin.particles();
+        let dx = |i: usize, j: usize| (p.position[j].x - p.position[i].x).abs();
+        fast.iter()
+            .map(|&i| *fast.iter().filter(|&&j| j != i).min_by(|&&a, &&b| dx(i, a).total_cmp(&dx(i, b))).unwrap())
+            .collect()
     };
-    let partners: Vec<usize> = fast.iter().map(|&i| partner(skin.particles(), i)).collect();
-    let (mut path, mut closest) = (0.0, vec![f64::INFINITY; fast.len()]);
+    let across = |p: &Particles<()>, k: usize| p.position[partners[k]].y - p.position[fast[k]].y;
+    let start: Vec<f64> = (0..fast.len()).map(|k| across(skin.particles(), k)).collect();
+    let (mut path, mut closest, mut others) = (0.0, vec![f64::INFINITY; fast.len()], vec![f64::INFINITY; fast.len()]);
     for _ in 0..steps {
         let before = skin.particles().position[fast[0]];
         skin.run_steps(1).unwrap();
         let p = skin.particles();
         path += (p.position[fast[0]] - before).length();
-        for (c, (&i, &j)) in closest.iter_mut().zip(fast.iter().zip(&partners)) {
-            *c = c.min((p.position[i] - p.position[j]).length());
+        for (k, (&i, &j)) in fast.iter().zip(&partners).enumerate() {
+            closest[k] = closest[k].min((p.position[i] - p.position[j]).length());
+            let rest = (0..p.len()).filter(|&l| l != i && l != j);
+            others[k] = rest.map(|l| (p.position[l] - p.position[i]).length()).fold(others[k], f64::min);
         }
     }
     assert_eq!(every.neighbour_rebuilds(), steps + 1, "a zero skin rebuilds every evaluation");
     assert_eq!(every.state_hash(), skin.state_hash(), "a passing pair was missed between rebuilds");
     let h = skin.particles().smoothing_length[0];
-    for (k, c) in closest.iter().enumerate() {
-        assert!(*c < 2.0 * h, "fast particle {k}: closest approach to its partner {c} m, support {} m", 2.0 * h);
+    for k in 0..fast.len() {
+        // (h = 13 m without forces; the encounter's pressure and
+        // viscosity push the partners apart. At 0.5 h apart they bounce.)
+        assert!(closest[k] < 2.0 * h, "fast particle {k}: closest approach {} m, support {} m", closest[k], 2.0 * h);
+        assert!(others[k] > 2.0 * h, "fast particle {k} came within {} m of a particle not its partner", others[k]);
+        let end = across(skin.particles(), k);
+        assert!(start[k] * end < 0.0, "fast particle {k} did not pass its partner: {} m then {end} m", start[k]);
     }
-    // One rebuild per 0.1 h of one particle's path (the pair closes at
-    // twice its speed; the block's ±5 m/s adds 1 %).
+    // One rebuild per 0.1 h of one particle's path (a pair closes at
+    // twice its speed); the slack covers fast particles of other pairs
+    // outrunning `fast[0]` while its own encounter slows it.
     let per_half_skin = path / (0.1 * h);
     let rebuilds = skin.neighbour_rebuilds() as f64;
-    eprintln!("{rebuilds} rebuilds for {per_half_skin:.1} half skins; closest approaches {closest:.2?} m");
+    eprintln!(
+        "{rebuilds} rebuilds for {per_half_skin:.1} half skins; closest approaches {closest:.2?} m, \
+         to any other particle {others:.1?} m"
+    );
     assert!(rebuilds <= 1.1 * per_half_skin + 2.0, "{rebuilds} rebuilds for {per_half_skin:.1} half skins");
     assert!(rebuilds >= 0.9 * per_half_skin, "{rebuilds} rebuilds for {per_half_skin:.1} half skins");
 }

@@ -246,8 +246,10 @@ pub struct SphConfig {
     /// Periodic axes.
     pub periodic: Periodicity,
     /// Verlet skin of the neighbour lists in units of the largest `h`: lists
-    /// are rebuilt only when a particle may have moved a pair across the
-    /// support (`2 max|Δx| + κ Δh_max > skin`). 0 rebuilds every evaluation.
+    /// are rebuilt only when an unlisted pair may have closed to within the
+    /// support, `|Δx|₁ + |Δx|₂ + κ Δh_max ≥ skin` with `|Δx|₁`, `|Δx|₂` the
+    /// two largest displacements (of two particles) since the last build.
+    /// 0 rebuilds every evaluation.
     pub neighbour_skin: f64,
     /// Stress floor of the relative-change time-step limit, as a strain:
     /// `dt ≤ C_r (|S| + ε_f ρ c_L²)/|Ṡ|`.
