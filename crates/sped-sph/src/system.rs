@@ -42,6 +42,13 @@ pub(crate) use stress_divergence::PairStress;
 /// it saves.
 const MIN_LEN: usize = 64;
 
+/// Minimum particles per rayon task for the per-particle loops that do tens
+/// of nanoseconds of work each (the finite-state check and time-step
+/// limits; the kick's fields with the EOS and the plastic return): at
+/// 2 × 1 000 particles (a material range per body) these split, where the streaming loops
+/// (`v += a dt`, a few nanoseconds per particle) stay whole below 4 096.
+const FIELD_MIN_LEN: usize = 256;
+
 const IDENTITY3: Tensor3 = Tensor3 { m: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
 
 /// What pass 2 reads of each neighbour (written by pass 1): the stress
@@ -600,7 +607,7 @@ impl<S: Scheme> SphSystem<S> {
         let identity = || (StepLimits::default(), usize::MAX);
         let (limits, bad) = (0..p.len())
             .into_par_iter()
-            .with_min_len(4096)
+            .with_min_len(FIELD_MIN_LEN)
             .fold(identity, |(mut l, bad), i| {
                 let bad = if bad == usize::MAX && !self.is_finite_at(i) { i } else { bad };
                 let h = p.smoothing_length[i];
@@ -678,7 +685,7 @@ impl<S: Scheme> SphSystem<S> {
                 .zip(p.deviatoric_stress[range.clone()].par_iter_mut())
                 .zip(p.rheology_state[range.clone()].par_iter_mut())
                 .enumerate()
-                .with_min_len(4096)
+                .with_min_len(FIELD_MIN_LEN)
                 .for_each(|(k, (((rho, u), stress), state))| {
                     let i = first + k;
                     if continuity {
