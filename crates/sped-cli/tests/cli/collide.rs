@@ -179,9 +179,14 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     let o = sped().args(["-q", "run"]).arg(&file).arg("--output").arg(dir.join("file")).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let from_file = json(&o);
-    for key in ["measured", "steps", "energy_error", "b_caliper_m", "solver"] {
+    for key in
+        ["measured", "steps", "energy_error", "b_caliper_m", "solver", "gravity_evaluations", "neighbour_rebuilds"]
+    {
         assert_eq!(from_file[key], line[key], "{key}");
     }
+    // The lists are built at the start and rebuilt at most once per step.
+    let rebuilds = line["neighbour_rebuilds"].as_u64().unwrap();
+    assert!((1..=steps + 1).contains(&rebuilds), "{rebuilds} rebuilds in {steps} steps");
     // Checkpointed, and resumed from its last checkpoint: the same end.
     let ck_dir = dir.join("ck");
     let o = sped()

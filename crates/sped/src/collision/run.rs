@@ -260,6 +260,9 @@ pub struct CollisionResult {
     /// (extrapolated) the last field, over the whole run (a checkpoint
     /// carries the counts, so a resumed run's include the sittings before).
     pub gravity_evaluations: (u64, u64),
+    /// Neighbour-list rebuilds over the whole run (a resumed run's count
+    /// includes the sittings before, and the rebuild at the resume).
+    pub neighbour_rebuilds: u64,
     /// Seconds in the remnant analysis (settle checks and the final one).
     pub analysis_s: f64,
     /// Of those, the final analysis after the run (outside `wall_s`).
@@ -572,6 +575,7 @@ fn drive<I: Integrator>(
             let g = sim.gravity().stats();
             (g.full, g.reused)
         },
+        neighbour_rebuilds: sim.neighbour_rebuilds(),
         analysis_s,
         final_analysis_s,
         remnant_damage: body.members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
@@ -706,6 +710,7 @@ impl CollisionResult {
             "gravity_evaluations".into(),
             serde_json::json!({"full": r.gravity_evaluations.0, "reused": r.gravity_evaluations.1}),
         );
+        e.insert("neighbour_rebuilds".into(), r.neighbour_rebuilds.into());
         h
     }
 
