@@ -44,9 +44,10 @@ const MIN_LEN: usize = 64;
 
 /// Minimum particles per rayon task for the per-particle loops that do tens
 /// of nanoseconds of work each (the finite-state check and time-step
-/// limits; the kick's fields with the EOS and the plastic return): at
-/// 2 × 1 000 particles (a material range per body) these split, where the streaming loops
-/// (`v += a dt`, a few nanoseconds per particle) stay whole below 4 096.
+/// limits; the kick's fields with the EOS and the plastic return): these
+/// split even at 2 × 1 000 particles (a material range of 1 000 per body),
+/// where the streaming loops (`v += a dt`, a few nanoseconds per particle)
+/// stay whole below 4 096.
 const FIELD_MIN_LEN: usize = 256;
 
 const IDENTITY3: Tensor3 = Tensor3 { m: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
