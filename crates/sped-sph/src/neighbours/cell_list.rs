@@ -7,7 +7,9 @@ use rayon::prelude::*;
 use sped_math::{DVec3, Dimension};
 
 /// Cell list: particles binned into cells of side ≥ radius by a counting
-/// sort, then each particle scans the 3^d cells around its own. Buffers are
+/// sort, then each particle scans the 3^d cells around its own, less those
+/// whose nearest point is beyond the radius from it (on average about a
+/// quarter of the 27 in 3D: the corners and edges it sits far from). Buffers are
 /// reused, so a rebuild allocates nothing once the sizes have settled.
 ///
 /// Where the grid over the cloud's bounding box would hold more than about
@@ -40,6 +42,14 @@ pub struct CellList {
     cursor: Vec<u32>,
     lists: NeighbourLists,
 }
+
+/// The slack, in cells, by which a cell must be out of reach to be
+/// skipped: a particle's in-cell fraction is `(x − lo)/side − cell`, the
+/// same rounded arithmetic as its binning, so a neighbour binned into the
+/// next cell down is at least that fraction away in cell units up to the
+/// rounding of `(x − lo)/side` (below 10⁻⁷ of a cell on grids of fewer than
+/// 2³⁰ cells per axis).
+const PRUNE_SLACK: f64 = 1e-6;
 
 #[derive(Copy, Clone, Debug)]
 struct Grid {
@@ -188,6 +198,11 @@ impl NeighbourSearch for CellList {
         let r2 = radius * radius;
         let lengths = periodic.lengths();
         let any_periodic = periodic.any();
+        // Cells out of reach are skipped only on a grid whose cell indices
+        // and in-cell fractions are exact to well within `PRUNE_SLACK`
+        // (not through periods, nor on the saturated grid of a vast
+        // extent).
+        let prune = !any_periodic && grid.n.iter().all(|&m| m < 1 << 30);
         let (cell_start, sorted) = (&self.cell_start, &self.sorted);
         self.lists.fill(n, |i, out| {
             let xi = positions[i];
@@ -195,14 +210,38 @@ impl NeighbourSearch for CellList {
             let (ax, nx) = grid.around(0, c[0]);
             let (ay, ny) = grid.around(1, c[1]);
             let (az, nz) = grid.around(2, c[2]);
+            // Per axis, the squared distance from the particle to each of
+            // the cells around it (zero for its own), so that cells out of
+            // reach (about a quarter of the 27: corners and edges the
+            // particle sits far from) are not scanned.
+            let gaps = |k: usize, around: &[usize; 3], m: usize| -> [f64; 3] {
+                let mut g = [0.0; 3];
+                if prune {
+                    let frac = (xi[k] - grid.lo[k]) * grid.inv_size[k] - c[k] as f64;
+                    for (g, &ck) in g.iter_mut().zip(&around[..m]) {
+                        let cells = match ck.cmp(&c[k]) {
+                            std::cmp::Ordering::Less => frac,
+                            std::cmp::Ordering::Greater => 1.0 - frac,
+                            std::cmp::Ordering::Equal => 0.0,
+                        };
+                        let gap = (cells - PRUNE_SLACK).max(0.0) / grid.inv_size[k];
+                        *g = gap * gap;
+                    }
+                }
+                g
+            };
+            let (gx, gy, gz) = (gaps(0, &ax, nx), gaps(1, &ay, ny), gaps(2, &az, nz));
             let mut found = 0usize;
             // The buckets scanned so far (hashed cells only: two cells
             // around a particle may share one).
             let mut seen = [usize::MAX; 27];
             let mut nseen = 0;
-            for &cz in &az[..nz] {
-                for &cy in &ay[..ny] {
-                    for &cx in &ax[..nx] {
+            for (&cz, &gz) in az[..nz].iter().zip(&gz) {
+                for (&cy, &gy) in ay[..ny].iter().zip(&gy) {
+                    for (&cx, &gx) in ax[..nx].iter().zip(&gx) {
+                        if gx + gy + gz >= r2 {
+                            continue;
+                        }
                         let cell = grid.bucket([cx, cy, cz]);
                         if grid.hashed.is_some() {
                             if seen[..nseen].contains(&cell) {

@@ -238,6 +238,48 @@ mod tests {
         }
     }
 
+    /// Cells out of a particle's reach are skipped (corners and edges it
+    /// sits far from): a particle just short of the radius from a cell's
+    /// corner, edge or face, with a partner just across it (the pruning
+    /// bound within a few parts in 10⁶ of the distance), and pairs at the
+    /// radius a part in 10¹² inside and outside it in random places, on the
+    /// dense grid and on hashed cells (a vast cloud), are listed as brute
+    /// force lists them.
+    #[test]
+    fn pairs_at_the_radius_across_cell_corners_are_kept() {
+        let r = 1.0;
+        for far in [None, Some(3e5)] {
+            // A lattice two radii apart over [0, 8]³ sets the grid: cells
+            // of side exactly 1 with corners on the integers (with the far
+            // point, 3·10⁵ cells per axis: hashed).
+            let mut pos = lattice(5, 2.0, 0.0);
+            pos.extend(far.map(DVec3::splat));
+            for (k, axes) in [DVec3::ONE, DVec3::new(1.0, 1.0, 0.0), DVec3::Z].into_iter().enumerate() {
+                let corner = DVec3::splat(3.0 + k as f64);
+                let n = axes.length_squared();
+                // 3 parts in 10⁹ short of the radius to the corner along
+                // the diagonal of the axes involved, the partner 10⁻⁹ past it.
+                let a = (1.0 - 3e-9) / n.sqrt();
+                let centre = DVec3::splat(0.5) * (DVec3::ONE - axes);
+                pos.push(corner - axes * a + centre);
+                pos.push(corner + axes * 1e-9 + centre);
+            }
+            let mut s: u64 = 7;
+            let mut rnd = || {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                (s >> 11) as f64 / (1u64 << 53) as f64
+            };
+            for k in 0..60 {
+                let base = DVec3::new(1.0 + 6.0 * rnd(), 1.0 + 6.0 * rnd(), 1.0 + 6.0 * rnd());
+                let dir = [DVec3::ONE, DVec3::new(1.0, -1.0, 0.0), DVec3::Z][k % 3].normalize();
+                let d = if k % 2 == 0 { r * (1.0 - 1e-12) } else { r * (1.0 + 1e-12) };
+                pos.push(base);
+                pos.push(base + dir * d);
+            }
+            check::<CellList>(&pos, r, &Periodicity::NONE);
+        }
+    }
+
     proptest::proptest! {
         /// Clouds of any spread, compact to a few dense clumps scattered
         /// over a vast extent (the dense grid and the hashed one), give
