@@ -47,8 +47,9 @@ pub struct CellList {
 /// skipped: a particle's in-cell fraction is `(x − lo)/side − cell`, the
 /// same rounded arithmetic as its binning, so a neighbour binned into the
 /// next cell down is at least that fraction away in cell units up to the
-/// rounding of `(x − lo)/side` (below 10⁻⁷ of a cell on grids of fewer than
-/// 2³⁰ cells per axis).
+/// rounding of `(x − lo)/side` for the two particles (a few units in the
+/// last place of the cell index: at most about 5·10⁻⁷ of a cell on grids of
+/// fewer than 2³⁰ cells per axis).
 const PRUNE_SLACK: f64 = 1e-6;
 
 #[derive(Copy, Clone, Debug)]
