@@ -9,8 +9,9 @@ use sped_math::{DVec3, Dimension};
 /// Cell list: particles binned into cells of side ≥ radius by a counting
 /// sort, then each particle scans the 3^d cells around its own, less those
 /// whose nearest point is beyond the radius from it (on average about a
-/// quarter of the 27 in 3D: the corners and edges it sits far from). Buffers are
-/// reused, so a rebuild allocates nothing once the sizes have settled.
+/// quarter of the 27 in 3D: the corners and edges it sits far from).
+/// Buffers are reused, so a rebuild allocates nothing once the sizes have
+/// settled.
 ///
 /// Where the grid over the cloud's bounding box would hold more than about
 /// four cells per particle (a collision's debris flung thousands of
@@ -204,6 +205,8 @@ impl NeighbourSearch for CellList {
         // (not through periods, nor on the saturated grid of a vast
         // extent).
         let prune = !any_periodic && grid.n.iter().all(|&m| m < 1 << 30);
+        // Cell sides (infinite on an axis of zero extent, which has one cell).
+        let side = grid.inv_size.to_array().map(|v| if v > 0.0 { 1.0 / v } else { f64::INFINITY });
         let (cell_start, sorted) = (&self.cell_start, &self.sorted);
         self.lists.fill(n, |i, out| {
             let xi = positions[i];
@@ -223,9 +226,9 @@ impl NeighbourSearch for CellList {
                         let cells = match ck.cmp(&c[k]) {
                             std::cmp::Ordering::Less => frac,
                             std::cmp::Ordering::Greater => 1.0 - frac,
-                            std::cmp::Ordering::Equal => 0.0,
+                            std::cmp::Ordering::Equal => continue,
                         };
-                        let gap = (cells - PRUNE_SLACK).max(0.0) / grid.inv_size[k];
+                        let gap = (cells - PRUNE_SLACK).max(0.0) * side[k];
                         *g = gap * gap;
                     }
                 }
