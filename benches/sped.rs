@@ -1,8 +1,10 @@
 //! Criterion benchmarks of the hot loops, one binary with groups:
 //! neighbour search (cell list vs kd-tree), the right-hand side, the whole
 //! step (elastic and the seed's rock), gravity (tree build, walk, direct
-//! summation), the per-particle models (EOS, kernel, rheology), and the
-//! total-Lagrangian solid's step (2D plate, 3D block).
+//! summation), the per-particle models (EOS, kernel, rheology), the
+//! total-Lagrangian solid's step (2D plate, 3D block), and what the order of
+//! the particles in memory costs (a collision's evaluation in Z-order and
+//! shuffled, the renumbering).
 //!
 //! `cargo bench --bench sped` (the throughput table is `--example bench`).
 
@@ -150,5 +152,52 @@ fn total_lagrangian(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, neighbours, rhs_and_step, gravity, models, total_lagrangian);
+/// A random order within each material (xorshift, fixed seed): the worst
+/// a run's mixing could leave the store in.
+fn shuffled_within_materials(material: &[u32]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..material.len()).collect();
+    let mut s = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut start = 0;
+    while start < material.len() {
+        let end = start + material[start..].iter().take_while(|&&k| k == material[start]).count();
+        for i in (start + 1..end).rev() {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            order.swap(i, start + (s % (i - start + 1) as u64) as usize);
+        }
+        start = end;
+    }
+    order
+}
+
+/// The two bodies of a collision at 2 × 16 000 particles (as placed, before
+/// contact), one evaluation with the particles in Z-order and with each
+/// body's particles shuffled (the same pairs, far apart in memory), and
+/// one shuffle and renumbering back along the curve (`Simulation::reorder`).
+fn memory_order(c: &mut Criterion) {
+    use sped::collision::{CollisionParams, setup};
+    let mut g = c.benchmark_group("memory_order");
+    g.sample_size(10);
+    let p = CollisionParams::new(16_000, 200.0, 15.0);
+    let (particles, _) = p.scene.particles().expect("the default scene");
+    let mut sim = setup(&p, particles).expect("valid").build().expect("builds");
+    g.bench_function("collision_rhs_z_order_32k", |b| b.iter(|| sim.evaluate()));
+    let order = shuffled_within_materials(&sim.particles().material);
+    sim.renumber(&order).expect("a permutation within the bodies");
+    g.bench_function("collision_rhs_shuffled_32k", |b| b.iter(|| sim.evaluate()));
+    g.bench_function("shuffle_and_reorder_32k", |b| {
+        b.iter_batched(
+            || (),
+            |_| {
+                sim.renumber(&order).expect("a permutation within the bodies");
+                sim.reorder()
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, neighbours, rhs_and_step, gravity, models, total_lagrangian, memory_order);
 criterion_main!(benches);

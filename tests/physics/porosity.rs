@@ -132,8 +132,11 @@ fn compaction_reaches_snapshots_and_survives_a_checkpoint() {
     let header = text.lines().next().expect("a header");
     let columns: Vec<&str> = header.split(',').collect();
     let k = columns.iter().position(|c| *c == "compaction").expect("a compaction column");
+    // (The first row is particle id 0, wherever the store keeps it.)
     let row: Vec<&str> = text.lines().nth(1).expect("a row").split(',').collect();
     let value: f64 = row[k].parse().expect("a number");
-    assert_eq!(value, resumed.particles().rheology_state[0].eos.compaction);
+    let p = resumed.particles();
+    let first = p.id.iter().position(|&id| id == 0).expect("particle 0");
+    assert_eq!(value, p.rheology_state[first].eos.compaction);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -358,6 +358,141 @@ fn resumed_runs_are_bit_identical() {
     assert_eq!(resumed.state_digest(), straight.state_digest());
 }
 
+/// Each material's particles reversed: an order far from the Z-order
+/// curve's, so that every particle changes its place.
+fn reversed_within_materials(material: &[u32]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..material.len()).collect();
+    let mut start = 0;
+    while start < material.len() {
+        let end = start + material[start..].iter().take_while(|&&m| m == material[start]).count();
+        order[start..end].reverse();
+        start = end;
+    }
+    order
+}
+
+/// Where each id sits in the store.
+fn places(id: &[u64]) -> Vec<usize> {
+    let mut at = vec![0; id.len()];
+    for (k, &i) in id.iter().enumerate() {
+        at[i as usize] = k;
+    }
+    at
+}
+
+/// Two runs of the same particles agree particle by particle (matched by
+/// id) to round-off: the order of the sums over neighbours is all that
+/// differs between them. The bounds are 1e-9 of each field's scale (the
+/// bodies' radius, the impact speed, the largest stress): 63 steps of an
+/// approach leave round-off near 1e-13, and a rate left in another
+/// particle's place for one kick moves a particle by a metre.
+fn assert_same_particles(a: &Particles<DamageState>, b: &Particles<DamageState>, what: &str) {
+    let (pa, pb) = (places(&a.id), places(&b.id));
+    let stress_scale = a.deviatoric_stress.iter().map(|s| s.norm()).fold(0.0, f64::max);
+    assert!(stress_scale > 0.0, "the check must cover a stressed state");
+    for id in 0..a.len() {
+        let (i, j) = (pa[id], pb[id]);
+        let dx = (a.position[i] - b.position[j]).length();
+        let dv = (a.velocity[i] - b.velocity[j]).length();
+        let ds = (a.deviatoric_stress[i] - b.deviatoric_stress[j]).norm();
+        let drho = (a.density[i] - b.density[j]).abs() / a.density[i];
+        let dd = (a.rheology_state[i].damage() - b.rheology_state[j].damage()).abs();
+        assert!(dx < 1e-9 * 50e3, "{what}: particle {id} moved {dx} m apart");
+        assert!(dv < 1e-9 * 200.0, "{what}: particle {id} velocity {dv} m/s apart");
+        assert!(ds < 1e-9 * stress_scale, "{what}: particle {id} stress {ds} Pa apart (scale {stress_scale})");
+        assert!(drho < 1e-9, "{what}: particle {id} density {drho} apart");
+        assert!(dd < 1e-9, "{what}: particle {id} damage {dd} apart");
+    }
+}
+
+/// Renumbering the particles moves everything they carry with them: the
+/// store, the rates of the last evaluation that the next kick reads, and
+/// the gravity's reused field with the positions its reuse test measures
+/// from. Two 100-particle bodies with Barnes–Hut gravity reused between
+/// full fields, one run renumbered (each material reversed) every 7 steps:
+/// the same particles as the plain run to round-off, the same full and
+/// reused gravity fields, and its snapshot rows in the order of the ids.
+#[test]
+fn renumbered_particles_carry_their_state() {
+    use sped::collision::{CollisionParams, setup, sph_config};
+    let p = CollisionParams::new(100, 200.0, 30.0);
+    let (particles, _) = p.scene.particles().unwrap();
+    let config = SphConfig { reorder_every: 0, ..sph_config(&p) };
+    let mut plain = setup(&p, particles.clone()).unwrap().config(config).build().unwrap();
+    let mut renumbered = setup(&p, particles).unwrap().config(config).build().unwrap();
+    for _ in 0..9 {
+        plain.run_steps(7).unwrap();
+        renumbered.run_steps(7).unwrap();
+        let order = reversed_within_materials(&renumbered.particles().material);
+        renumbered.renumber(&order).unwrap();
+    }
+    plain.run_steps(7).unwrap();
+    renumbered.run_steps(7).unwrap();
+    assert_ne!(plain.particles().id, renumbered.particles().id, "the orders must differ");
+    assert_same_particles(plain.particles(), renumbered.particles(), "renumbered every 7 steps");
+    let (gp, gr) = (plain.gravity().stats(), renumbered.gravity().stats());
+    assert!(gr.reused > 0, "{gr:?}");
+    assert_eq!((gp.full, gp.reused), (gr.full, gr.reused));
+
+    // A bad order is refused before anything moves.
+    let n = renumbered.particles().len();
+    let mut bad: Vec<usize> = (0..n).collect();
+    bad.swap(0, n - 1);
+    assert!(renumbered.renumber(&bad).is_err(), "across materials");
+    bad.swap(0, n - 1);
+    bad[1] = 0;
+    assert!(renumbered.renumber(&bad).is_err(), "not a permutation");
+    assert!(renumbered.renumber(&bad[1..]).is_err(), "too short");
+
+    // The snapshot's rows go by id whatever the store's order.
+    let dir = std::env::temp_dir().join(format!("sped-renumbered-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("renumbered.csv");
+    let q = renumbered.particles();
+    sped::core::snapshot::write_snapshot(
+        &path,
+        sped::core::snapshot::Format::Csv,
+        q,
+        renumbered.time(),
+        &Default::default(),
+    )
+    .unwrap();
+    let table = sped::core::SnapshotTable::read_csv(&path).unwrap();
+    let at = places(&q.id);
+    let (ids, xs) = (table.column("id").unwrap(), table.column("x").unwrap());
+    for (row, (&id, &x)) in ids.iter().zip(xs).enumerate() {
+        assert_eq!(id, row as f64);
+        assert_eq!(x, q.position[at[row]].x);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A collision renumbers its particles along the Z-order curve on its
+/// schedule (`SphConfig::reorder_every`, here every 10 steps): the order
+/// changes, the particles are the unrenumbered run's to round-off, and a
+/// run resumed from a checkpoint between two renumberings is the straight
+/// run bit for bit.
+#[test]
+fn collisions_renumber_on_schedule_and_resume_across_it() {
+    use sped::collision::{CollisionParams, setup, sph_config};
+    let p = CollisionParams::new(100, 200.0, 30.0);
+    let (particles, _) = p.scene.particles().unwrap();
+    let every = SphConfig { reorder_every: 10, ..sph_config(&p) };
+    let never = SphConfig { reorder_every: 0, ..sph_config(&p) };
+    let mut straight = setup(&p, particles.clone()).unwrap().config(every).build().unwrap();
+    straight.run_steps(60).unwrap();
+    let mut plain = setup(&p, particles.clone()).unwrap().config(never).build().unwrap();
+    plain.run_steps(60).unwrap();
+    assert_ne!(plain.particles().id, straight.particles().id, "the schedule must have renumbered");
+    assert_same_particles(plain.particles(), straight.particles(), "renumbered every 10 steps");
+    let mut first = setup(&p, particles).unwrap().config(every).build().unwrap();
+    first.run_steps(27).unwrap();
+    let ck = Checkpoint::from_bytes(&first.checkpoint_bytes(&[])).unwrap();
+    let mut resumed = setup(&p, Particles::new()).unwrap().config(every).resume(&ck).unwrap();
+    resumed.run_steps(33).unwrap();
+    assert_eq!(resumed.state_digest(), straight.state_digest());
+}
+
 #[test]
 fn checkpoints_reject_damage_and_other_scenes() {
     let mut sim = stretched_rock(50.0, 3);

@@ -225,6 +225,8 @@ pub struct SphSection {
     pub kernel_correction: CorrectionName,
     /// Neighbour skin over h.
     pub neighbour_skin: Option<f64>,
+    /// Steps between Z-order renumberings of the particles (none when absent).
+    pub reorder_every: Option<u64>,
     /// Lowest density of the continuity equation (none when absent).
     pub density_floor: Option<f64>,
     /// The wave speed of the Courant limit.
@@ -253,6 +255,7 @@ impl Default for SphSection {
             xsph: None,
             kernel_correction: CorrectionName::Auto,
             neighbour_skin: None,
+            reorder_every: None,
             density_floor: None,
             signal_speed: SignalSpeedName::Longitudinal,
         }
@@ -992,6 +995,9 @@ fn config(file: &SceneFile) -> Result<SphConfig, SceneError> {
     };
     if let Some(k) = s.neighbour_skin {
         c.neighbour_skin = k;
+    }
+    if let Some(k) = s.reorder_every {
+        c.reorder_every = k;
     }
     c.signal_speed = match s.signal_speed {
         SignalSpeedName::Longitudinal => SignalSpeed::Longitudinal,

@@ -721,6 +721,47 @@ impl<S: Scheme> Simulation<S> {
         self.system.invalidate_neighbours();
     }
 
+    /// Renumber the particles along the Z-order curve within each material
+    /// now, as [`SphConfig::reorder_every`] does every so many steps: each
+    /// particle's neighbours come close to it in memory again. The run goes
+    /// on as it would have but for the order of the sums over neighbours
+    /// (round-off). Returns whether the order changed; the ids
+    /// ([`Particles::id`]) stay with the particles.
+    pub fn reorder(&mut self) -> bool {
+        self.system.reorder()
+    }
+
+    /// Renumber the particles in an order of the caller's: particle `k`
+    /// becomes what particle `order[k]` is now. `order` must be a
+    /// permutation of the particles that puts a particle of the same
+    /// material at every place (the store keeps each material together).
+    /// Everything the particles carry moves with them, as in
+    /// [`Simulation::reorder`].
+    pub fn renumber(&mut self, order: &[usize]) -> Result<(), SpedError> {
+        let p = self.system.particles();
+        let n = p.len();
+        if order.len() != n {
+            return Err(SpedError::Configuration(format!(
+                "renumber: the order has {} entries for {n} particles",
+                order.len()
+            )));
+        }
+        let mut seen = vec![false; n];
+        for (k, &i) in order.iter().enumerate() {
+            if i >= n || seen[i] || p.material[i] != p.material[k] {
+                return Err(SpedError::InvalidParticle {
+                    particle: k,
+                    field: "order",
+                    value: i as f64,
+                    expected: "a permutation of the particles that keeps each material's places",
+                });
+            }
+            seen[i] = true;
+        }
+        self.system.permute(order);
+        Ok(())
+    }
+
     /// One step: choose `dt` (not beyond `end`), advance, check.
     pub fn step(&mut self) -> Result<(), SpedError> {
         self.step_until(f64::INFINITY)
@@ -758,6 +799,12 @@ impl<S: Scheme> Simulation<S> {
         self.step += 1;
         self.last_dt = dt;
         self.last_criterion = crit;
+        // Between steps, so that nothing a step holds is in the old order
+        // (and a checkpoint written now is in the new one).
+        let every = self.system.config().reorder_every;
+        if every > 0 && self.step.is_multiple_of(every) {
+            self.system.reorder();
+        }
         if let (Some(limit), Some(energy)) = (self.energy_guard, self.system.guard_energy()) {
             let i = &self.initial;
             let scale = i.kinetic_energy + i.internal_energy.abs() + i.potential_energy.abs();

@@ -632,6 +632,21 @@ impl Gravity for BarnesHut {
         self.stats.pairs_per_particle = input.f64()?;
         Ok(())
     }
+
+    /// The reused field, the fields it is extrapolated from and the
+    /// positions the reuse test measures from, each in the particles'
+    /// order (the tree's own arrays are rebuilt before they are read).
+    fn permute(&mut self, order: &[usize]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            if v.len() == order.len() {
+                *v = order.iter().map(|&k| v[k]).collect();
+            }
+        }
+        apply(&mut self.reference_positions, order);
+        apply(&mut self.cached, order);
+        apply(&mut self.previous, order);
+        apply(&mut self.cached_dphi, order);
+    }
 }
 
 #[cfg(test)]

@@ -96,6 +96,12 @@ pub trait Gravity: Debug + Send + Sync + 'static {
     fn restore_state(&mut self, _input: &mut Decoder<'_>) -> Result<(), DecodeError> {
         Ok(())
     }
+
+    /// The particles were renumbered between evaluations: particle `k` is
+    /// now what particle `order[k]` was. A model that carries anything per
+    /// particle from one evaluation to the next (a reused field) renumbers
+    /// it the same way; stateless models have nothing to do.
+    fn permute(&mut self, _order: &[usize]) {}
 }
 
 /// No gravity.
@@ -245,6 +251,14 @@ impl Gravity for AnyGravity {
             AnyGravity::Uniform(g) => g.restore_state(input),
             AnyGravity::Direct(g) => g.restore_state(input),
             AnyGravity::Tree(g) => g.restore_state(input),
+        }
+    }
+    fn permute(&mut self, order: &[usize]) {
+        match self {
+            AnyGravity::None => {}
+            AnyGravity::Uniform(g) => g.permute(order),
+            AnyGravity::Direct(g) => g.permute(order),
+            AnyGravity::Tree(g) => g.permute(order),
         }
     }
 }

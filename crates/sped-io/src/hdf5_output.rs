@@ -27,6 +27,13 @@ pub fn write_hdf5_fields<S: RheologyState>(
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // (The rows in the order of the ids, as the other formats'.)
+    let sorted = crate::snapshot::id_order(p).map(|order| {
+        let mut q = p.clone();
+        q.permute(&order);
+        q
+    });
+    let p = sorted.as_ref().unwrap_or(p);
     let layout = write_frame(&tmp, p, time, fields).map_err(|e| format!("{}: {e}", path.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(layout)

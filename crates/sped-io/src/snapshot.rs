@@ -115,7 +115,8 @@ pub struct SnapshotOptions<'a> {
 }
 
 /// Write a snapshot of `p` at `time` to `path` in `format`, atomically (a
-/// temporary file renamed into place).
+/// temporary file renamed into place), one row per particle in the order of
+/// their ids ([`id_order`]).
 pub fn write_snapshot<S: RheologyState>(
     path: &Path,
     format: Format,
@@ -125,10 +126,42 @@ pub fn write_snapshot<S: RheologyState>(
 ) -> std::io::Result<()> {
     let all = FieldSet::all();
     let fields = options.fields.unwrap_or(&all);
+    if let Some(order) = id_order(p) {
+        // The rows in the order of the ids, as the extra columns with them.
+        let mut extra = Vec::with_capacity(options.extra.len());
+        for (name, values) in options.extra {
+            if values.len() != p.len() {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidInput,
+                    format!("column `{name}` has {} values for {} particles", values.len(), p.len()),
+                ));
+            }
+            extra.push((*name, order.iter().map(|&k| values[k]).collect::<Vec<f64>>()));
+        }
+        let extra: Vec<(&str, &[f64])> = extra.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+        let mut sorted = p.clone();
+        sorted.permute(&order);
+        let options = SnapshotOptions { fields: Some(fields), extra: &extra };
+        return write_snapshot(path, format, &sorted, time, &options);
+    }
     match format {
         Format::Csv => write_csv(path, p, time, fields, options.extra),
         Format::Vtu => write_vtu(path, p, time, fields, options.extra),
     }
+}
+
+/// The order of the particles' ids, where the store holds them in another
+/// (the solver sorts them along a Z-order curve, and may renumber them so
+/// during a run); `None` where they are in that order already. A snapshot
+/// writes its rows in this order, so a row is the same particle in every
+/// frame of a run.
+pub fn id_order<S: RheologyState>(p: &Particles<S>) -> Option<Vec<usize>> {
+    if p.id.windows(2).all(|w| w[0] < w[1]) {
+        return None;
+    }
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_unstable_by_key(|&i| (p.id[i], i));
+    Some(order)
 }
 
 fn write_csv<S: RheologyState>(

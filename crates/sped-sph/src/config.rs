@@ -251,6 +251,13 @@ pub struct SphConfig {
     /// two largest displacements (of two particles) since the last build.
     /// 0 rebuilds every evaluation.
     pub neighbour_skin: f64,
+    /// Steps between renumberings of the particles along the Z-order curve
+    /// (0: never; the simulation always sorts them so when it is built).
+    /// Where particles travel far from where they started, as the bodies
+    /// of a collision do, the neighbours of a particle drift apart in
+    /// memory; renumbering brings them back together. It changes the
+    /// order of the sums over neighbours, so a run's last digits.
+    pub reorder_every: u64,
     /// Stress floor of the relative-change time-step limit, as a strain:
     /// `dt ≤ C_r (|S| + ε_f ρ c_L²)/|Ṡ|`.
     pub stress_change_floor: f64,
@@ -278,6 +285,7 @@ impl Default for SphConfig {
             kernel_correction: KernelCorrection::Auto,
             periodic: Periodicity::NONE,
             neighbour_skin: 0.2,
+            reorder_every: 0,
             stress_change_floor: 0.05,
             density_floor: 0.0,
             signal_speed: SignalSpeed::Longitudinal,

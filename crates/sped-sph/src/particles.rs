@@ -316,10 +316,15 @@ macro_rules! particle_store {
             }
 
             /// Reorder: particle `k` of the result is particle `order[k]` of the
-            /// input. `order` must be a permutation of `0..len`.
+            /// input. `order` must be a permutation of `0..len`. Fields left
+            /// empty (the integrator's copy holds only those it restores)
+            /// stay empty.
             pub fn permute(&mut self, order: &[usize]) {
                 assert_eq!(order.len(), self.len(), "permutation length");
                 fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+                    if v.is_empty() {
+                        return;
+                    }
                     let out: Vec<T> = order.iter().map(|&k| v[k]).collect();
                     *v = out;
                 }

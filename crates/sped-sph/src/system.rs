@@ -474,6 +474,68 @@ impl<S: Scheme> SphSystem<S> {
         self.lists.valid = false;
     }
 
+    /// Renumber the particles along the Z-order curve within each material
+    /// (the order the simulation built them in), so that neighbours stay
+    /// close in memory once the particles have moved far from where they
+    /// started (a collision's mixed and scattered bodies). Everything a
+    /// particle carries moves with it: the store, the last evaluation's
+    /// rates the next kick reads, the gravity model's reused field. The
+    /// step goes on as before but for the order of the sums over
+    /// neighbours (round-off). Returns whether the order changed.
+    // Used by sped-core's Simulation.
+    #[doc(hidden)]
+    pub fn reorder(&mut self) -> bool {
+        let order = crate::particles::material_morton_order(&self.particles);
+        if order.iter().enumerate().all(|(k, &i)| k == i) {
+            return false;
+        }
+        self.permute(&order);
+        true
+    }
+
+    /// Renumber the particles: particle `k` becomes old particle `order[k]`.
+    /// `order` must be a permutation that keeps every material's range
+    /// (each material range maps onto itself).
+    // Used by sped-core's Simulation and its tests.
+    #[doc(hidden)]
+    pub fn permute(&mut self, order: &[usize]) {
+        let n = self.particles.len();
+        assert_eq!(order.len(), n, "permutation length");
+        debug_assert!(
+            self.ranges.iter().all(|r| order[r.clone()].iter().all(|i| r.contains(i))),
+            "a permutation across material ranges"
+        );
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            // (Arrays that the next evaluation sizes afresh may be empty.)
+            if v.len() == order.len() {
+                *v = order.iter().map(|&k| v[k]).collect();
+            }
+        }
+        self.particles.permute(order);
+        if self.saved.len() == n {
+            self.saved.permute(order);
+        }
+        // What the next kicks and step limits read of the last evaluation.
+        apply(&mut self.acceleration, order);
+        apply(&mut self.pass1, order);
+        apply(&mut self.pass2, order);
+        apply(&mut self.state_rate, order);
+        apply(&mut self.correction, order);
+        // What the next evaluation overwrites, moved all the same so that no
+        // array is ever in another particle's order.
+        apply(&mut self.own, order);
+        apply(&mut self.neighbour, order);
+        apply(&mut self.volume, order);
+        apply(&mut self.gravity_field, order);
+        apply(&mut self.dphi_dh, order);
+        apply(&mut self.gravity_stress, order);
+        // (The pair slots hold old numbers; pass 1 rewrites them, and reads
+        // only a particle's previous count, as a hint.)
+        apply(&mut self.pairs.count, order);
+        self.gravity.permute(order);
+        self.lists.valid = false;
+    }
+
     fn density_summation(&mut self) {
         let p = &mut self.particles;
         let (pos, mass, h) = (&p.position, &p.mass, &p.smoothing_length);

@@ -42,9 +42,9 @@ pub use remnant::{
     remnant_rotation,
 };
 pub use run::{
-    COLLISION_COURANT, COLLISION_GRAVITY_UPDATE, COLLISION_VISCOSITY, CollisionIntegrator, CollisionModels,
-    CollisionParams, CollisionResult, CollisionSetup, CollisionSimulation, CollisionSnapshots, CollisionTerms,
-    EnergySample, run, run_from, setup, sph_config,
+    COLLISION_COURANT, COLLISION_GRAVITY_UPDATE, COLLISION_REORDER_EVERY, COLLISION_VISCOSITY, CollisionIntegrator,
+    CollisionModels, CollisionParams, CollisionResult, CollisionSetup, CollisionSimulation, CollisionSnapshots,
+    CollisionTerms, EnergySample, run, run_from, setup, sph_config,
 };
 pub use scene::{
     CollisionBody, CollisionBuilder, MIN_PARTICLES_PER_BODY, Placement, Rock, RockPreset, place_bodies, two_body_until,

@@ -296,6 +296,13 @@ pub const COLLISION_COURANT: f64 = 0.5;
 pub const COLLISION_GRAVITY_UPDATE: UpdatePolicy =
     UpdatePolicy::Displacement { fraction: 0.2, max_reuse: GRAVITY_MAX_REUSE };
 
+/// Steps between the collision's renumberings of its particles along the
+/// Z-order curve (`SphConfig::reorder_every`): the bodies mix and scatter,
+/// and a renumbered store keeps each particle's neighbours near it in
+/// memory (docs/performance.md, session 23). A renumbering costs about one
+/// step's copies; at one per 1 000 steps, nothing measurable.
+pub const COLLISION_REORDER_EVERY: u64 = 1000;
+
 /// The longest run of reused gravity fields in a collision.
 const GRAVITY_MAX_REUSE: u32 = 20;
 
@@ -345,6 +352,7 @@ pub fn sph_config(p: &CollisionParams) -> SphConfig {
         kernel_correction: p.kernel_correction,
         density_floor: p.density_floor,
         signal_speed: p.signal_speed,
+        reorder_every: COLLISION_REORDER_EVERY,
         ..Default::default()
     }
 }
