@@ -226,6 +226,12 @@ fn invalid_particles_and_parameters_are_rejected() {
     particles.smoothing_length[5] = -1.0;
     let e = SimulationBuilder::new(D3, CubicSpline, materials.clone(), particles).build().unwrap_err();
     assert!(matches!(e, SpedError::InvalidParticle { field: "smoothing_length", .. }), "{e}");
+    // Ids are identities (snapshot rows, renumbering): two alike are refused,
+    // naming the second particle and the id.
+    let (_, mut particles) = random_block(4);
+    particles.id[9] = particles.id[3];
+    let e = SimulationBuilder::new(D3, CubicSpline, materials.clone(), particles).build().unwrap_err();
+    assert!(matches!(e, SpedError::InvalidParticle { particle: 9, field: "id", value: 3.0, .. }), "{e}");
     let (_, particles) = random_block(4);
     let cfg = SphConfig { xsph: Some(f64::NAN), ..Default::default() };
     let e = SimulationBuilder::new(D3, CubicSpline, materials, particles).config(cfg).build().unwrap_err();
@@ -259,9 +265,12 @@ fn collapsing_time_step_is_a_typed_error() {
     control.min_dt = 1.0;
     let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles).time_step(control).build().unwrap();
     match sim.run_steps(1).unwrap_err() {
-        SpedError::TimeStep { source, .. } => {
+        SpedError::TimeStep { source, id, .. } => {
             eprintln!("{source}");
             assert!(source.particle < 125);
+            // The error names the particle by its id too (the snapshots'
+            // row order), and it is that particle's.
+            assert_eq!(id, Some(sim.particles().id[source.particle]));
         }
         other => panic!("{other:?}"),
     }
@@ -371,6 +380,12 @@ fn reversed_within_materials(material: &[u32]) -> Vec<usize> {
     order
 }
 
+/// The ids of the particles that set the last evaluation's step limits.
+fn limit_setters<S: Scheme>(sim: &Simulation<S>) -> [u64; 3] {
+    let l = sim.step_limits();
+    [l.courant.particle, l.force.particle, l.relative_change.particle].map(|k| sim.particles().id[k])
+}
+
 /// Where each id sits in the store.
 fn places(id: &[u64]) -> Vec<usize> {
     let mut at = vec![0; id.len()];
@@ -424,7 +439,11 @@ fn renumbered_particles_carry_their_state() {
         plain.run_steps(7).unwrap();
         renumbered.run_steps(7).unwrap();
         let order = reversed_within_materials(&renumbered.particles().material);
+        // The limits the next step is chosen from name their particles by
+        // index: after the renumbering, the same particles.
+        let before = limit_setters(&renumbered);
         renumbered.renumber(&order).unwrap();
+        assert_eq!(limit_setters(&renumbered), before, "the step limits' particles after a renumbering");
     }
     plain.run_steps(7).unwrap();
     renumbered.run_steps(7).unwrap();

@@ -11,7 +11,7 @@ use crate::scheme::{MaterialStateOf, Models, Scheme, StateOf};
 use crate::terms::{PairTerm, StandardTerms};
 use sped_eos::EquationOfState;
 use sped_gravity::{Gravity, NoGravity};
-use sped_integrators::{Criterion, Integrator, Leapfrog, System, TimeStepControl};
+use sped_integrators::{Criterion, Integrator, Leapfrog, StepLimits, System, TimeStepControl};
 use sped_kernels::Kernel;
 use sped_math::{DVec3, Dimension};
 use sped_rheology::{Rheology, RheologyState};
@@ -281,6 +281,7 @@ where
             }
         }
         check_coincident(&particles)?;
+        check_unique_ids(&particles.id)?;
         let order = material_morton_order(&particles);
         particles.permute(&order);
         let mut ranges = Vec::with_capacity(self.materials.len());
@@ -459,6 +460,25 @@ where
     }
 }
 
+/// Ids are each particle's identity: snapshots write their rows in id
+/// order and a renumbering tracks particles by them, so two particles may
+/// not share one.
+fn check_unique_ids(id: &[u64]) -> Result<(), SpedError> {
+    let mut order: Vec<usize> = (0..id.len()).collect();
+    order.sort_unstable_by_key(|&i| (id[i], i));
+    for w in order.windows(2) {
+        if id[w[0]] == id[w[1]] {
+            return Err(SpedError::InvalidParticle {
+                particle: w[1],
+                field: "id",
+                value: id[w[1]] as f64,
+                expected: "unique (another particle has this id)",
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Reject two particles at one position (the kernel gradient of a pair at
 /// zero distance is undefined and the pair would never separate).
 fn check_coincident<S: RheologyState>(p: &Particles<S>) -> Result<(), SpedError> {
@@ -633,9 +653,19 @@ impl<S: Scheme> Simulation<S> {
         self.system.neighbour_rebuilds()
     }
 
-    /// The neighbour search (its lists hold the pairs of the last build).
+    /// The neighbour search (its lists hold the pairs of the last build, in
+    /// the particles' numbering at that build: a renumbering, see
+    /// [`Simulation::reorder`], leaves them stale until the next step
+    /// rebuilds them).
     pub fn neighbour_search(&self) -> &S::Search {
         self.system.search()
+    }
+
+    /// The raw time-step limits of the last evaluation, from which the next
+    /// step is chosen (each with the index of the particle that set it, in
+    /// the present numbering).
+    pub fn step_limits(&self) -> StepLimits {
+        self.system.step_limits()
     }
 
     /// Length and limiting criterion of the last step.
@@ -777,8 +807,11 @@ impl<S: Scheme> Simulation<S> {
         let limits = self.system.step_limits();
         let t = self.time;
         let step = self.step;
-        let (mut dt, mut crit, _) =
-            self.control.next(&limits).map_err(|source| SpedError::TimeStep { step, time: t, source })?;
+        let ids = &self.system.particles().id;
+        let (mut dt, mut crit, _) = self.control.next(&limits).map_err(|source| {
+            let id = ids.get(source.particle).copied();
+            SpedError::TimeStep { step, time: t, id, source }
+        })?;
         if t + dt > end {
             dt = end - t;
             crit = Criterion::Maximum;

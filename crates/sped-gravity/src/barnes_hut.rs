@@ -224,7 +224,10 @@ impl BarnesHut {
         self.stats
     }
 
-    /// The tree of the last full evaluation (for reuse by other parts).
+    /// The tree of the last full evaluation (for reuse by other parts). Its
+    /// particle indices are the numbering of that evaluation: a
+    /// renumbering ([`Gravity::permute`]) leaves them as they were until
+    /// the next full evaluation.
     pub fn tree(&self) -> &Octree {
         &self.tree
     }

@@ -141,12 +141,22 @@ pub fn write_snapshot<S: RheologyState>(
         let extra: Vec<(&str, &[f64])> = extra.iter().map(|(n, v)| (*n, v.as_slice())).collect();
         let mut sorted = p.clone();
         sorted.permute(&order);
-        let options = SnapshotOptions { fields: Some(fields), extra: &extra };
-        return write_snapshot(path, format, &sorted, time, &options);
+        return write_rows(path, format, &sorted, time, fields, &extra);
     }
+    write_rows(path, format, p, time, fields, options.extra)
+}
+
+fn write_rows<S: RheologyState>(
+    path: &Path,
+    format: Format,
+    p: &Particles<S>,
+    time: f64,
+    fields: &FieldSet,
+    extra: &[(&str, &[f64])],
+) -> std::io::Result<()> {
     match format {
-        Format::Csv => write_csv(path, p, time, fields, options.extra),
-        Format::Vtu => write_vtu(path, p, time, fields, options.extra),
+        Format::Csv => write_csv(path, p, time, fields, extra),
+        Format::Vtu => write_vtu(path, p, time, fields, extra),
     }
 }
 
@@ -156,7 +166,7 @@ pub fn write_snapshot<S: RheologyState>(
 /// writes its rows in this order, so a row is the same particle in every
 /// frame of a run.
 pub fn id_order<S: RheologyState>(p: &Particles<S>) -> Option<Vec<usize>> {
-    if p.id.windows(2).all(|w| w[0] < w[1]) {
+    if p.id.windows(2).all(|w| w[0] <= w[1]) {
         return None;
     }
     let mut order: Vec<usize> = (0..p.len()).collect();
@@ -733,6 +743,34 @@ mod tests {
         assert!(SnapshotTable::read_csv(&dir.join("other.csv")).unwrap_err().contains("not a sped snapshot"));
         let err = FieldSet::only::<()>(&["damage"]).unwrap_err().to_string();
         assert!(err.contains("`damage`") && err.contains("density"), "{err}");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Rows go in the order of the ids whatever the store's order, with
+    /// the extra columns beside their particles; ids that repeat (a store
+    /// built by hand: the solver refuses them) keep the store's order among
+    /// themselves and do not send the writer round again.
+    #[test]
+    fn rows_follow_the_ids() {
+        let mut p: Particles<()> = Particles::new();
+        for k in 0..4 {
+            p.push(ParticleInit::new(DVec3::new(k as f64, 0.0, 0.0), 1.0, 2.0, 0.5, 0));
+        }
+        let dir = std::env::temp_dir().join(format!("sped-snap-ids-{}", std::process::id()));
+        let tag = [10.0, 11.0, 12.0, 13.0];
+        let extra = [("tag", &tag[..])];
+        let options = SnapshotOptions { fields: None, extra: &extra };
+        for (ids, xs, tags) in [
+            ([2, 0, 3, 1], [1.0, 3.0, 0.0, 2.0], [11.0, 13.0, 10.0, 12.0]),
+            ([1, 0, 0, 2], [1.0, 2.0, 0.0, 3.0], [11.0, 12.0, 10.0, 13.0]),
+        ] {
+            p.id = ids.to_vec();
+            let path = dir.join("ids.csv");
+            write_snapshot(&path, Format::Csv, &p, 0.0, &options).unwrap();
+            let table = SnapshotTable::read_csv(&path).unwrap();
+            assert_eq!(table.column("x").unwrap(), &xs, "{ids:?}");
+            assert_eq!(table.column("tag").unwrap(), &tags, "{ids:?}");
+        }
         fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -53,12 +53,16 @@ pub enum SpedError {
         time: f64,
     },
     /// The time step collapsed.
-    #[error("at step {step}, t = {time:e} s: {source}")]
+    #[error("at step {step}, t = {time:e} s: {source}{}", id.map(|id| format!(" (id {id})")).unwrap_or_default())]
     TimeStep {
         /// Step number.
         step: u64,
         /// Simulated time.
         time: f64,
+        /// The persistent id of the particle that set the step, if one did
+        /// (the controller's report names its index in the store, which a
+        /// renumbering changes; snapshots are ordered by id).
+        id: Option<u64>,
         /// The controller's report.
         #[source]
         source: TimeStepError,

@@ -532,6 +532,18 @@ impl<S: Scheme> SphSystem<S> {
         // (The pair slots hold old numbers; pass 1 rewrites them, and reads
         // only a particle's previous count, as a hint.)
         apply(&mut self.pairs.count, order);
+        // The last evaluation's step limits name their particles by index:
+        // the next step's choice (and an error it raises) must name the
+        // particle where it now sits.
+        let mut place = vec![usize::MAX; n];
+        for (new, &old) in order.iter().enumerate() {
+            place[old] = new;
+        }
+        for limit in [&mut self.limits.courant, &mut self.limits.force, &mut self.limits.relative_change] {
+            if limit.particle < n {
+                limit.particle = place[limit.particle];
+            }
+        }
         self.gravity.permute(order);
         self.lists.valid = false;
     }

@@ -525,8 +525,8 @@ fn drive<I: Integrator>(
     // the last step on the limit included.)
     let stop = stop.unwrap_or(super::Stop::EndTime);
     if let Err(e) = outcome {
-        // Keep the state the run stopped in (the particle the error names
-        // is in it) before reporting the error.
+        // Keep the state the run stopped in (the particle the error names,
+        // by its id, is the row of that id) before reporting the error.
         if let Some(path) = &p.final_snapshot {
             let _ = write_final(path, sim.particles(), sim.time());
         }
