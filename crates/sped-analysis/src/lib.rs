@@ -23,4 +23,4 @@ pub use axes::{Axes, caliper_axes, inertia_axes};
 pub use clumps::{Clump, find_clumps, merge_bound};
 pub use outcome::Outcome;
 pub use rotation::{Rotation, rotation};
-pub use shape::{ShapeClass, ShapeRules, classify};
+pub use shape::{ShapeClass, ShapeRules, classify, short_axis_offset};

@@ -123,6 +123,7 @@ fn sample_json(s: &RemnantSample, particles: usize, remnant_particles: usize) ->
         "wall_s": 0.0, "steps": 0, "time": s.time,
         "body_fraction": s.body_fraction, "second_fraction": s.second_fraction,
         "satellite_fraction": s.satellite_fraction, "class": s.class.name(),
+        "short_axis_offset": s.short_axis_offset,
         "outcome": s.outcome.name(), "clumps": s.clumps,
         "a_caliper_m": s.calipers.a, "b_caliper_m": s.calipers.b, "c_caliper_m": s.calipers.c,
         "a_inertia_m": s.inertia.a, "b_inertia_m": s.inertia.b, "c_inertia_m": s.inertia.c,
@@ -167,11 +168,29 @@ fn target_mass_of(p: &Particles<DamageState>) -> f64 {
     if m0 > 0.0 { m0 } else { p.total_mass() }
 }
 
-/// A particle's diameter from its mean volume (the calipers' surface
-/// allowance).
-fn particle_diameter(p: &Particles<DamageState>) -> f64 {
-    let volume: f64 = (0..p.len()).map(|i| p.mass[i] / p.density[i]).sum::<f64>() / p.len() as f64;
-    volume.cbrt()
+/// A particle's diameter (the calipers' surface allowance): the cube root
+/// of the median volume `m/ρ` of the target's particles (material 0; all
+/// of them where it has none). The collision allows its initial spacing,
+/// `(m/ρ0)^(1/3)` of its lattice; in a late state the median particle is
+/// still rock near `ρ0`, while a mean is drawn up by the few expanded
+/// debris particles (at the end of 350 m/s, 45° at 16 000 per body the
+/// mean gave 7.9 km against the run's 3.2, and every caliper 4.7 km wider
+/// than the run's own).
+// Public for the CLI's tests (the library's own tests are those).
+#[doc(hidden)]
+pub fn particle_diameter(p: &Particles<DamageState>) -> f64 {
+    let volume = |i: usize| p.mass[i] / p.density[i];
+    let ok = |v: &f64| v.is_finite() && *v > 0.0;
+    let mut volumes: Vec<f64> = (0..p.len()).filter(|&i| p.material[i] == 0).map(volume).filter(ok).collect();
+    if volumes.is_empty() {
+        volumes = (0..p.len()).map(volume).filter(ok).collect();
+    }
+    if volumes.is_empty() {
+        return 0.0;
+    }
+    let mid = volumes.len() / 2;
+    let (_, median, _) = volumes.select_nth_unstable_by(mid, f64::total_cmp);
+    median.cbrt()
 }
 
 /// A series index: ParaView's `.pvd` or an HDF5 series' XDMF (`.xmf`,

@@ -144,3 +144,27 @@ fn the_shipped_planetesimal_snapshots_analyse() {
     assert!((period - 2.0 * std::f64::consts::PI / 1.745e-4 / 3600.0).abs() < 1e-3 * period, "{j}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The calipers' allowance is the target's median particle, whatever
+/// the few expanded debris particles or another body's finer spacing:
+/// rock of 2 700 kg/m³ in 1 000 m cubes, 5 of 101 particles expanded a
+/// thousandfold (a mean of their volumes would give 3.7 km), and an
+/// impactor of 500 m cubes that does not count.
+#[test]
+fn the_particle_diameter_is_the_targets_median() {
+    use sped::prelude::*;
+    let mut p: Particles<DamageState> = Particles::new();
+    let rho = 2700.0;
+    for k in 0..101 {
+        let density = if k % 20 == 3 { rho / 1000.0 } else { rho };
+        p.push(ParticleInit::new(DVec3::new(k as f64, 0.0, 0.0), rho * 1e9, density, 1.3e3, 0));
+    }
+    for k in 0..300 {
+        p.push(ParticleInit::new(DVec3::new(k as f64, 1.0, 0.0), rho * 1.25e8, rho, 0.65e3, 1));
+    }
+    let d = sped_cli::analyze::particle_diameter(&p);
+    assert!((d / 1000.0 - 1.0).abs() < 1e-12, "{d}");
+    // Without a material 0, every particle's median: here the impactor's.
+    p.material.iter_mut().for_each(|m| *m = 1);
+    assert!((sped_cli::analyze::particle_diameter(&p) / 500.0 - 1.0).abs() < 1e-12);
+}

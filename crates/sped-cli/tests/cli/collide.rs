@@ -82,7 +82,23 @@ fn collide_without_a_font_keeps_its_result() {
     );
     let o = sped().args(["-q", "analyze"]).arg(dir.join("final_v200_theta15.csv")).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(json(&o)["measured"], j["measured"], "the final snapshot is the state measured");
+    let a = json(&o);
+    assert_eq!(a["measured"], j["measured"], "the final snapshot is the state measured");
+    // And its axes: the calipers allow one particle diameter for the
+    // surface, the run its lattice spacing, the analysis the median
+    // particle's volume (the same to the lattice's count and the rock's
+    // compression, a few per cent of it); the inertia axes allow nothing.
+    let per_body = j["resolution"]["per_body"].as_f64().unwrap();
+    let radius = j["bodies"]["target"]["radius_m"].as_f64().unwrap();
+    let dx = radius * (4.0 / 3.0 * std::f64::consts::PI / per_body).cbrt();
+    for axis in ["a_caliper_m", "b_caliper_m", "c_caliper_m"] {
+        let (run, read) = (j[axis].as_f64().unwrap(), a[axis].as_f64().unwrap());
+        assert!((run - read).abs() < 0.05 * dx, "{axis}: run {run}, analyze {read}, spacing {dx}");
+    }
+    for axis in ["a_inertia_m", "b_inertia_m", "c_inertia_m", "short_axis_offset"] {
+        let (run, read) = (j[axis].as_f64().unwrap(), a[axis].as_f64().unwrap());
+        assert!((run - read).abs() <= 1e-9 * run, "{axis}: run {run}, analyze {read}");
+    }
     let energy = std::fs::read_to_string(dir.join("energy_v200_theta15.csv")).unwrap();
     assert!(energy.starts_with("time_s,kinetic_J,") && energy.lines().count() > 2, "{energy}");
     let _ = std::fs::remove_dir_all(&dir);

@@ -6,7 +6,7 @@
 //! a collision's own state, a snapshot read back with another model, or a
 //! fluid.
 
-use crate::analysis::{Axes, Outcome, ShapeClass, ShapeRules, caliper_axes, classify, inertia_axes};
+use crate::analysis::{Axes, Outcome, ShapeClass, ShapeRules, caliper_axes, classify, inertia_axes, short_axis_offset};
 use crate::prelude::*;
 use sped_analysis::{Clump, Rotation, find_clumps, merge_bound, rotation};
 use sped_rheology::RheologyState;
@@ -177,6 +177,11 @@ pub struct RemnantSample {
     pub spin_axis: DVec3,
     /// Shape class.
     pub class: ShapeClass,
+    /// Its centre of mass off the middle of its extent along the short
+    /// caliper axis, over that extent ([`short_axis_offset`]): the
+    /// hemispherical rule's measure (above 0.06 with b/a ≥ 0.7; a half
+    /// ball's is 0.125, a whole one's 0).
+    pub short_axis_offset: f64,
     /// Its internal motion against its binding ([`remnant_energy`]).
     pub energy: RemnantEnergy,
 }
@@ -217,6 +222,7 @@ pub fn measure_remnant<S: RheologyState>(
     let inertia = inertia_axes(&rel, &mass);
     let fraction = m_lr / target_mass;
     let class = classify(&rel, &mass, &calipers, outcome, &ShapeRules::default());
+    let offset = short_axis_offset(&rel, &mass, &calipers);
     let spin = remnant_rotation(p, &members);
     let energy = remnant_energy(p, &members, g);
     let sample = RemnantSample {
@@ -232,6 +238,7 @@ pub fn measure_remnant<S: RheologyState>(
         spin_period: spin.period(),
         spin_axis: spin.axis(),
         class,
+        short_axis_offset: offset,
         energy,
     };
     (sample, RemnantBody { members, positions: rel })
@@ -244,14 +251,14 @@ pub fn remnant_csv(samples: &[RemnantSample]) -> String {
     use std::fmt::Write;
     let mut csv = String::from(
         "time_s,mass_fraction,body_fraction,second_fraction,satellite_fraction,outcome,clumps,a_caliper_m,b_caliper_m,c_caliper_m,a_inertia_m,b_inertia_m,\
-         c_inertia_m,spin_period_h,spin_axis_x,spin_axis_y,spin_axis_z,class,internal_kinetic_J,binding_J\n",
+         c_inertia_m,spin_period_h,spin_axis_x,spin_axis_y,spin_axis_z,class,internal_kinetic_J,binding_J,short_axis_offset\n",
     );
     for s in samples {
         let period = if s.spin_period.is_finite() { format!("{:e}", s.spin_period / 3600.0) } else { String::new() };
         // (Writing into a `String` cannot fail.)
         let _ = writeln!(
             csv,
-            "{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{period},{:e},{:e},{:e},{},{:e},{:e}",
+            "{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{period},{:e},{:e},{:e},{},{:e},{:e},{:e}",
             s.time,
             s.mass_fraction,
             s.body_fraction,
@@ -271,6 +278,7 @@ pub fn remnant_csv(samples: &[RemnantSample]) -> String {
             s.class.name(),
             s.energy.internal_kinetic,
             s.energy.binding,
+            s.short_axis_offset,
         );
     }
     csv

@@ -684,6 +684,10 @@ impl CollisionResult {
         e.insert("b_inertia_m".into(), r.inertia.b.into());
         e.insert("c_inertia_m".into(), r.inertia.c.into());
         e.insert("class".into(), r.class.name().into());
+        e.insert(
+            "short_axis_offset".into(),
+            r.remnant_history.last().map_or(serde_json::Value::Null, |s| s.short_axis_offset.into()),
+        );
         e.insert("outcome".into(), r.outcome.name().into());
         e.insert("second_fraction".into(), r.second_fraction.into());
         e.insert("satellite_fraction".into(), r.remnant_history.last().map_or(0.0, |s| s.satellite_fraction).into());

@@ -205,16 +205,25 @@ impl Stop {
 }
 
 /// The start of a collision checkpoint's user data that carries the
-/// remnant's time series (see [`checkpoint_data`]).
-const MAGIC: &[u8; 8] = b"SPEDREM1";
+/// remnant's time series (see [`checkpoint_data`]); each sample ends with
+/// its short-axis offset. `SPEDREM1` is the series of an earlier sped,
+/// without it: read (the offsets NaN) so that resuming such a checkpoint
+/// gets as far as the check that names why it does not resume.
+const MAGIC: &[u8; 8] = b"SPEDREM2";
+const MAGIC_WITHOUT_OFFSET: &[u8; 8] = b"SPEDREM1";
 
 /// The user data a collision's checkpoints store: the caller's bytes
 /// (`user`, e.g. the command's scene) and the remnant's time series so far,
 /// which the settle rule's window reads back on resume, so that a resumed
 /// run stops where the straight run stops and its history has every sample.
 pub fn checkpoint_data(user: &[u8], history: &[RemnantSample]) -> Vec<u8> {
+    encode(user, history, true)
+}
+
+/// [`checkpoint_data`]; without the offsets, as an earlier sped wrote it.
+fn encode(user: &[u8], history: &[RemnantSample], offset: bool) -> Vec<u8> {
     let mut e = Encoder::new();
-    for &b in MAGIC {
+    for &b in if offset { MAGIC } else { MAGIC_WITHOUT_OFFSET } {
         e.u8(b);
     }
     e.blob(user);
@@ -240,6 +249,9 @@ pub fn checkpoint_data(user: &[u8], history: &[RemnantSample]) -> Vec<u8> {
         e.str(s.class.name());
         e.f64(s.energy.internal_kinetic);
         e.f64(s.energy.binding);
+        if offset {
+            e.f64(s.short_axis_offset);
+        }
     }
     e.into_bytes()
 }
@@ -249,12 +261,13 @@ pub fn checkpoint_data(user: &[u8], history: &[RemnantSample]) -> Vec<u8> {
 /// series (a checkpoint of an earlier sped) is all the caller's, with no
 /// samples.
 pub fn split_checkpoint_data(bytes: &[u8]) -> Result<(&[u8], Vec<RemnantSample>), DecodeError> {
-    if !bytes.starts_with(MAGIC) {
+    let with_offset = bytes.starts_with(MAGIC);
+    if !with_offset && !bytes.starts_with(MAGIC_WITHOUT_OFFSET) {
         return Ok((bytes, Vec::new()));
     }
     let mut d = Decoder::new(&bytes[MAGIC.len()..]);
     let user = d.blob()?;
-    // (A sample takes 298 bytes or more: no count beyond what is there.)
+    // (A sample takes 306 bytes or more: no count beyond what is there.)
     let n = d.len(d.remaining() / 200 + 1)?;
     let mut history = Vec::with_capacity(n);
     for _ in 0..n {
@@ -278,6 +291,7 @@ pub fn split_checkpoint_data(bytes: &[u8]) -> Result<(&[u8], Vec<RemnantSample>)
             .find(|c| c.name() == name)
             .ok_or_else(|| d.error(format!("`{name}` is not a shape class")))?;
         let energy = RemnantEnergy { internal_kinetic: d.f64()?, binding: d.f64()? };
+        let short_axis_offset = if with_offset { d.f64()? } else { f64::NAN };
         history.push(RemnantSample {
             time,
             mass_fraction,
@@ -291,6 +305,7 @@ pub fn split_checkpoint_data(bytes: &[u8]) -> Result<(&[u8], Vec<RemnantSample>)
             spin_period,
             spin_axis,
             class,
+            short_axis_offset,
             energy,
         });
     }
@@ -322,6 +337,7 @@ mod tests {
             spin_period: period_h * 3600.0,
             spin_axis: DVec3::Z,
             class,
+            short_axis_offset: 0.01,
             energy: RemnantEnergy { internal_kinetic: 0.0, binding: 1.0 },
         }
     }
@@ -528,5 +544,16 @@ mod tests {
         let empty = checkpoint_data(b"", &[]);
         let (u, h) = split_checkpoint_data(&empty).unwrap();
         assert!(u.is_empty() && h.is_empty());
+        // An earlier sped's series, without the short-axis offsets: the
+        // same samples, their offsets NaN.
+        let old = encode(user, &history, false);
+        assert_eq!(old.len() + 8 * history.len(), bytes.len());
+        let (u, h) = split_checkpoint_data(&old).unwrap();
+        assert_eq!(u, user);
+        for (a, b) in h.iter().zip(&history) {
+            assert!(a.short_axis_offset.is_nan());
+            let a = RemnantSample { short_axis_offset: b.short_axis_offset, ..a.clone() };
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        }
     }
 }
