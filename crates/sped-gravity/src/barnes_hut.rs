@@ -640,11 +640,7 @@ impl Gravity for BarnesHut {
     /// positions the reuse test measures from, each in the particles'
     /// order (the tree's own arrays are rebuilt before they are read).
     fn permute(&mut self, order: &[usize]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-            if v.len() == order.len() {
-                *v = order.iter().map(|&k| v[k]).collect();
-            }
-        }
+        use sped_math::order::permute as apply;
         apply(&mut self.reference_positions, order);
         apply(&mut self.cached, order);
         apply(&mut self.previous, order);

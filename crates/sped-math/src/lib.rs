@@ -14,6 +14,7 @@ pub mod bytes;
 mod dim;
 pub mod error;
 pub mod lanes;
+pub mod order;
 pub mod state;
 mod tensor;
 

@@ -321,15 +321,8 @@ macro_rules! particle_store {
             /// stay empty.
             pub fn permute(&mut self, order: &[usize]) {
                 assert_eq!(order.len(), self.len(), "permutation length");
-                fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-                    if v.is_empty() {
-                        return;
-                    }
-                    let out: Vec<T> = order.iter().map(|&k| v[k]).collect();
-                    *v = out;
-                }
-                $( apply(&mut self.$name, order); )*
-                apply(&mut self.rheology_state, order);
+                $( sped_math::order::permute(&mut self.$name, order); )*
+                sped_math::order::permute(&mut self.rheology_state, order);
             }
 
             /// Check the initial values against each field's [`Requirement`].

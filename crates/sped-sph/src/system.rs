@@ -505,12 +505,8 @@ impl<S: Scheme> SphSystem<S> {
             self.ranges.iter().all(|r| order[r.clone()].iter().all(|i| r.contains(i))),
             "a permutation across material ranges"
         );
-        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
-            // (Arrays that the next evaluation sizes afresh may be empty.)
-            if v.len() == order.len() {
-                *v = order.iter().map(|&k| v[k]).collect();
-            }
-        }
+        // (Arrays that the next evaluation sizes afresh may be empty.)
+        use sped_math::order::permute as apply;
         self.particles.permute(order);
         if self.saved.len() == n {
             self.saved.permute(order);
