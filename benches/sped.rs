@@ -9,6 +9,7 @@
 //! `cargo bench --bench sped` (the throughput table is `--example bench`).
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
+use sped::core::SearchRadii;
 use sped::gravity::{Octree, Sources};
 use sped::prelude::*;
 use sped::rheology::{BenzAsphaug, Collins, DamageState, StressInput, Weibull};
@@ -19,6 +20,50 @@ use std::hint::black_box;
 
 const SIDE: usize = 30; // 27 000 particles: large enough to leave the caches.
 
+/// Smoothing lengths that differ: a density profile over a factor of 100
+/// (`ρ ∝ 1/r`, the block stretched radially, `h ∝ ρ^{−1/3}`: a factor of
+/// 4.6 in `h`) searched with each particle's own radius; and one step's
+/// evaluation of the 20³ gas lattice with uniform `h` against the same
+/// lattice with one corner particle's `h` five times the rest.
+fn variable_h(c: &mut Criterion) {
+    use sped_validation::cases::variable_h::spiked_lattice;
+    let sim = block::<CellList>(SIDE);
+    let h0 = h_over_dx() * 10.0;
+    let centre = DVec3::splat(SIDE as f64 * 10.0 * 0.5);
+    let half = SIDE as f64 * 10.0 * 0.5 * 3f64.sqrt();
+    let (mut positions, mut radii) = (Vec::new(), Vec::new());
+    for &x in &sim.particles().position {
+        // r' = r^{3/2} (in units of the half diagonal): ρ'/ρ = 1/(1.5 r'),
+        // clamped where the profile passes a factor of 100.
+        let d = (x - centre) / half;
+        let r = d.length();
+        let stretched = centre + d * r.sqrt() * half;
+        let rp = (r * r.sqrt()).max(1.0 / 150.0);
+        positions.push(stretched);
+        radii.push(CubicSpline::SUPPORT * 1.1 * h0 * (1.5 * rp).cbrt());
+    }
+    let mut g = c.benchmark_group("variable_h");
+    g.sample_size(20);
+    let mut cells = CellList::default();
+    g.bench_function("cell_list_h_profile", |b| {
+        b.iter(|| cells.build::<D3>(black_box(&positions), SearchRadii::PerParticle(&radii), &Periodicity::NONE))
+    });
+    let mut tree = KdTree::default();
+    g.bench_function("kd_tree_h_profile", |b| {
+        b.iter(|| tree.build::<D3>(black_box(&positions), SearchRadii::PerParticle(&radii), &Periodicity::NONE))
+    });
+    for (name, factor) in [("evaluate_uniform_lattice", 1.0), ("evaluate_spiked_lattice", 5.0)] {
+        let mut sim = spiked_lattice(20, factor).expect("the lattice builds");
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                sim.invalidate_neighbours();
+                sim.evaluate().expect("evaluates")
+            })
+        });
+    }
+    g.finish();
+}
+
 fn neighbours(c: &mut Criterion) {
     let sim = block::<CellList>(SIDE);
     let positions = sim.particles().position.clone();
@@ -26,9 +71,13 @@ fn neighbours(c: &mut Criterion) {
     let mut g = c.benchmark_group("neighbours");
     g.sample_size(20);
     let mut cells = CellList::default();
-    g.bench_function("cell_list", |b| b.iter(|| cells.build::<D3>(black_box(&positions), radius, &Periodicity::NONE)));
+    g.bench_function("cell_list", |b| {
+        b.iter(|| cells.build::<D3>(black_box(&positions), SearchRadii::Uniform(radius), &Periodicity::NONE))
+    });
     let mut tree = KdTree::default();
-    g.bench_function("kd_tree", |b| b.iter(|| tree.build::<D3>(black_box(&positions), radius, &Periodicity::NONE)));
+    g.bench_function("kd_tree", |b| {
+        b.iter(|| tree.build::<D3>(black_box(&positions), SearchRadii::Uniform(radius), &Periodicity::NONE))
+    });
     // A late collision: one particle in ten flung over a box a thousand
     // times the body's size (the cell list's hashed cells).
     let mut s: u64 = 7;
@@ -43,10 +92,10 @@ fn neighbours(c: &mut Criterion) {
         .map(|(i, &x)| if i % 10 == 0 { DVec3::new(rnd(), rnd(), rnd()) * (1000.0 * side) } else { x })
         .collect();
     g.bench_function("cell_list_scattered", |b| {
-        b.iter(|| cells.build::<D3>(black_box(&scattered), radius, &Periodicity::NONE))
+        b.iter(|| cells.build::<D3>(black_box(&scattered), SearchRadii::Uniform(radius), &Periodicity::NONE))
     });
     g.bench_function("kd_tree_scattered", |b| {
-        b.iter(|| tree.build::<D3>(black_box(&scattered), radius, &Periodicity::NONE))
+        b.iter(|| tree.build::<D3>(black_box(&scattered), SearchRadii::Uniform(radius), &Periodicity::NONE))
     });
     g.finish();
 }
@@ -199,5 +248,5 @@ fn memory_order(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, neighbours, rhs_and_step, gravity, models, total_lagrangian, memory_order);
+criterion_group!(benches, neighbours, variable_h, rhs_and_step, gravity, models, total_lagrangian, memory_order);
 criterion_main!(benches);

@@ -153,7 +153,7 @@ fn measure<E: EquationOfState, R: Rheology, N: NeighbourSearch>(
     let radius = sped::kernels::CubicSpline::SUPPORT * sim.particles().smoothing_length[0] * 1.1;
     let mut search = N::default();
     let search_s = time(reps, || {
-        if let Err(e) = search.build::<D3>(&positions, radius, &Periodicity::NONE) {
+        if let Err(e) = search.build::<D3>(&positions, sped::core::SearchRadii::Uniform(radius), &Periodicity::NONE) {
             err = Some(e);
         }
     });

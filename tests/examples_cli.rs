@@ -21,8 +21,9 @@ fn code(name: &str, args: &[&str]) -> (i32, String) {
 #[test]
 fn examples_reject_unknown_flags_and_bad_values() {
     // (example, a flag its --help names, a bad value of one of its flags)
-    let cases: [(&str, &str, &[&str]); 14] = [
+    let cases: [(&str, &str, &[&str]); 15] = [
         ("bench", "--particles", &["--particles", "abc"]),
+        ("blast_wave", "--side", &["--side", "3"]),
         ("cliff_collapse", "--aspects", &["--aspects", "1,-2"]),
         ("collision_sweep", "--grid", &["--grid", "huge"]),
         ("collision_work_precision", "--signal", &["--cases", "400-5"]),

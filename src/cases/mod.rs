@@ -12,6 +12,7 @@ pub mod sod;
 pub mod spin;
 pub mod stability;
 pub mod tensile_bar;
+pub mod variable_h;
 
 /// Least-squares slope and intercept of `y` against `x`.
 pub fn linear_fit(x: &[f64], y: &[f64]) -> (f64, f64) {

@@ -90,6 +90,47 @@ pub fn run(p: SpinParams) -> Result<SpinResult, SpedError> {
     })
 }
 
+/// The spinning sphere run to `end` with the default time-step control at
+/// Courant factor `courant`: `|L − L0|/|L0|` and `|E − E0|/E0` at their
+/// largest over the run (sampled every step), with `E0` the initial
+/// (kinetic) energy. A zero-shear sphere sheds its surface particles as
+/// it spins: the sparse clusters of debris that remain are the test.
+pub fn run_until(p: SpinParams, end: f64, courant: f64) -> Result<SpinResult, SpedError> {
+    let omega = 2.0 * std::f64::consts::PI / 100.0;
+    let pts = scene::hcp_ball(DVec3::ZERO, 1.0, p.dx);
+    let mut particles = Particles::new();
+    Body::points(&pts).spacing(p.dx).density(1.0).add_with::<D3, _>(&mut particles, |q| {
+        q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
+    })?;
+    let materials =
+        vec![Material::new("elastic", LinearElastic::from_sound_speed(1.0, 1.0)?, HookeElastic::new(p.shear)?)];
+    let config = SphConfig { kernel_correction: p.kernel_correction, ..Default::default() };
+    let mut control = TimeStepControl::default();
+    control.courant = courant;
+    let start = Instant::now();
+    let mut sim =
+        SimulationBuilder::new(D3, CubicSpline, materials, particles).config(config).time_step(control).build()?;
+    let c0 = sim.conserved();
+    let (l0, e0) = (c0.angular_momentum, c0.total_energy());
+    let (mut l_err, mut e_err) = (0.0f64, 0.0f64);
+    while sim.time() < end {
+        sim.step()?;
+        let c = sim.conserved();
+        l_err = l_err.max((c.angular_momentum - l0).length() / l0.length());
+        e_err = e_err.max((c.total_energy() - e0).abs() / e0);
+    }
+    Ok(SpinResult {
+        particles: pts.len(),
+        angular_momentum_error: l_err,
+        energy_error: e_err,
+        gravity_share: 0.0,
+        rest: l_err,
+        turns: sim.time() * omega / (2.0 * std::f64::consts::PI),
+        steps: sim.step_count(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
 fn track(
     mut step: impl FnMut() -> Result<(Conserved, f64), SpedError>,
     c0: Conserved,
@@ -222,4 +263,53 @@ pub fn run_damaged(p: DamagedSpinParams) -> Result<SpinResult, SpedError> {
         steps,
         wall_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// A sparse cluster: `n` particles scattered at random (uniformly, seed
+/// `seed`) in a ball (3D) or disk (2D) whose mean spacing is `s = 1`, `h =
+/// 1.3 s`, linear elastic (`ρ0 = 1`, `c = 1`) with shear modulus `shear`
+/// (over `ρ0 c²`), spinning at `ω = 0.02 c/s` about z with a random velocity
+/// of 0.01 c on top, run to `end` with the default time-step control at
+/// Courant factor `courant`: the largest `|E − E0|/E0` (sampled every
+/// step; `E0` the initial kinetic energy). Random neighbourhoods of a few
+/// particles are where the corrected gradient's conditioning matters
+/// (debris after a collision).
+pub fn sparse_cluster<D: Dimension>(n: usize, shear: f64, seed: u64, end: f64, courant: f64) -> Result<f64, SpedError> {
+    let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
+    let mut rnd = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let d = D::DIM as i32;
+    // A ball or disk of n unit volumes.
+    let unit = if d == 3 { 4.0 / 3.0 * std::f64::consts::PI } else { std::f64::consts::PI };
+    let radius = (n as f64 / unit).powf(1.0 / d as f64);
+    let mut points = Vec::new();
+    while points.len() < n {
+        let x = DVec3::new(rnd(), rnd(), if d == 3 { rnd() } else { 0.0 }) * (2.0 * radius);
+        // At least 0.3 s from the others (no coincident pairs).
+        if x.length() <= radius && points.iter().all(|y: &DVec3| (*y - x).length() > 0.3) {
+            points.push(x);
+        }
+    }
+    let omega = 0.02;
+    let mut particles = Particles::new();
+    Body::points(&points).spacing(1.0).density(1.0).add_with::<D, _>(&mut particles, |q| {
+        q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
+    })?;
+    for v in particles.velocity.iter_mut() {
+        *v += DVec3::new(rnd(), rnd(), if d == 3 { rnd() } else { 0.0 }) * 0.02;
+    }
+    let materials =
+        vec![Material::new("elastic", LinearElastic::from_sound_speed(1.0, 1.0)?, HookeElastic::new(shear)?)];
+    let mut control = TimeStepControl::default();
+    control.courant = courant;
+    let mut sim = SimulationBuilder::new(D::default(), CubicSpline, materials, particles).time_step(control).build()?;
+    let e0 = sim.conserved().total_energy();
+    let mut err = 0.0f64;
+    while sim.time() < end {
+        sim.step()?;
+        err = err.max((sim.conserved().total_energy() - e0).abs() / e0);
+    }
+    Ok(err)
 }

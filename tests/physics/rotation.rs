@@ -183,3 +183,48 @@ fn debris_pair_stops_at_the_density_floor() {
     // does not crowd steps in front of it.
     assert!(steps <= free_steps, "{steps} steps with the floor, {free_steps} without");
 }
+
+/// A zero-shear sphere spinning sheds its surface particles (nothing holds
+/// them but the bulk's tension), and the sparse clusters it leaves are
+/// where the corrected gradient is ill-conditioned: `‖M⁻¹‖` of a thin
+/// neighbourhood makes the corrected operator stiffer than the Courant
+/// limit assumes, and from t ≈ 165 the density rate flipped sign from step
+/// to step (leapfrog past its stability bound): +0.24 E0 over 2.2 turns at
+/// the default Courant factor 0.3 (1 531 particles; the issue's 2 151:
+/// +0.47 E0), against 1.6e-7 at Courant 0.1 and 1.5e-6 with the plain
+/// gradient. The stiffness cap (docs/physics.md) keeps it to 1.5e-6 with
+/// the rotation still exact (6.5e-15): the issue's bound is 1e-4 of E0.
+#[test]
+fn a_shedding_sphere_keeps_its_energy_at_the_default_courant_factor() {
+    let _cores = crate::common::all_cores();
+    let r = spin::run_until(SpinParams { dx: 0.1402, ..SpinParams::new(0.0, 0) }, 220.0, 0.3).unwrap();
+    eprintln!("shedding sphere: {r:?}");
+    assert_eq!(r.particles, 1531);
+    assert!(r.energy_error < 1e-4, "{r:?}");
+    assert!(r.angular_momentum_error < 1e-12, "{r:?}");
+}
+
+/// The issue's own case: 2 151 particles (R/dx = 8), t = 220.
+#[test]
+#[ignore = "the issue's 2 151 particles: about 12 s"]
+fn the_issues_shedding_sphere_keeps_its_energy() {
+    let _cores = crate::common::all_cores();
+    let r = spin::run_until(SpinParams { dx: 0.125, ..SpinParams::new(0.0, 0) }, 220.0, 0.3).unwrap();
+    eprintln!("shedding sphere: {r:?}");
+    assert_eq!(r.particles, 2151);
+    assert!(r.energy_error < 1e-4, "{r:?}");
+}
+
+/// Random sparse clusters of 50 particles in 2D (mean spacing 1, h = 1.3,
+/// zero shear, spinning): two of four seeds drifted by 3.2e-3 and 2.3e-3
+/// of E0 over t = 100 before the stiffness cap, 7.4e-6 and 1.6e-5 with it
+/// (the other two: 2e-5 and 4e-5 before, the same after).
+#[test]
+fn sparse_clusters_keep_their_energy() {
+    let _cores = crate::common::all_cores();
+    for seed in [2, 3] {
+        let e = spin::sparse_cluster::<D2>(50, 0.0, seed, 100.0, 0.3).unwrap();
+        eprintln!("2D cluster, seed {seed}: |ΔE|/E0 = {e:.2e}");
+        assert!(e < 1e-4, "seed {seed}: {e}");
+    }
+}

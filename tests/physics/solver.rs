@@ -686,3 +686,58 @@ fn checkpoints_keep_wall_time_and_name_their_file() {
     let e = SimulationBuilder::new(D3, CubicSpline, materials, Particles::<()>::new()).build().unwrap_err();
     assert!(e.to_string().contains("no particles"), "{e}");
 }
+
+/// Each particle is searched with its own radius: a 20³ gas lattice with
+/// one corner particle's `h` five (and ten) times the rest costs that
+/// particle its own long list and nothing more. Before, every list was
+/// sized for `2.4 × h_max`: 2.9 → 194 kB per particle (10×: 200 kB).
+#[test]
+fn one_large_smoothing_length_costs_only_its_own_list() {
+    use sped_validation::cases::variable_h::spiked_lattice;
+    let mut uniform = spiked_lattice(20, 1.0).unwrap();
+    uniform.evaluate().unwrap();
+    let (bytes, pairs) = (uniform.bytes_per_particle(), uniform.neighbour_search().lists().pairs());
+    for factor in [5.0, 10.0] {
+        let mut spiked = spiked_lattice(20, factor).unwrap();
+        spiked.evaluate().unwrap();
+        let lists = spiked.neighbour_search().lists();
+        let (b, p) = (spiked.bytes_per_particle(), lists.pairs());
+        eprintln!("h × {factor}: {b:.0} B/particle against {bytes:.0}, {p} listed pairs against {pairs}");
+        // The bound: within 10 % of the uniform lattice.
+        assert!(b < 1.1 * bytes, "h × {factor}: {b} B per particle against {bytes}");
+        assert!((p as f64) < 1.1 * pairs as f64, "h × {factor}: {p} pairs against {pairs}");
+        // The large particle lists every particle its support reaches:
+        // (κ + skin)(h_big + h)/2 = 2.4 · 1.2 · (1 + factor)/2 lattice
+        // spacings from a corner (an octant of that ball, at least).
+        let reach = 2.4 * 1.2 * (1.0 + factor) / 2.0;
+        let octant = (std::f64::consts::PI / 6.0 * reach.powi(3)) as usize;
+        let big = (0..lists.len()).map(|i| lists.of(i).len()).max().unwrap();
+        assert!(big > octant / 2 && big < 2 * octant + 100, "h × {factor}: {big} neighbours, octant {octant}");
+    }
+}
+
+/// With smoothing lengths that differ and change (summation density, `h`
+/// following it: a blast wave's evacuated centre grows `h` while its shell
+/// shrinks it), the per-particle skin never misses a pair: the run that
+/// rebuilds its lists every evaluation and the run that keeps them while
+/// the skin lasts are the same bit for bit.
+#[test]
+fn per_particle_skin_never_misses_a_pair_as_h_changes() {
+    use sped_validation::cases::variable_h::{SedovParams, blast};
+    let run = |skin: f64| {
+        let mut sim = blast(SedovParams::new(12), skin).unwrap();
+        sim.run_steps(150).unwrap();
+        sim
+    };
+    let (every, kept) = (run(0.0), run(0.2));
+    assert_eq!(every.neighbour_rebuilds(), 151, "a zero skin rebuilds every evaluation");
+    // The skin is used (117 rebuilds in 150 steps measured: the shell moves
+    // at about the sound speed, 0.3 h per step, more than the 0.2 h skin).
+    assert!(kept.neighbour_rebuilds() < 140, "{} rebuilds", kept.neighbour_rebuilds());
+    let p = kept.particles();
+    let spread = p.smoothing_length.iter().cloned().fold(0.0, f64::max)
+        / p.smoothing_length.iter().cloned().fold(f64::INFINITY, f64::min);
+    eprintln!("{} rebuilds with the skin; h spread {spread:.2}", kept.neighbour_rebuilds());
+    assert!(spread > 2.0, "the blast spreads h by only {spread}");
+    assert_eq!(every.state_hash(), kept.state_hash(), "a pair was missed between rebuilds");
+}

@@ -62,7 +62,7 @@ pub use error::SpedError;
 #[cfg(feature = "hdf5")]
 pub use hdf5_output::Hdf5Snapshots;
 pub use material::Material;
-pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch};
+pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch, SearchRadii};
 pub use observer::{Observation, Observer, Progress, Schedule, StepInfo};
 pub use particles::{ParticleInit, ParticleKind, Particles};
 pub use scheme::{EosStateOf, MaterialStateOf, Models, RheologyStateOf, Scheme, StateOf};

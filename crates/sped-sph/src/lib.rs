@@ -26,6 +26,7 @@ pub mod memory;
 pub mod neighbours;
 pub mod particles;
 pub mod quadratic;
+mod ragged;
 pub mod scene;
 pub mod scheme;
 mod system;
@@ -38,7 +39,7 @@ pub use config::{
 pub use diagnostics::{Conserved, StageTimes};
 pub use error::SpedError;
 pub use material::Material;
-pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch};
+pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch, SearchRadii};
 pub use particles::{ParticleInit, ParticleKind, Particles};
 pub use scheme::{EosStateOf, MaterialStateOf, Models, RheologyStateOf, Scheme, StateOf};
 pub use system::SphSystem;

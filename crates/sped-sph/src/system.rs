@@ -74,10 +74,13 @@ pub(crate) struct Neighbour<T> {
 /// The interacting pairs of the current evaluation (inside the support, not
 /// merely inside the Verlet list), with the kernel values pass 1 computed, so
 /// pass 2 spends no square root, division or kernel evaluation on them.
-/// Particle `i` owns slots `i·stride .. i·stride + count[i]`.
+/// Laid out like the neighbour lists (a pair is a listed neighbour): particle
+/// `i` owns slots `start[i] .. start[i] + count[i]` of the lists' offsets
+/// ([`NeighbourLists::slots`](crate::NeighbourLists::slots)).
 #[derive(Clone, Debug, Default)]
 struct Pairs {
-    stride: usize,
+    /// The lists' layout the slots follow.
+    layout: u64,
     count: Vec<u32>,
     index: Vec<u32>,
     /// `(1/r) ∂W/∂r` at `h̄_ij`.
@@ -87,14 +90,18 @@ struct Pairs {
 }
 
 impl Pairs {
-    fn resize(&mut self, n: usize, stride: usize) {
-        if stride > self.stride || self.count.len() != n {
-            self.stride = self.stride.max(stride);
-            let len = n * self.stride;
+    /// Follow the lists' slots: `slots` the lists' offsets (`n + 1`).
+    fn follow(&mut self, slots: &[usize], layout: u64) {
+        let n = slots.len() - 1;
+        let len = slots[n];
+        if self.layout != layout || self.count.len() != n || self.index.len() < len {
+            self.layout = layout;
             self.count.resize(n, 0);
-            self.index.resize(len, 0);
-            self.gradient.resize(len, 0.0);
-            self.kernel.resize(len, 0.0);
+            if self.index.len() < len {
+                self.index.resize(len, 0);
+                self.gradient.resize(len, 0.0);
+                self.kernel.resize(len, 0.0);
+            }
         }
     }
 }
@@ -151,8 +158,15 @@ fn largest_two(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 #[derive(Clone, Debug, Default)]
 struct ListState {
     built_position: Vec<DVec3>,
+    /// Every particle's `h` at the build (empty where they were all
+    /// `built_hmax`: the uniform case keeps no copy).
+    built_h: Vec<f64>,
     built_hmax: f64,
+    /// The search radius of the uniform case.
     radius: f64,
+    /// Each particle's search radius `(κ + skin) h_i` where the smoothing
+    /// lengths differ (empty otherwise).
+    radii: Vec<f64>,
     valid: bool,
     rebuilds: u64,
 }
@@ -341,6 +355,11 @@ impl<S: Scheme> SphSystem<S> {
     }
 
     /// Rebuild the neighbour lists if the skin may be used up.
+    ///
+    /// Each particle searches `r_i = κ h_i + skin · h_i` (capped at half a
+    /// period), and a pair is listed within `(r_i + r_j)/2`, so a pair's
+    /// skin is `skin · h̄_ij` of its own mean smoothing length (where every
+    /// `h` is the same: one radius, `κ h + skin · h`).
     fn update_neighbours(&mut self) -> Result<(), SpedError> {
         let p = &self.particles;
         let hmax = self.max_smoothing_length();
@@ -356,49 +375,87 @@ impl<S: Scheme> SphSystem<S> {
                 )));
             }
         }
+        let kappa = S::Kernel::SUPPORT;
         let need = if !self.lists.valid || self.lists.built_position.len() != p.len() {
             true
+        } else if self.lists.built_h.is_empty() {
+            // Uniform `h` at the build. A pair not listed was at least
+            // `radius` apart; it comes within the support only once it has
+            // closed by the skin less the support's growth, which takes the
+            // two particles' displacements together: at most the two
+            // largest (of two different particles). One debris particle
+            // flying fast no longer rebuilds the lists twice as often as
+            // the rest need.
+            let skin = self.lists.radius - kappa * self.lists.built_hmax;
+            let (first, second) = self.largest_two_moves(|_, d| d);
+            first + second + kappa * (hmax - self.lists.built_hmax).max(0.0) >= skin
         } else {
-            // A pair not listed was at least `radius` apart at the build;
-            // it comes within the support only once it has closed by the
-            // skin less the support's growth, which takes the two particles'
-            // displacements together: at most the two largest (of two
-            // different particles). One debris particle flying fast no
-            // longer rebuilds the lists twice as often as the rest need.
-            let skin = self.lists.radius - S::Kernel::SUPPORT * self.lists.built_hmax;
-            let any = per.any();
-            let (first, second) = p
-                .position
-                .par_iter()
-                .zip(self.lists.built_position.par_iter())
-                .with_min_len(4096)
-                .map(|(x, x0)| {
-                    let d = *x - *x0;
-                    let d2 = if any { per.minimum_image(d, lengths).length_squared() } else { d.length_squared() };
-                    // (A non-finite position rebuilds; the state check reports it.)
-                    (if d2.is_nan() { f64::INFINITY } else { d2 }, 0.0)
-                })
-                .reduce(|| (0.0, 0.0), largest_two);
-            first.sqrt() + second.sqrt() + S::Kernel::SUPPORT * (hmax - self.lists.built_hmax).max(0.0) >= skin
+            // Per pair: unlisted, `i, j` were at least `(r_i + r_j)/2`
+            // apart, and interact once closer than `κ (h_i + h_j)/2`, so no
+            // pair can have come within reach while
+            // `e_i + e_j < 0` for every two particles, with
+            // `e_i = d_i + κ max(h_i − h_i⁰, 0)/2 − (r_i − κ h_i⁰)/2`:
+            // the two largest `e` decide.
+            let (h, h0, radii) = (&p.smoothing_length, &self.lists.built_h, &self.lists.radii);
+            let (first, second) = self
+                .largest_two_moves(|i, d| d + 0.5 * kappa * (h[i] - h0[i]).max(0.0) - 0.5 * (radii[i] - kappa * h0[i]));
+            first + second >= 0.0
         };
         if need {
-            let mut radius = support + self.config.neighbour_skin * hmax;
-            for k in 0..3 {
-                if lengths[k] > 0.0 {
-                    radius = radius.min(0.5 * lengths[k]);
-                }
-            }
-            self.search.build::<S::Dim>(&p.position, radius, &per)?;
+            let skin = self.config.neighbour_skin;
+            // Half a period caps the radius (the minimum image).
+            let cap = (0..3).filter(|&k| lengths[k] > 0.0).map(|k| 0.5 * lengths[k]).fold(f64::INFINITY, f64::min);
+            let h = &p.smoothing_length;
+            let uniform = h.par_iter().with_min_len(4096).all(|&x| x == hmax);
             self.lists.built_position.clear();
             self.lists.built_position.extend_from_slice(&p.position);
             self.lists.built_hmax = hmax;
-            self.lists.radius = radius;
+            let radii = if uniform {
+                self.lists.built_h.clear();
+                self.lists.radii.clear();
+                self.lists.radius = (support + skin * hmax).min(cap);
+                crate::neighbours::SearchRadii::Uniform(self.lists.radius)
+            } else {
+                self.lists.built_h.clear();
+                self.lists.built_h.extend_from_slice(h);
+                self.lists.radii.resize(h.len(), 0.0);
+                self.lists
+                    .radii
+                    .par_iter_mut()
+                    .zip(h.par_iter())
+                    .with_min_len(4096)
+                    .for_each(|(r, &hi)| *r = (kappa * hi + skin * hi).min(cap));
+                crate::neighbours::SearchRadii::PerParticle(&self.lists.radii)
+            };
+            self.search.build::<S::Dim>(&p.position, radii, &per)?;
             self.lists.valid = true;
             self.lists.rebuilds += 1;
-            let stride = self.search.lists().max_count().max(1);
-            self.pairs.resize(p.len(), stride);
+            let lists = self.search.lists();
+            self.pairs.follow(lists.slots(), lists.layout());
         }
         Ok(())
+    }
+
+    /// The two largest of `e(i, d_i)` over the particles, `d_i` each one's
+    /// displacement since the lists were built (minimum image; infinite for
+    /// a non-finite position, which rebuilds, and the state check reports).
+    fn largest_two_moves(&self, e: impl Fn(usize, f64) -> f64 + Sync) -> (f64, f64) {
+        let per = self.config.periodic;
+        let lengths = per.lengths();
+        let any = per.any();
+        self.particles
+            .position
+            .par_iter()
+            .zip(self.lists.built_position.par_iter())
+            .enumerate()
+            .with_min_len(4096)
+            .map(|(i, (x, x0))| {
+                let d = *x - *x0;
+                let d2 = if any { per.minimum_image(d, lengths).length_squared() } else { d.length_squared() };
+                let d = if d2.is_nan() { f64::INFINITY } else { d2.sqrt() };
+                (e(i, d), f64::NEG_INFINITY)
+            })
+            .reduce(|| (f64::NEG_INFINITY, f64::NEG_INFINITY), largest_two)
     }
 
     /// Bytes held by the store, the work arrays and the neighbour search.
@@ -424,7 +481,9 @@ impl<S: Scheme> SphSystem<S> {
             + b(&self.pass2)
             + b(&self.state_rate)
             + b(&self.volume)
-            + b(&self.lists.built_position);
+            + b(&self.lists.built_position)
+            + b(&self.lists.built_h)
+            + b(&self.lists.radii);
         store + saved + work + self.search.bytes()
     }
 

@@ -39,7 +39,7 @@
 use rayon::prelude::*;
 use sped_core::quadratic::{MAX_BASIS, basis, basis_len, solve_normal};
 use sped_core::snapshot::{PointData, write_csv_points, write_vtu_points};
-use sped_core::{CellList, NeighbourSearch, Periodicity, SpedError};
+use sped_core::{CellList, NeighbourSearch, Periodicity, SearchRadii, SpedError};
 use sped_integrators::{Integrator, Leapfrog, StepLimit, StepLimits, System};
 use sped_kernels::Kernel;
 use sped_math::error::{require_non_negative, require_positive};
@@ -219,7 +219,7 @@ impl<D: Dimension, K: Kernel, I: Integrator + Default> TotalLagrangianSolid<D, K
         let reference: Vec<DVec3> = particles.iter().map(|p| p.position).collect();
         let volume: Vec<f64> = particles.iter().map(|p| p.volume).collect();
         let mut search = CellList::default();
-        search.build::<D>(&reference, K::SUPPORT * h, &Periodicity::NONE)?;
+        search.build::<D>(&reference, SearchRadii::Uniform(K::SUPPORT * h), &Periodicity::NONE)?;
         let lists = search.lists();
         for i in 0..n {
             if let Some(&j) = lists.of(i).iter().find(|&&j| reference[j as usize] == reference[i]) {

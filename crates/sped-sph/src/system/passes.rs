@@ -22,13 +22,14 @@
 //! sums), not closures: closures holding the lane accumulators were not
 //! inlined, which sent every accumulation through memory.
 
-use super::stress_divergence::{OwnInput, correct_gradient, own_stress, pair_stress_x2};
+use super::stress_divergence::{OwnInput, correct_gradient, own_stress, pair_stress_x2, stiffness};
 use super::{IDENTITY3, MIN_LEN, Neighbour, OwnTerms, Pairs, SphSystem, keeps_correction};
 use crate::config::{DensityMode, KernelCorrection, Periodicity, SignalSpeed};
 use crate::material::Material;
 use crate::neighbours::NeighbourSearch;
 use crate::particles::ParticleKind;
 use crate::quadratic::Fit;
+use crate::ragged::par_ragged_chunks_mut;
 use crate::scheme::StateOf;
 use crate::scheme::{EosStateOf, Scheme};
 use crate::terms::{Finish, Own, OwnX2, PairTerm, PairX2, Particle};
@@ -68,12 +69,12 @@ impl<S: Scheme> SphSystem<S> {
         let volume = &self.volume;
         let gravity_stress = &self.gravity_stress[..];
         let lists = self.search.lists();
-        let stride = self.pairs.stride;
+        let slots = lists.slots();
         let pairs = &mut self.pairs;
         if keep && self.correction.len() != p.len() {
             self.correction.resize(p.len(), IDENTITY3);
         }
-        let corrections = &mut self.correction;
+        let correction = &mut self.correction;
         let uniform_h = h.iter().all(|&x| x == h[0]);
         let cloud = Cloud { pos, vel, h, volume, mass, per, lengths, any, uniform_h };
         for (m, range) in self.ranges.iter().enumerate() {
@@ -81,8 +82,8 @@ impl<S: Scheme> SphSystem<S> {
             let a = range.start;
             let b = range.end;
             // Each particle's correction slot when it is kept, `None` otherwise.
-            let slots = if keep {
-                rayon::iter::Either::Left(corrections[a..b].par_iter_mut().map(Some))
+            let corrections = if keep {
+                rayon::iter::Either::Left(correction[a..b].par_iter_mut().map(Some))
             } else {
                 rayon::iter::Either::Right((a..b).into_par_iter().map(|_| None))
             };
@@ -90,16 +91,16 @@ impl<S: Scheme> SphSystem<S> {
                 .par_iter_mut()
                 .zip(self.own[a..b].par_iter_mut())
                 .zip(pairs.count[a..b].par_iter_mut())
-                .zip(pairs.index[a * stride..b * stride].par_chunks_mut(stride))
-                .zip(pairs.gradient[a * stride..b * stride].par_chunks_mut(stride))
-                .zip(pairs.kernel[a * stride..b * stride].par_chunks_mut(stride))
+                .zip(par_ragged_chunks_mut(&mut pairs.index[slots[a]..], &slots[a..=b]))
+                .zip(par_ragged_chunks_mut(&mut pairs.gradient[slots[a]..], &slots[a..=b]))
+                .zip(par_ragged_chunks_mut(&mut pairs.kernel[slots[a]..], &slots[a..=b]))
                 .zip(self.neighbour[a..b].par_iter_mut())
                 .zip(p.deviatoric_stress[a..b].par_iter_mut())
                 .zip(p.rheology_state[a..b].par_iter_mut())
                 .zip(self.state_rate[a..b].par_iter_mut())
                 .zip(p.pressure[a..b].par_iter_mut())
                 .zip(p.sound_speed[a..b].par_iter_mut())
-                .zip(slots)
+                .zip(corrections)
                 .enumerate()
                 .with_min_len(MIN_LEN)
                 .for_each(
@@ -124,7 +125,8 @@ impl<S: Scheme> SphSystem<S> {
                         } else {
                             sums.gradient
                         };
-                        let corrected = correct_gradient::<S::Dim>(grad, &sums.moment, correct, consistent);
+                        let stiffness = stiffness(&sums.moment, sums.weight_sum, h[i]);
+                        let corrected = correct_gradient::<S::Dim>(grad, &sums.moment, stiffness, correct, consistent);
                         let grad = corrected.gradient;
                         let (rho_i, u_i, hi) = (rho[i], u[i], h[i]);
                         out.density_rate = if continuity { -rho_i * grad.trace() } else { 0.0 };
@@ -207,6 +209,8 @@ struct PairScene<'a, S: Scheme> {
     kind: &'a [ParticleKind],
     own: &'a [OwnTerms],
     pairs: &'a Pairs,
+    /// The pairs' slot offsets (the neighbour lists').
+    slots: &'a [usize],
     /// `L_i` of the full correction (empty otherwise).
     corr: &'a [Tensor3],
     gravity_stress: &'a [f64],
@@ -263,6 +267,7 @@ impl<'a, S: Scheme> PairScene<'a, S> {
             kind: &p.kind,
             own: &system.own,
             pairs: &system.pairs,
+            slots: system.search.lists().slots(),
             corr: &system.correction,
             gravity_stress: &system.gravity_stress,
             terms: &system.terms,
@@ -299,7 +304,7 @@ impl<'a, S: Scheme> PairScene<'a, S> {
             softening: Vec3x2::ZERO,
         };
         let pairs = self.pairs;
-        let start = i * pairs.stride;
+        let start = self.slots[i];
         let end = start + pairs.count[i] as usize;
         let (index, gradient, kernel) =
             (&pairs.index[start..end], &pairs.gradient[start..end], &pairs.kernel[start..end]);
@@ -484,6 +489,9 @@ struct GradientSums {
     moment: SymTensor,
     /// `Σ_j V_j ∇W_ij` (consistent form), on two lanes.
     volume_gradient: Vec3x2,
+    /// `−Σ_j V_j f_ij` (with a correction): with `tr M`, the scale of the
+    /// plain gradient's weights (`stress_divergence::stiffness`).
+    weight_sum: f64,
 }
 
 impl Cloud<'_> {
@@ -610,16 +618,19 @@ impl Cloud<'_> {
         // `M = −Σ V_j f_ij d ⊗ d` is symmetric: six sums.
         let mut moment = SymTensorx2::ZERO;
         let mut volume_gradient = Vec3x2::ZERO;
+        let mut weight_sum = f64x2::ZERO;
         // A macro, not a closure: see the module documentation.
         macro_rules! add {
             ($j0:expr, $j1:expr, $f:expr) => {{
                 let (j0, j1, f): (usize, usize, f64x2) = ($j0, $j1, $f);
                 let d = self.separation_x2(xi, j0, j1);
                 // V_j ∇W_ij once, for all three sums.
-                let vgw = d * (pack(volume[j0], volume[j1]) * f);
+                let vf = pack(volume[j0], volume[j1]) * f;
+                let vgw = d * vf;
                 grad.add_outer(Vec3x2::new(vel[j0], vel[j1]) - vi2, vgw);
                 if correct {
                     moment.add_outer_upper(vgw, d);
+                    weight_sum += vf;
                 }
                 if consistent {
                     volume_gradient += vgw;
@@ -635,6 +646,7 @@ impl Cloud<'_> {
             add!(pj[c - 1] as usize, i, pack(pg[c - 1], 0.0));
         }
         // (Summed as `+Σ V_j f d ⊗ d`; negation is exact.)
-        GradientSums { gradient: grad.sum(), moment: moment.sum() * -1.0, volume_gradient }
+        let weight_sum = -weight_sum.to_array().iter().sum::<f64>();
+        GradientSums { gradient: grad.sum(), moment: moment.sum() * -1.0, volume_gradient, weight_sum }
     }
 }

@@ -10,7 +10,7 @@
 //! of the solver: they are tested on their own; this test is about the pair
 //! sums and how they are combined.
 
-use super::stress_divergence::correction_weight;
+use super::stress_divergence::{conditioning_weight, correction_weight, stiffness};
 use super::*;
 use crate::config::{
     ArtificialStress, ArtificialViscosity, DensityMode, KernelCorrection, Periodicity, SignalSpeed, SphConfig,
@@ -193,12 +193,14 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
         let mut plain = Tensor3::ZERO;
         let mut moment = Tensor3::ZERO;
         let mut volume_gradient = DVec3::ZERO;
+        let mut weight_sum = 0.0;
         for j in pairs(i) {
             let x = sep(xi, p.position[j]);
             let (_, f) = kernel::<K>(dim, x.length(), hbar(i, j));
             plain = plain.add(&outer(p.velocity[j] - vi, x * f).scaled(volume[j]));
             moment = moment.add(&outer(x, x).scaled(-volume[j] * f));
             volume_gradient += x * (f * volume[j]);
+            weight_sum -= volume[j] * f;
         }
         if correction == KernelCorrection::Quadratic {
             let mut fit = crate::quadratic::Fit::new(dim, 1.0 / p.smoothing_length[i]);
@@ -213,7 +215,9 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
         // moment matrix is not inverted); in the consistent form the
         // deviatoric stress acts through w M⁻¹ alone where w < 1.
         let (mut l, mut deviatoric_l, mut full_support) = (IDENTITY3, Tensor3::ZERO, false);
-        let w = correction_weight::<D>(&moment.symmetric());
+        let m = moment.symmetric();
+        let a = stiffness(&m, weight_sum, p.smoothing_length[i]);
+        let w = correction_weight::<D>(&m).min(conditioning_weight::<D>(&m, a));
         if correct
             && w > 0.0
             && let Some(inv) = moment.inverse_block(dim)

@@ -86,6 +86,7 @@ pub(crate) struct Corrected {
 pub(crate) fn correct_gradient<D: Dimension>(
     gradient: Tensor3,
     moment: &SymTensor,
+    stiffness: f64,
     correct: bool,
     consistent: bool,
 ) -> Corrected {
@@ -93,7 +94,7 @@ pub(crate) fn correct_gradient<D: Dimension>(
     let mut l_i = IDENTITY3;
     let mut partial: Option<(Tensor3, Tensor3)> = None;
     if correct {
-        let weight = correction_weight::<D>(moment);
+        let weight = correction_weight::<D>(moment).min(conditioning_weight::<D>(moment, stiffness));
         let plain = grad;
         let mut deviatoric = Tensor3::ZERO;
         let mut full_support = false;
@@ -251,6 +252,65 @@ pub(crate) fn correction_weight<D: Dimension>(m: &SymTensor) -> f64 {
     ((q - NO_SUPPORT) / (FULL_SUPPORT - NO_SUPPORT)).clamp(0.0, 1.0)
 }
 
+/// The dimensionless stiffness of a particle's plain gradient operator,
+/// `a = 2 h sqrt(S₀ tr M)` with `S₀ = −Σ_j V_j f_ij` (`f` the kernel's
+/// `(1/r) ∂W/∂r`): by Cauchy–Schwarz at least the row sum
+/// `2 h Σ_j V_j |∇W_ij|` of the gradient's weights (the neighbours' and the
+/// particle's own), which bounds the operator's largest eigenvalue
+/// (Gershgorin). Corrected, the row sum is at most `a ‖L‖`.
+#[inline(always)]
+pub(crate) fn stiffness(moment: &SymTensor, weight_sum: f64, h: f64) -> f64 {
+    2.0 * h * (weight_sum * moment.trace()).max(0.0).sqrt()
+}
+
+/// The largest stiffness `a ‖L‖` the correction may give a particle.
+/// Measured (docs/physics.md, "The corrected gradient's conditioning"):
+/// every particle of an intact body stays below 8 (the hcp ball at
+/// `h = 1.3 dx`: a cap of 8 changes nothing, one of 7 changes its surface),
+/// a full neighbourhood has `a ≈ 6.0` (cubic spline); the leapfrog step at
+/// the default Courant factor 0.3 stays stable with a cap of 20 and not
+/// with 30 (the shedding zero-shear sphere). 12 sits between both by a
+/// factor of 1.5.
+pub(crate) const STIFFNESS_CAP: f64 = 12.0;
+
+/// How far the correction may apply before the corrected operator's
+/// stiffness `a ‖L_w‖`, with `L_w = w M⁻¹ + (1 − w) I` and
+/// `‖L_w‖ = w/λ_min + 1 − w`, passes [`STIFFNESS_CAP`]: 1 where it never
+/// does, 0 where even the plain gradient is that stiff.
+#[inline(always)]
+pub(crate) fn conditioning_weight<D: Dimension>(m: &SymTensor, stiffness: f64) -> f64 {
+    if !stiffness.is_finite() {
+        return 0.0;
+    }
+    // A cheap lower bound of λ_min first (the common case passes on it):
+    // `4 det/tr²` in 3D (`λ₂ λ₃ ≤ (tr/2)²`), `det/tr` in 2D.
+    let tr = m.xx + m.yy + m.zz;
+    let bound = match D::DIM {
+        1 => m.xx,
+        2 => (m.xx * m.yy - m.xy * m.xy) / tr,
+        _ => {
+            let det = m.xx * (m.yy * m.zz - m.yz * m.yz) - m.xy * (m.xy * m.zz - m.yz * m.xz)
+                + m.xz * (m.xy * m.yz - m.yy * m.xz);
+            4.0 * det / (tr * tr)
+        }
+    };
+    // (λ_min ≥ 1: the correction never stiffens the plain operator.)
+    if bound >= 1.0 || (bound > 0.0 && stiffness <= STIFFNESS_CAP * bound) {
+        return 1.0;
+    }
+    let lambda = if D::DIM == 1 { m.xx } else { m.eigenvalues()[D::DIM - 1] };
+    if !(lambda > 0.0) {
+        return 0.0;
+    }
+    if lambda >= 1.0 || stiffness <= STIFFNESS_CAP * lambda {
+        return 1.0;
+    }
+    if stiffness >= STIFFNESS_CAP {
+        return 0.0;
+    }
+    ((STIFFNESS_CAP / stiffness - 1.0) / (1.0 / lambda - 1.0)).clamp(0.0, 1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -278,5 +338,40 @@ mod tests {
         assert_eq!(correction_weight::<D3>(&diag(f64::NAN, 1.0, 1.0)), 0.0);
         // Strongly anisotropic but full rank: λ_min = 0.01 ⇒ q ≤ 0.0225.
         assert_eq!(correction_weight::<D3>(&diag(1.0, 1.0, 0.01)), 0.0);
+    }
+
+    #[test]
+    fn conditioning_weight_caps_the_corrected_stiffness() {
+        let iso = |l: f64| diag(l, l, l);
+        // A full neighbourhood (M = I, a ≈ 6): the correction in full.
+        assert_eq!(conditioning_weight::<D3>(&iso(1.0), 6.0), 1.0);
+        // A flat surface (M = ½ I, half the weights: a ≈ 4.2): ‖L‖ a = 8.4.
+        assert_eq!(conditioning_weight::<D3>(&iso(0.5), 4.2), 1.0);
+        // A thin neighbourhood: λ_min = 0.1, a = 3 ⇒ ‖M⁻¹‖ a = 30 > 12;
+        // the blend that reaches the cap: 3 (1 + w (10 − 1)) = 12, w = 1/3.
+        let w = conditioning_weight::<D3>(&diag(0.1, 0.5, 0.5), 3.0);
+        assert!((w - 1.0 / 3.0).abs() < 1e-12, "{w}");
+        let w2 = conditioning_weight::<D2>(&diag(0.1, 0.5, 0.0), 3.0);
+        assert!((w2 - 1.0 / 3.0).abs() < 1e-12, "{w2}");
+        // Stiff even without the correction, or no stiffness at all.
+        assert_eq!(conditioning_weight::<D3>(&iso(0.5), 12.0), 0.0);
+        assert_eq!(conditioning_weight::<D3>(&iso(0.5), f64::NAN), 0.0);
+        // λ_min ≥ 1 never stiffens: full weight whatever `a`.
+        assert_eq!(conditioning_weight::<D3>(&iso(1.5), 20.0), 1.0);
+        // Degenerate moment matrices: no correction.
+        assert_eq!(conditioning_weight::<D3>(&SymTensor::ZERO, 1.0), 0.0);
+        assert_eq!(conditioning_weight::<D3>(&diag(1.0, 1.0, 0.0), 9.0), 0.0);
+        // Rotated, the weight is the diagonal one's (the eigenvalue path).
+        let (c, s) = (0.6f64, 0.8f64);
+        let r = SymTensor {
+            xx: 0.1 * c * c + 0.5 * s * s,
+            yy: 0.1 * s * s + 0.5 * c * c,
+            zz: 0.5,
+            xy: (0.1 - 0.5) * c * s,
+            xz: 0.0,
+            yz: 0.0,
+        };
+        let wr = conditioning_weight::<D3>(&r, 3.0);
+        assert!((wr - 1.0 / 3.0).abs() < 1e-9, "{wr}");
     }
 }
