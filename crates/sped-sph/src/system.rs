@@ -98,6 +98,11 @@ impl Pairs {
             self.layout = layout;
             self.count.resize(n, 0);
             if self.index.len() < len {
+                // Exactly the lists' slots (see `NeighbourLists`).
+                let more = len - self.index.len();
+                self.index.reserve_exact(more);
+                self.gradient.reserve_exact(more);
+                self.kernel.reserve_exact(more);
                 self.index.resize(len, 0);
                 self.gradient.resize(len, 0.0);
                 self.kernel.resize(len, 0.0);
@@ -387,8 +392,8 @@ impl<S: Scheme> SphSystem<S> {
             // flying fast no longer rebuilds the lists twice as often as
             // the rest need.
             let skin = self.lists.radius - kappa * self.lists.built_hmax;
-            let (first, second) = self.largest_two_moves(|_, d| d);
-            first + second + kappa * (hmax - self.lists.built_hmax).max(0.0) >= skin
+            let (first, second) = self.largest_two_moves(|_, d2| d2);
+            first.sqrt() + second.max(0.0).sqrt() + kappa * (hmax - self.lists.built_hmax).max(0.0) >= skin
         } else {
             // Per pair: unlisted, `i, j` were at least `(r_i + r_j)/2`
             // apart, and interact once closer than `κ (h_i + h_j)/2`, so no
@@ -397,8 +402,9 @@ impl<S: Scheme> SphSystem<S> {
             // `e_i = d_i + κ max(h_i − h_i⁰, 0)/2 − (r_i − κ h_i⁰)/2`:
             // the two largest `e` decide.
             let (h, h0, radii) = (&p.smoothing_length, &self.lists.built_h, &self.lists.radii);
-            let (first, second) = self
-                .largest_two_moves(|i, d| d + 0.5 * kappa * (h[i] - h0[i]).max(0.0) - 0.5 * (radii[i] - kappa * h0[i]));
+            let (first, second) = self.largest_two_moves(|i, d2| {
+                d2.sqrt() + 0.5 * kappa * (h[i] - h0[i]).max(0.0) - 0.5 * (radii[i] - kappa * h0[i])
+            });
             first + second >= 0.0
         };
         if need {
@@ -436,7 +442,7 @@ impl<S: Scheme> SphSystem<S> {
         Ok(())
     }
 
-    /// The two largest of `e(i, d_i)` over the particles, `d_i` each one's
+    /// The two largest of `e(i, d_i²)` over the particles, `d_i` each one's
     /// displacement since the lists were built (minimum image; infinite for
     /// a non-finite position, which rebuilds, and the state check reports).
     fn largest_two_moves(&self, e: impl Fn(usize, f64) -> f64 + Sync) -> (f64, f64) {
@@ -452,8 +458,7 @@ impl<S: Scheme> SphSystem<S> {
             .map(|(i, (x, x0))| {
                 let d = *x - *x0;
                 let d2 = if any { per.minimum_image(d, lengths).length_squared() } else { d.length_squared() };
-                let d = if d2.is_nan() { f64::INFINITY } else { d2.sqrt() };
-                (e(i, d), f64::NEG_INFINITY)
+                (e(i, if d2.is_nan() { f64::INFINITY } else { d2 }), f64::NEG_INFINITY)
             })
             .reduce(|| (f64::NEG_INFINITY, f64::NEG_INFINITY), largest_two)
     }

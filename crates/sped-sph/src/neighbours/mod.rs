@@ -172,6 +172,9 @@ impl NeighbourLists {
         }
         self.start[n] = at;
         if self.indices.len() < at {
+            // Exactly what the slots need (a doubling `resize` would hold up
+            // to twice the lists' memory after a small growth).
+            self.indices.reserve_exact(at - self.indices.len());
             self.indices.resize(at, 0);
         }
         self.layout += 1;

@@ -217,11 +217,12 @@ fn naive<D: Dimension, K: Kernel>(start: &Particles<()>, mats: &[Mat], config: &
         let (mut l, mut deviatoric_l, mut full_support) = (IDENTITY3, Tensor3::ZERO, false);
         let m = moment.symmetric();
         let a = stiffness(&m, weight_sum, p.smoothing_length[i]);
-        let w = correction_weight::<D>(&m).min(conditioning_weight::<D>(&m, a));
+        let w = correction_weight::<D>(&m);
         if correct
             && w > 0.0
             && let Some(inv) = moment.inverse_block(dim)
         {
+            let w = w.min(conditioning_weight::<D>(&m, &inv, a));
             full_support = w >= 1.0;
             l = if full_support { inv } else { inv.scaled(w).add(&IDENTITY3.scaled(1.0 - w)) };
             deviatoric_l = if full_support { Tensor3::ZERO } else { inv.scaled(w) };

@@ -94,13 +94,14 @@ pub(crate) fn correct_gradient<D: Dimension>(
     let mut l_i = IDENTITY3;
     let mut partial: Option<(Tensor3, Tensor3)> = None;
     if correct {
-        let weight = correction_weight::<D>(moment).min(conditioning_weight::<D>(moment, stiffness));
+        let mut weight = correction_weight::<D>(moment);
         let plain = grad;
         let mut deviatoric = Tensor3::ZERO;
         let mut full_support = false;
         if weight > 0.0
             && let Some(inv) = moment.to_tensor3().inverse_block(D::DIM)
         {
+            weight = weight.min(conditioning_weight::<D>(moment, &inv, stiffness));
             full_support = weight >= 1.0;
             // A blend towards the plain gradient where the
             // neighbourhood barely supports the inverse.
@@ -278,24 +279,35 @@ pub(crate) const STIFFNESS_CAP: f64 = 12.0;
 /// `‖L_w‖ = w/λ_min + 1 − w`, passes [`STIFFNESS_CAP`]: 1 where it never
 /// does, 0 where even the plain gradient is that stiff.
 #[inline(always)]
-pub(crate) fn conditioning_weight<D: Dimension>(m: &SymTensor, stiffness: f64) -> f64 {
+pub(crate) fn conditioning_weight<D: Dimension>(m: &SymTensor, inverse: &Tensor3, stiffness: f64) -> f64 {
     if !stiffness.is_finite() {
         return 0.0;
     }
     // A cheap lower bound of λ_min first (the common case passes on it):
-    // `4 det/tr²` in 3D (`λ₂ λ₃ ≤ (tr/2)²`), `det/tr` in 2D.
-    let tr = m.xx + m.yy + m.zz;
+    // Gershgorin's discs (tight where M is nearly diagonal: an intact body's
+    // `M ≈ I`, `½ I` at a flat surface), or `4 det/tr²` in 3D
+    // (`λ₂ λ₃ ≤ (tr/2)²`), `det/tr` in 2D, whichever is larger.
+    let (xy, xz, yz) = (m.xy.abs(), m.xz.abs(), m.yz.abs());
     let bound = match D::DIM {
         1 => m.xx,
-        2 => (m.xx * m.yy - m.xy * m.xy) / tr,
+        2 => (m.xx - xy).min(m.yy - xy).max((m.xx * m.yy - m.xy * m.xy) / (m.xx + m.yy)),
         _ => {
+            let discs = (m.xx - xy - xz).min(m.yy - xy - yz).min(m.zz - xz - yz);
+            let tr = m.xx + m.yy + m.zz;
             let det = m.xx * (m.yy * m.zz - m.yz * m.yz) - m.xy * (m.xy * m.zz - m.yz * m.xz)
                 + m.xz * (m.xy * m.yz - m.yy * m.xz);
-            4.0 * det / (tr * tr)
+            discs.max(4.0 * det / (tr * tr))
         }
     };
     // (λ_min ≥ 1: the correction never stiffens the plain operator.)
     if bound >= 1.0 || (bound > 0.0 && stiffness <= STIFFNESS_CAP * bound) {
+        return 1.0;
+    }
+    // Then an upper bound of ‖M⁻¹‖: its largest absolute row sum
+    // (Gershgorin again; within ~15 % at a curved surface, where `M` has
+    // off-diagonal terms the first bound cannot pass).
+    let rows = (0..D::DIM).map(|r| (0..D::DIM).map(|c| inverse.m[r][c].abs()).sum::<f64>()).fold(0.0, f64::max);
+    if stiffness * rows <= STIFFNESS_CAP {
         return 1.0;
     }
     let lambda = if D::DIM == 1 { m.xx } else { m.eigenvalues()[D::DIM - 1] };
@@ -343,24 +355,31 @@ mod tests {
     #[test]
     fn conditioning_weight_caps_the_corrected_stiffness() {
         let iso = |l: f64| diag(l, l, l);
+        let w3 = |m: &SymTensor, a: f64| {
+            let inv = m.to_tensor3().inverse_block(3).unwrap_or(Tensor3::ZERO);
+            conditioning_weight::<D3>(m, &inv, a)
+        };
+        let w2 = |m: &SymTensor, a: f64| {
+            let inv = m.to_tensor3().inverse_block(2).unwrap_or(Tensor3::ZERO);
+            conditioning_weight::<D2>(m, &inv, a)
+        };
         // A full neighbourhood (M = I, a ≈ 6): the correction in full.
-        assert_eq!(conditioning_weight::<D3>(&iso(1.0), 6.0), 1.0);
+        assert_eq!(w3(&iso(1.0), 6.0), 1.0);
         // A flat surface (M = ½ I, half the weights: a ≈ 4.2): ‖L‖ a = 8.4.
-        assert_eq!(conditioning_weight::<D3>(&iso(0.5), 4.2), 1.0);
+        assert_eq!(w3(&iso(0.5), 4.2), 1.0);
         // A thin neighbourhood: λ_min = 0.1, a = 3 ⇒ ‖M⁻¹‖ a = 30 > 12;
         // the blend that reaches the cap: 3 (1 + w (10 − 1)) = 12, w = 1/3.
-        let w = conditioning_weight::<D3>(&diag(0.1, 0.5, 0.5), 3.0);
+        let w = w3(&diag(0.1, 0.5, 0.5), 3.0);
         assert!((w - 1.0 / 3.0).abs() < 1e-12, "{w}");
-        let w2 = conditioning_weight::<D2>(&diag(0.1, 0.5, 0.0), 3.0);
-        assert!((w2 - 1.0 / 3.0).abs() < 1e-12, "{w2}");
+        let w2d = w2(&diag(0.1, 0.5, 0.0), 3.0);
+        assert!((w2d - 1.0 / 3.0).abs() < 1e-12, "{w2d}");
         // Stiff even without the correction, or no stiffness at all.
-        assert_eq!(conditioning_weight::<D3>(&iso(0.5), 12.0), 0.0);
-        assert_eq!(conditioning_weight::<D3>(&iso(0.5), f64::NAN), 0.0);
+        assert_eq!(w3(&iso(0.5), 12.0), 0.0);
+        assert_eq!(w3(&iso(0.5), f64::NAN), 0.0);
         // λ_min ≥ 1 never stiffens: full weight whatever `a`.
-        assert_eq!(conditioning_weight::<D3>(&iso(1.5), 20.0), 1.0);
-        // Degenerate moment matrices: no correction.
-        assert_eq!(conditioning_weight::<D3>(&SymTensor::ZERO, 1.0), 0.0);
-        assert_eq!(conditioning_weight::<D3>(&diag(1.0, 1.0, 0.0), 9.0), 0.0);
+        assert_eq!(w3(&iso(1.5), 20.0), 1.0);
+        // Nearly degenerate (λ_min = 10⁻⁹): all but no correction.
+        assert!(w3(&diag(1.0, 1.0, 1e-9), 5.0) < 1e-8);
         // Rotated, the weight is the diagonal one's (the eigenvalue path).
         let (c, s) = (0.6f64, 0.8f64);
         let r = SymTensor {
@@ -371,7 +390,7 @@ mod tests {
             xz: 0.0,
             yz: 0.0,
         };
-        let wr = conditioning_weight::<D3>(&r, 3.0);
+        let wr = w3(&r, 3.0);
         assert!((wr - 1.0 / 3.0).abs() < 1e-9, "{wr}");
     }
 }
