@@ -54,8 +54,13 @@ pub struct SpinResult {
     pub wall_s: f64,
 }
 
-/// Run the spinning sphere.
-pub fn run(p: SpinParams) -> Result<SpinResult, SpedError> {
+/// The sphere's particles (hcp, spacing `p.dx`, spinning at `ω = 2π/100`),
+/// its material and SPH options: `(ω, points, particles, materials,
+/// config)`.
+#[allow(clippy::type_complexity)]
+fn sphere(
+    p: &SpinParams,
+) -> Result<(f64, Vec<DVec3>, Particles<()>, Vec<Material<LinearElastic, HookeElastic>>, SphConfig), SpedError> {
     let omega = 2.0 * std::f64::consts::PI / 100.0;
     let pts = scene::hcp_ball(DVec3::ZERO, 1.0, p.dx);
     let mut particles = Particles::new();
@@ -65,6 +70,12 @@ pub fn run(p: SpinParams) -> Result<SpinResult, SpedError> {
     let materials =
         vec![Material::new("elastic", LinearElastic::from_sound_speed(1.0, 1.0)?, HookeElastic::new(p.shear)?)];
     let config = SphConfig { kernel_correction: p.kernel_correction, ..Default::default() };
+    Ok((omega, pts, particles, materials, config))
+}
+
+/// Run the spinning sphere.
+pub fn run(p: SpinParams) -> Result<SpinResult, SpedError> {
+    let (omega, pts, particles, materials, config) = sphere(&p)?;
     let start = Instant::now();
     let (l_err, e_err, t) = if p.rk2 {
         let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles)
@@ -96,15 +107,7 @@ pub fn run(p: SpinParams) -> Result<SpinResult, SpedError> {
 /// (kinetic) energy. A zero-shear sphere sheds its surface particles as
 /// it spins: the sparse clusters of debris that remain are the test.
 pub fn run_until(p: SpinParams, end: f64, courant: f64) -> Result<SpinResult, SpedError> {
-    let omega = 2.0 * std::f64::consts::PI / 100.0;
-    let pts = scene::hcp_ball(DVec3::ZERO, 1.0, p.dx);
-    let mut particles = Particles::new();
-    Body::points(&pts).spacing(p.dx).density(1.0).add_with::<D3, _>(&mut particles, |q| {
-        q.velocity = DVec3::new(-omega * q.position.y, omega * q.position.x, 0.0);
-    })?;
-    let materials =
-        vec![Material::new("elastic", LinearElastic::from_sound_speed(1.0, 1.0)?, HookeElastic::new(p.shear)?)];
-    let config = SphConfig { kernel_correction: p.kernel_correction, ..Default::default() };
+    let (omega, pts, particles, materials, config) = sphere(&p)?;
     let mut control = TimeStepControl::default();
     control.courant = courant;
     let start = Instant::now();
