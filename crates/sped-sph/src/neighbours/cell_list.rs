@@ -100,6 +100,34 @@ impl Grid {
 }
 
 impl Grid {
+    /// Distinct neighbour cells along one axis: at most 3, fewer when the
+    /// axis has fewer cells (so no cell is visited twice through a period).
+    #[inline(always)]
+    fn around(&self, k: usize, c: usize) -> ([usize; 3], usize) {
+        let n = self.n[k];
+        let mut out = [0usize; 3];
+        let mut m = 0;
+        if self.periodic[k] {
+            if n <= 3 {
+                for v in 0..n {
+                    out[m] = v;
+                    m += 1;
+                }
+            } else {
+                out = [(c + n - 1) % n, c, (c + 1) % n];
+                m = 3;
+            }
+        } else {
+            let a = c.saturating_sub(1);
+            let b = (c + 1).min(n - 1);
+            for v in a..=b {
+                out[m] = v;
+                m += 1;
+            }
+        }
+        (out, m)
+    }
+
     /// The grid of one level: cells of side ≥ `side` over the box
     /// `lo..hi` of its `n` particles (the period on periodic axes), hashed
     /// where a dense grid would hold more than about four cells per
@@ -228,6 +256,75 @@ impl Query<'_> {
         } else {
             found
         }
+    }
+
+    /// Append to `out` the particles within `radius` of particle `i` when
+    /// every particle has that radius: one level whose cells are at least
+    /// `radius` wide, so the 3^d cells around the particle's own hold every
+    /// neighbour. (The general `Query::scan` finds the same list; this
+    /// one does per axis once what that one does per cell, which is the
+    /// cost of the build with uniform radii.)
+    #[inline(always)]
+    fn scan_uniform(&self, i: usize, grid: &Grid, radius: f64, out: &mut [u32]) -> usize {
+        let r2 = radius * radius;
+        let xi = self.positions[i];
+        let c = grid.coord(xi);
+        let (ax, nx) = grid.around(0, c[0]);
+        let (ay, ny) = grid.around(1, c[1]);
+        let (az, nz) = grid.around(2, c[2]);
+        // Cells out of reach are skipped only on a grid whose cell indices
+        // and in-cell fractions are exact to well within `PRUNE_SLACK`
+        // (not through periods, nor on the saturated grid of a vast
+        // extent).
+        let prune = !self.any_periodic && grid.n.iter().all(|&m| m < 1 << 30);
+        // Per axis, the squared distance from the particle to each of the
+        // cells around it (zero for its own; cell sides infinite on an axis
+        // of zero extent, which has one cell).
+        let gaps = |k: usize, around: &[usize; 3], m: usize| -> [f64; 3] {
+            let mut g = [0.0; 3];
+            if prune {
+                let side = if grid.inv_size[k] > 0.0 { 1.0 / grid.inv_size[k] } else { f64::INFINITY };
+                let frac = (xi[k] - grid.lo[k]) * grid.inv_size[k] - c[k] as f64;
+                for (g, &ck) in g.iter_mut().zip(&around[..m]) {
+                    let cells = match ck.cmp(&c[k]) {
+                        std::cmp::Ordering::Less => frac,
+                        std::cmp::Ordering::Greater => 1.0 - frac,
+                        std::cmp::Ordering::Equal => continue,
+                    };
+                    let gap = (cells - PRUNE_SLACK).max(0.0) * side;
+                    *g = gap * gap;
+                }
+            }
+            g
+        };
+        let (gx, gy, gz) = (gaps(0, &ax, nx), gaps(1, &ay, ny), gaps(2, &az, nz));
+        let reach = UniformReach(r2);
+        let mut found = 0;
+        // The buckets scanned so far (hashed cells only: two cells around a
+        // particle may share one).
+        let mut seen = [usize::MAX; 27];
+        let mut nseen = 0;
+        for (&cz, &gz) in az[..nz].iter().zip(&gz) {
+            for (&cy, &gy) in ay[..ny].iter().zip(&gy) {
+                for (&cx, &gx) in ax[..nx].iter().zip(&gx) {
+                    if gx + gy + gz >= r2 {
+                        continue;
+                    }
+                    let bucket = grid.bucket([cx, cy, cz]);
+                    if grid.hashed.is_some() {
+                        if seen[..nseen].contains(&bucket) {
+                            continue;
+                        }
+                        seen[nseen] = bucket;
+                        nseen += 1;
+                    }
+                    for &j in &self.sorted[self.cell_start[bucket] as usize..self.cell_start[bucket + 1] as usize] {
+                        found = self.test(i, j as usize, &reach, out, found);
+                    }
+                }
+            }
+        }
+        found
     }
 
     /// Append to `out` (as far as it holds) the particles of `level` within
@@ -429,7 +526,7 @@ impl NeighbourSearch for CellList {
         };
         self.lists.fill(n, |i, out| {
             let found = match radii {
-                SearchRadii::Uniform(r) => query.scan(i, &view(0), r, &UniformReach(r * r), out, 0),
+                SearchRadii::Uniform(r) => query.scan_uniform(i, &grids[0], r, out),
                 SearchRadii::PerParticle(all) => {
                     let ri = all[i];
                     let pair = PairReach { ri, radii: all };
