@@ -26,6 +26,48 @@ fn parallel_run_is_bit_identical_to_serial() {
 }
 
 #[test]
+fn metering_the_viscosity_changes_nothing_and_reports_its_heating() {
+    use sped::core::terms::Metered;
+    // A block with random velocities of a few m/s: approaching pairs that
+    // the viscosity brakes; the same state under three terms.
+    fn block<T: PairTerm>(
+        terms: T,
+    ) -> Simulation<Models<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, CellList, T>> {
+        let (materials, particles) = random_block(6);
+        SimulationBuilder::new(D3, CubicSpline, materials, particles)
+            .config(block_config())
+            .terms(terms)
+            .build()
+            .unwrap()
+    }
+    let visc = ArtificialViscosity::default();
+    let (mut plain, mut metered, mut none) = (block(visc), block(Metered(visc)), block(()));
+    metered.evaluate().unwrap();
+    none.evaluate().unwrap();
+    // The heating reported is the kinetic energy the viscous forces take,
+    // `−Σ m_i v_i · a_i^visc` (the pair forces are antisymmetric, so each
+    // pair's work on the two velocities is its heat): the same sum taken
+    // two ways, equal to round-off of its largest term.
+    let p = metered.particles();
+    let (mut work, mut scale) = (0.0, 0.0);
+    for i in 0..p.len() {
+        let w = p.mass[i] * p.velocity[i].dot(metered.accelerations()[i] - none.accelerations()[i]);
+        work += w;
+        scale += w.abs();
+    }
+    let power = metered.dissipation_power();
+    assert!(power > 0.0, "approaching pairs heat: {power}");
+    assert!((power + work).abs() < 1e-9 * scale, "reported {power:e} W, removed {:e} W (scale {scale:e})", -work);
+    // Metering changes no bit of the run, and an unmetered scene reports
+    // nothing.
+    plain.run_steps(20).unwrap();
+    metered.run_steps(20).unwrap();
+    assert_eq!(plain.state_hash(), metered.state_hash());
+    assert!(metered.dissipated_energy() > 0.0);
+    assert_eq!((plain.dissipated_energy(), plain.dissipation_power()), (0.0, 0.0));
+}
+
+#[test]
 fn kd_tree_and_cell_list_agree() {
     // Same pairs, different summation order: equal to round-off.
     let (materials, particles) = random_block(8);

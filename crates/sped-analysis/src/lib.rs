@@ -17,6 +17,7 @@ pub mod clumps;
 pub mod estimates;
 pub mod outcome;
 pub mod rotation;
+pub mod scaling;
 pub mod shape;
 
 pub use axes::{Axes, caliper_axes, inertia_axes};

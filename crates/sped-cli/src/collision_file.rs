@@ -31,7 +31,7 @@
 use crate::error::CliError;
 use serde::{Deserialize, Serialize};
 use sped::collision::{
-    CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots, MIN_PARTICLES_PER_BODY, RockPreset,
+    CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots, Integrity, MIN_PARTICLES_PER_BODY, RockPreset,
 };
 use sped::core::Formats;
 use sped::prelude::*;
@@ -174,6 +174,9 @@ pub struct BodySection {
     /// Rock preset (basalt, granite, ice, iron).
     #[serde(default = "basalt")]
     pub material: String,
+    /// At the start: intact (with its flaws), shattered or strengthless.
+    #[serde(default = "intact", skip_serializing_if = "is_intact")]
+    pub integrity: String,
     /// Particles (or `spacing`; the impactor without either takes the
     /// target's spacing).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -193,6 +196,14 @@ fn basalt() -> String {
     "basalt".into()
 }
 
+fn intact() -> String {
+    Integrity::Intact.name().into()
+}
+
+fn is_intact(s: &str) -> bool {
+    s == Integrity::Intact.name()
+}
+
 fn z_axis() -> [f64; 3] {
     [0.0, 0.0, 1.0]
 }
@@ -200,7 +211,15 @@ fn z_axis() -> [f64; 3] {
 impl BodySection {
     /// A 50 km basalt body of `particles`, at rest (the seed's).
     pub fn seed_body(particles: Option<usize>) -> Self {
-        Self { radius: 50e3, material: basalt(), particles, spacing: None, spin_period_h: None, spin_axis: z_axis() }
+        Self {
+            radius: 50e3,
+            material: basalt(),
+            integrity: intact(),
+            particles,
+            spacing: None,
+            spin_period_h: None,
+            spin_axis: z_axis(),
+        }
     }
 }
 
@@ -365,6 +384,10 @@ impl CollisionFile {
             let names: Vec<&str> = RockPreset::ALL.iter().map(|m| m.name()).collect();
             usage(&key("material"), format!("unknown rock `{}` (one of {})", b.material, names.join(", ")))
         })?;
+        let integrity = Integrity::from_name(&b.integrity).ok_or_else(|| {
+            let names: Vec<&str> = Integrity::ALL.iter().map(|m| m.name()).collect();
+            usage(&key("integrity"), format!("unknown integrity `{}` (one of {})", b.integrity, names.join(", ")))
+        })?;
         let particles = match (b.particles, b.spacing, target_spacing) {
             (Some(_), Some(_), _) => {
                 return Err(usage(&format!("collision.{which}"), "give `particles` or `spacing`, not both"));
@@ -388,7 +411,7 @@ impl CollisionFile {
                 ),
             ));
         }
-        let mut body = CollisionBody::new(radius, material, particles);
+        let mut body = CollisionBody::new(radius, material, particles).with_integrity(integrity);
         if let Some(period) = b.spin_period_h {
             let period = check_positive(&key("spin_period_h"), period)?;
             let axis = DVec3::from_array(b.spin_axis);

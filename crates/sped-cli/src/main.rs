@@ -174,6 +174,12 @@ struct CollideArgs {
     /// Impactor rock.
     #[arg(long, default_value = "basalt", value_parser = ROCKS)]
     impactor_material: String,
+    /// Target at the start: intact rock with its flaws, shattered (fully damaged, with the rock's friction) or strengthless (fully damaged, no friction)
+    #[arg(long, default_value = "intact", value_parser = INTEGRITIES)]
+    target_integrity: String,
+    /// Impactor at the start: intact, shattered or strengthless (as --target-integrity)
+    #[arg(long, default_value = "intact", value_parser = INTEGRITIES)]
+    impactor_integrity: String,
     /// Target spin period (hours, > 0; default: no spin).
     #[arg(long, value_parser = positive)]
     target_spin_period: Option<f64>,
@@ -247,7 +253,7 @@ struct CollideArgs {
 }
 
 /// The flags a collision scene file replaces.
-const SCENE_FLAGS: [&str; 27] = [
+const SCENE_FLAGS: [&str; 29] = [
     "v",
     "theta",
     "impact_parameter",
@@ -258,6 +264,8 @@ const SCENE_FLAGS: [&str; 27] = [
     "impactor_radius",
     "target_material",
     "impactor_material",
+    "target_integrity",
+    "impactor_integrity",
     "target_spin_period",
     "target_spin_axis",
     "impactor_spin_period",
@@ -279,6 +287,7 @@ const SCENE_FLAGS: [&str; 27] = [
 
 /// The rock presets.
 const ROCKS: [&str; 4] = ["basalt", "granite", "ice", "iron"];
+const INTEGRITIES: [&str; 3] = ["intact", "shattered", "strengthless"];
 
 /// A direction `x,y,z`.
 type Axis = [f64; 3];
@@ -311,10 +320,15 @@ impl CollideArgs {
                 CollisionFile::parse(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?
             }
             None => {
-                let body = |radius: f64, material: &str, particles: Option<usize>, spin: Option<f64>, axis: Axis| {
+                let body = |radius: f64,
+                            (material, integrity): (&str, &str),
+                            particles: Option<usize>,
+                            spin: Option<f64>,
+                            axis: Axis| {
                     BodySection {
                         radius,
                         material: material.into(),
+                        integrity: integrity.into(),
                         particles: if self.spacing.is_some() { None } else { particles },
                         spacing: self.spacing,
                         spin_period_h: spin,
@@ -331,14 +345,14 @@ impl CollideArgs {
                 c.stop_when_settled = !self.run_to_end;
                 c.target = body(
                     self.target_radius,
-                    &self.target_material,
+                    (&self.target_material, &self.target_integrity),
                     Some(self.particles),
                     self.target_spin_period,
                     self.target_spin_axis,
                 );
                 c.impactor = body(
                     self.impactor_radius,
-                    &self.impactor_material,
+                    (&self.impactor_material, &self.impactor_integrity),
                     self.impactor_particles,
                     self.impactor_spin_period,
                     self.impactor_spin_axis,
@@ -473,10 +487,10 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
     line["output"] = output.display().to_string().into();
     let (t, i) = (&p.scene.target, &p.scene.impactor);
     line["bodies"] = serde_json::json!({
-        "target": {"radius_m": t.radius, "material": t.material.name(), "particles": t.particles,
-            "spin_rad_s": t.spin.to_array()},
-        "impactor": {"radius_m": i.radius, "material": i.material.name(), "particles": i.particles,
-            "spin_rad_s": i.spin.to_array()}});
+        "target": {"radius_m": t.radius, "material": t.material.name(), "integrity": t.integrity.name(),
+            "particles": t.particles, "spin_rad_s": t.spin.to_array()},
+        "impactor": {"radius_m": i.radius, "material": i.material.name(), "integrity": i.integrity.name(),
+            "particles": i.particles, "spin_rad_s": i.spin.to_array()}});
     // The settings of the solver that ran (the `[solver]` table's keys).
     line["solver"] = serde_json::json!({"courant": p.courant, "signal_speed": p.signal_speed.name(),
         "opening_angle": p.opening_angle, "gravity_reuse": p.gravity_reuse(), "relative_change": p.relative_change});

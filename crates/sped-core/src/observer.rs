@@ -28,6 +28,10 @@ pub struct StepInfo {
     pub initial: Conserved,
     /// End time of the run, when it has one.
     pub end_time: Option<f64>,
+    /// The internal energy metered terms (the artificial viscosity as
+    /// `Metered`) have made since the start (J; zero without one, and in
+    /// the per-step stop condition).
+    pub dissipated: f64,
 }
 
 /// The state an observer sees.

@@ -628,6 +628,19 @@ impl<S: Scheme> Simulation<S> {
         self.system.gravity_angular_impulse()
     }
 
+    /// The internal energy the metered terms (`sped_sph::terms::Metered`:
+    /// the collision's artificial viscosity) have made since the start of
+    /// the run (J; kept in checkpoints; zero without a metered term).
+    pub fn dissipated_energy(&self) -> f64 {
+        self.system.dissipated_energy()
+    }
+
+    /// The rate at which the metered terms heat the particles at the last
+    /// evaluation, `Σ m_i q_i` (W; zero without a metered term).
+    pub fn dissipation_power(&self) -> f64 {
+        self.system.dissipation_power()
+    }
+
     /// The gravity model.
     pub fn gravity(&self) -> &S::Gravity {
         self.system.gravity()
@@ -857,6 +870,7 @@ impl<S: Scheme> Simulation<S> {
             conserved: self.system.conserved(),
             initial: self.initial,
             end_time: end,
+            dissipated: self.system.dissipated_energy(),
         }
     }
 
@@ -947,6 +961,7 @@ impl<S: Scheme> Simulation<S> {
                 conserved: Conserved::default(),
                 initial: self.initial,
                 end_time: end,
+                dissipated: 0.0,
             };
             if stop(&info, self.system.particles()) {
                 break StopReason::Condition;

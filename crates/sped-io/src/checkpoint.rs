@@ -48,7 +48,7 @@ use std::path::Path;
 /// File signature.
 pub const MAGIC: &[u8; 8] = b"SPEDCKPT";
 /// Format version written by this build.
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]

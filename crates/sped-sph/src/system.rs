@@ -150,6 +150,8 @@ pub(crate) struct Pass2 {
     pub signal_speed: f64,
     /// Correction of the drift velocity (XSPH).
     pub drift: DVec3,
+    /// The metered terms' share of `du/dt` ([`crate::terms::Metered`]).
+    pub dissipation: f64,
 }
 
 /// The largest and second largest of the values two pairs `(largest,
@@ -209,6 +211,13 @@ pub struct SphSystem<S: Scheme> {
     /// Its value at the integrator's `save` (a kick from the saved state
     /// replaces the predictor kicks since).
     saved_impulse: DVec3,
+    /// `Σ m_i q_i` of the last evaluation, `q_i` the metered terms' heating
+    /// ([`crate::terms::Metered`]; zero without one).
+    dissipation_power: f64,
+    /// `∫ Σ m q dt` as the kicks applied it (the energy the metered terms
+    /// have turned into heat since the start), and its value at `save`.
+    dissipated: f64,
+    saved_dissipated: f64,
     /// Self-gravity softened with smoothing lengths that follow the density:
     /// the field is computed before the passes, with `∂φ_i/∂h_i`, whose
     /// work enters the momentum equation as the isotropic stress
@@ -263,6 +272,9 @@ impl<S: Scheme> SphSystem<S> {
             stage_times: Default::default(),
             gravity_torque: DVec3::ZERO,
             gravity_angular_impulse: DVec3::ZERO,
+            dissipation_power: 0.0,
+            dissipated: 0.0,
+            saved_dissipated: 0.0,
             saved_impulse: DVec3::ZERO,
             softening_term,
             gravity_field: Vec::new(),
@@ -338,6 +350,20 @@ impl<S: Scheme> SphSystem<S> {
     /// `∫ Σ m x × g dt` as the kicks applied it.
     pub fn gravity_angular_impulse(&self) -> DVec3 {
         self.gravity_angular_impulse
+    }
+
+    /// The rate at which the metered terms ([`crate::terms::Metered`]: the
+    /// artificial viscosity in a collision) heat the particles at the last
+    /// evaluation, `Σ m_i q_i` (W; zero without a metered term).
+    pub fn dissipation_power(&self) -> f64 {
+        self.dissipation_power
+    }
+
+    /// The time integral of [`SphSystem::dissipation_power`] as the kicks
+    /// applied the energy rates (J): the internal energy the metered terms
+    /// have made since the start.
+    pub fn dissipated_energy(&self) -> f64 {
+        self.dissipated
     }
 
     /// Derivative evaluations so far.
@@ -958,6 +984,10 @@ impl<S: Scheme> System for SphSystem<S> {
         self.pass1();
         let t2 = std::time::Instant::now();
         self.pass2();
+        if self.terms.meters_heating() {
+            let (m, p2) = (&self.particles.mass, &self.pass2);
+            self.dissipation_power = crate::diagnostics::ordered_sum_index(m.len(), |i| m[i] * p2[i].dissipation);
+        }
         let t3 = std::time::Instant::now();
         self.add_gravity();
         let t4 = std::time::Instant::now();
@@ -978,6 +1008,7 @@ impl<S: Scheme> System for SphSystem<S> {
 
     fn kick(&mut self, dt: f64) {
         self.gravity_angular_impulse += self.gravity_torque * dt;
+        self.dissipated += self.dissipation_power * dt;
         self.advance_fields(dt, false, true);
     }
 
@@ -986,11 +1017,13 @@ impl<S: Scheme> System for SphSystem<S> {
     /// pressure, energy and state, so a return here would be done twice.
     fn predict(&mut self, dt: f64) {
         self.gravity_angular_impulse += self.gravity_torque * dt;
+        self.dissipated += self.dissipation_power * dt;
         self.advance_fields(dt, false, false);
     }
 
     fn save(&mut self) {
         self.saved_impulse = self.gravity_angular_impulse;
+        self.saved_dissipated = self.dissipated;
         self.particles.save_into(&mut self.saved, S::Rheology::HAS_DEVIATORIC_STRESS);
     }
 
@@ -1000,6 +1033,7 @@ impl<S: Scheme> System for SphSystem<S> {
 
     fn kick_from_saved(&mut self, dt: f64) {
         self.gravity_angular_impulse = self.saved_impulse + self.gravity_torque * dt;
+        self.dissipated = self.saved_dissipated + self.dissipation_power * dt;
         self.advance_fields(dt, true, true);
     }
 

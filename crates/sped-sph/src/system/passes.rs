@@ -193,6 +193,7 @@ impl<S: Scheme> SphSystem<S> {
                 out.energy_rate = finish.energy_rate;
                 out.signal_speed = finish.signal_speed;
                 out.drift = if free { finish.drift } else { DVec3::ZERO };
+                out.dissipation = finish.dissipation;
             },
         );
         (self.acceleration, self.pass2) = (acceleration, pass2);
@@ -393,7 +394,12 @@ impl<'a, S: Scheme> PairScene<'a, S> {
             a += g.stress_l.sum() * (1.0 / me.density) + own.self_force;
             du += own.stress_power;
         }
-        let mut finish = Finish { signal_speed: own.signal_longitudinal_speed, drift: DVec3::ZERO, energy_rate: du };
+        let mut finish = Finish {
+            signal_speed: own.signal_longitudinal_speed,
+            drift: DVec3::ZERO,
+            energy_rate: du,
+            dissipation: 0.0,
+        };
         let own_i = Own { density: me.density, sound_speed: me.sound_speed, smoothing_length: me.smoothing_length };
         self.terms.finish(&self.setup, &own_i, g.terms, &mut finish);
         (a, finish)

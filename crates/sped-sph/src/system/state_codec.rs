@@ -23,6 +23,8 @@ impl<S: Scheme> SphSystem<S> {
         out.u64(self.evaluations);
         out.vec3(self.gravity_torque);
         out.vec3(self.gravity_angular_impulse);
+        out.f64(self.dissipation_power);
+        out.f64(self.dissipated);
         encode_step_limit(out, self.limits.courant);
         encode_step_limit(out, self.limits.force);
         encode_step_limit(out, self.limits.relative_change);
@@ -65,6 +67,8 @@ impl<S: Scheme> SphSystem<S> {
         self.evaluations = input.u64()?;
         self.gravity_torque = input.vec3()?;
         self.gravity_angular_impulse = input.vec3()?;
+        self.dissipation_power = input.f64()?;
+        self.dissipated = input.f64()?;
         self.limits.courant = decode_step_limit(input)?;
         self.limits.force = decode_step_limit(input)?;
         self.limits.relative_change = decode_step_limit(input)?;
@@ -95,7 +99,15 @@ impl<S: Scheme> SphSystem<S> {
             })
             .collect::<Result<_, DecodeError>>()?;
         self.pass2 = (0..n)
-            .map(|_| Ok(Pass2 { energy_rate: input.f64()?, signal_speed: input.f64()?, drift: input.vec3()? }))
+            .map(|_| {
+                // (The heating is summed into `dissipation_power`, stored above.)
+                Ok(Pass2 {
+                    energy_rate: input.f64()?,
+                    signal_speed: input.f64()?,
+                    drift: input.vec3()?,
+                    dissipation: 0.0,
+                })
+            })
             .collect::<Result<_, DecodeError>>()?;
         self.state_rate = (0..n).map(|_| StateOf::<S>::decode(input)).collect::<Result<_, _>>()?;
         let blob = input.blob()?;

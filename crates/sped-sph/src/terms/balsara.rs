@@ -60,6 +60,10 @@ impl<V: PairTerm> PairTerm for Balsara<V> {
         self.0.corrects_drift()
     }
 
+    fn meters_heating(&self) -> bool {
+        self.0.meters_heating()
+    }
+
     #[inline(always)]
     fn record(&self, setup: &V::Setup, p: &Particle) -> (f64, V::Record) {
         (Self::switch(&p.velocity_gradient, p.sound_speed, p.smoothing_length), self.0.record(setup, p))

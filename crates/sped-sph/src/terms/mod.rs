@@ -28,11 +28,13 @@
 
 mod artificial_stress;
 mod balsara;
+mod metered;
 mod viscosity;
 mod xsph;
 
 pub use artificial_stress::{ArtificialStress, artificial_stress};
 pub use balsara::Balsara;
+pub use metered::Metered;
 pub use viscosity::ArtificialViscosity;
 pub use xsph::Xsph;
 
@@ -192,6 +194,10 @@ pub struct Finish {
     /// `du/dt` (starts at the stress's and the pair forces' work; a term
     /// that heats outside its force, such as conduction, adds to it).
     pub energy_rate: f64,
+    /// The share of `energy_rate` that metered terms' forces do ([`Metered`]:
+    /// the artificial viscosity's heating in an energy budget); reported,
+    /// never added to the energy again.
+    pub dissipation: f64,
 }
 
 /// A term of the right-hand side (see the module documentation).
@@ -229,6 +235,12 @@ pub trait PairTerm: Clone + Debug + Send + Sync + 'static {
 
     /// True when the term corrects the drift velocity ([`Finish::drift`]).
     fn corrects_drift(&self) -> bool {
+        false
+    }
+
+    /// True when the term reports its heating ([`Finish::dissipation`],
+    /// [`Metered`]), so that the system sums it.
+    fn meters_heating(&self) -> bool {
         false
     }
 
@@ -362,6 +374,10 @@ impl<T: PairTerm> PairTerm for Option<T> {
         self.as_ref().is_some_and(T::corrects_drift)
     }
 
+    fn meters_heating(&self) -> bool {
+        self.as_ref().is_some_and(T::meters_heating)
+    }
+
     #[inline(always)]
     fn record(&self, setup: &Self::Setup, particle: &Particle) -> T::Record {
         match (self, setup) {
@@ -465,6 +481,10 @@ macro_rules! tuple_terms {
 
             fn corrects_drift(&self) -> bool {
                 false $(|| self.$k.corrects_drift())+
+            }
+
+            fn meters_heating(&self) -> bool {
+                false $(|| self.$k.meters_heating())+
             }
 
             #[inline(always)]
@@ -637,6 +657,8 @@ mod tests {
                 pairs, own, f,
             );
             lanes_equal_scalar(&Some(ArtificialViscosity::default()), [(); 3], pairs, own, f);
+            lanes_equal_scalar(&Metered(ArtificialViscosity::default()), [(); 3], pairs, own, f);
+            lanes_equal_scalar(&Metered(Balsara(ArtificialViscosity::default())), [(s[0], ()), (s[1], ()), (s[2], ())], pairs, own, f);
             lanes_equal_scalar(&None::<ArtificialViscosity>, [(); 3], pairs, own, f);
             let standard: StandardTerms =
                 (Some(ArtificialViscosity::default()), Some(ArtificialStress::gray(0.77)), Some(Xsph { epsilon: 0.3 }));

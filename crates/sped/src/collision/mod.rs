@@ -47,6 +47,7 @@ pub use run::{
     CollisionTerms, EnergySample, run, run_from, setup, sph_config,
 };
 pub use scene::{
-    CollisionBody, CollisionBuilder, MIN_PARTICLES_PER_BODY, Placement, Rock, RockPreset, place_bodies, two_body_until,
+    CollisionBody, CollisionBuilder, Integrity, MIN_PARTICLES_PER_BODY, Placement, Rock, RockPreset, place_bodies,
+    two_body_until,
 };
 pub use settle::{SettleRule, Stop, checkpoint_data, split_checkpoint_data};

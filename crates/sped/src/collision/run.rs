@@ -4,6 +4,7 @@
 use super::remnant::{RemnantSample, measure_remnant};
 use super::scene::{CollisionBuilder, Rock};
 use crate::analysis::{Axes, ShapeClass};
+use crate::core::terms::Metered;
 use crate::prelude::*;
 use crate::summary::Headline;
 
@@ -68,6 +69,9 @@ pub struct CollisionParams {
     pub remnant_every: u64,
     /// Particle snapshots during the run.
     pub snapshots: Option<CollisionSnapshots>,
+    /// The artificial viscosity ([`COLLISION_VISCOSITY`] by default), its
+    /// heating metered for the energy budget ([`EnergySample::viscous`]).
+    pub viscosity: ArtificialViscosity,
 }
 
 /// Particle snapshots of a collision while it runs: `snapshot_NNNNN.*` in
@@ -106,6 +110,9 @@ pub struct EnergySample {
     pub internal: f64,
     /// Gravitational potential energy.
     pub potential: f64,
+    /// The internal energy the artificial viscosity has made since the
+    /// start (its pair forces' work, summed apart; part of `internal`).
+    pub viscous: f64,
 }
 
 impl EnergySample {
@@ -129,6 +136,7 @@ impl Observer<DamageState> for EnergyRecorder {
             kinetic: c.kinetic_energy,
             internal: c.internal_energy,
             potential: c.potential_energy,
+            viscous: obs.info.dissipated,
         };
         let mut v = self.0.lock().map_err(|e| e.to_string())?;
         // The end of a run is observed once more at the same step.
@@ -187,6 +195,7 @@ impl CollisionParams {
             final_snapshot: None,
             remnant_every: 500,
             snapshots: None,
+            viscosity: COLLISION_VISCOSITY,
         }
     }
 }
@@ -279,8 +288,8 @@ pub struct CollisionResult {
 
 /// The collision's terms beside the stress divergence: Monaghan's
 /// viscosity alone, compiled in (no artificial stress or XSPH record in the
-/// neighbour records).
-pub type CollisionTerms = ArtificialViscosity;
+/// neighbour records), its heating metered for the energy budget.
+pub type CollisionTerms = Metered<ArtificialViscosity>;
 
 /// The collision's Courant factor: half the measured stability limit of
 /// leapfrog on the intact rock's longitudinal wave (`dt ≈ 0.27 h/c_L`
@@ -347,7 +356,7 @@ pub type CollisionSimulation = Simulation<CollisionModels>;
 /// floor (as standard terms; [`setup`] compiles the viscosity in instead).
 pub fn sph_config(p: &CollisionParams) -> SphConfig {
     SphConfig {
-        viscosity: Some(COLLISION_VISCOSITY),
+        viscosity: Some(p.viscosity),
         artificial_stress: None,
         kernel_correction: p.kernel_correction,
         density_floor: p.density_floor,
@@ -363,8 +372,8 @@ pub fn sph_config(p: &CollisionParams) -> SphConfig {
 /// (θ = 0.4, quadrupoles, reused while particles move < 0.2 h, the reused
 /// field extrapolated in time).
 pub fn setup(p: &CollisionParams, particles: Particles<DamageState>) -> Result<CollisionSetup, SpedError> {
-    let (target_eos, target_rock) = p.scene.target.material.models()?;
-    let (impactor_eos, impactor_rock) = p.scene.impactor.material.models()?;
+    let (target_eos, target_rock) = p.scene.target.models()?;
+    let (impactor_eos, impactor_rock) = p.scene.impactor.models()?;
     let materials: Vec<Material<Tillotson, Rock>> =
         vec![Material::new("target", target_eos, target_rock), Material::new("impactor", impactor_eos, impactor_rock)];
     let config = sph_config(p);
@@ -376,7 +385,7 @@ pub fn setup(p: &CollisionParams, particles: Particles<DamageState>) -> Result<C
     control.relative_change = p.relative_change;
     Ok(SimulationBuilder::new(D3, CubicSpline, materials, particles)
         .config(config)
-        .terms(COLLISION_VISCOSITY)
+        .terms(Metered(p.viscosity))
         .gravity(gravity)
         .time_step(control))
 }
@@ -727,12 +736,14 @@ impl CollisionResult {
     }
 
     /// The energy history as CSV (a header line, then one line per sample):
-    /// time, kinetic, internal, gravitational and total energy, and the
-    /// total's change relative to the first sample.
+    /// time, kinetic, internal, gravitational and total energy, the
+    /// total's change relative to the first sample, and the internal energy
+    /// the artificial viscosity has made since the start (part of the
+    /// internal energy: the rest is the work of pressure and stress).
     pub fn energy_csv(&self) -> String {
         use std::fmt::Write;
         let e0 = self.energy.first().map_or(f64::NAN, |s| s.total());
-        let mut csv = String::from("time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change\n");
+        let mut csv = String::from("time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change,viscous_J\n");
         for s in &self.energy {
             // (Writing into a `String` cannot fail.)
             let _ = writeln!(
@@ -740,13 +751,14 @@ impl CollisionResult {
                 // (`{:e}`: the shortest form that reads back to the bits; `{}`
                 // writes 1.3e22 J as a 23-digit integer, which numeric
                 // readers take for an overflowing int64.)
-                "{:e},{:e},{:e},{:e},{:e},{:e}",
+                "{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
                 s.time,
                 s.kinetic,
                 s.internal,
                 s.potential,
                 s.total(),
-                (s.total() - e0) / e0.abs()
+                (s.total() - e0) / e0.abs(),
+                s.viscous
             );
         }
         csv

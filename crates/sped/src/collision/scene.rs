@@ -240,6 +240,43 @@ impl RockPreset {
     }
 }
 
+/// What a body's rock holds together with at the start: its own flaws
+/// (intact rock that fractures as it is loaded), or already fully damaged.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum Integrity {
+    /// Intact rock with its Weibull flaws (the seed's bodies).
+    #[default]
+    Intact,
+    /// Fully damaged from the start, with the rock's damaged friction: a
+    /// rubble pile held by friction and gravity (Jutzi 2015's pre-shattered
+    /// bodies).
+    Shattered,
+    /// Fully damaged and without friction: no tension and no yield stress,
+    /// a fluid held by gravity alone (the strengthless bodies of the
+    /// gravity regime's scaling laws, Leinhardt & Stewart 2012).
+    Strengthless,
+}
+
+impl Integrity {
+    /// Every variant.
+    pub const ALL: [Self; 3] = [Self::Intact, Self::Shattered, Self::Strengthless];
+
+    /// The name in flags and scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Intact => "intact",
+            Self::Shattered => "shattered",
+            Self::Strengthless => "strengthless",
+        }
+    }
+
+    /// The variant of `name` (as [`Integrity::name`] writes it).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
 /// One body of a collision: a hydrostatic sphere of one rock on an HCP
 /// lattice, possibly spinning.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -248,6 +285,8 @@ pub struct CollisionBody {
     pub radius: f64,
     /// Rock.
     pub material: RockPreset,
+    /// Intact, shattered or strengthless at the start.
+    pub integrity: Integrity,
     /// Particles (about: the lattice inside the sphere decides).
     pub particles: usize,
     /// Rigid spin about its centre (angular velocity, rad/s).
@@ -257,7 +296,25 @@ pub struct CollisionBody {
 impl CollisionBody {
     /// A body at rest.
     pub fn new(radius: f64, material: RockPreset, particles: usize) -> Self {
-        Self { radius, material, particles, spin: DVec3::ZERO }
+        Self { radius, material, integrity: Integrity::Intact, particles, spin: DVec3::ZERO }
+    }
+
+    /// The same body, intact, shattered or strengthless.
+    pub fn with_integrity(mut self, integrity: Integrity) -> Self {
+        self.integrity = integrity;
+        self
+    }
+
+    /// The equation of state and the rock model of this body: its preset's
+    /// ([`RockPreset::models`]), without friction where it is strengthless.
+    pub fn models(&self) -> Result<(Tillotson, Rock), SpedError> {
+        let (eos, mut rock) = self.material.models()?;
+        if self.integrity == Integrity::Strengthless {
+            // Fully damaged rock yields at `μ_d P` (Collins); with `μ_d = 0`
+            // at zero deviatoric stress, and damage takes its tension.
+            rock.yield_criterion.damaged_friction = 0.0;
+        }
+        Ok((eos, rock))
     }
 
     /// Spinning with period `period` (s) about `axis` (any length but zero).
@@ -422,7 +479,7 @@ impl CollisionBuilder {
         let g = self.gravitational_constant;
         let mut bodies = Vec::new();
         for (k, body) in [(0u32, self.target), (1u32, self.impactor)] {
-            let (eos, _) = body.material.models()?;
+            let (eos, _) = body.models()?;
             let dx = body.spacing();
             let mut p: Particles<DamageState> = Particles::new();
             let n = Body::sphere(DVec3::ZERO, body.radius)
@@ -432,7 +489,12 @@ impl CollisionBuilder {
                 .spin(body.spin)
                 .add_hydrostatic(&mut p, &eos, g, |_| {})?
                 .len();
-            let flaws = deal_flaws(body.material.weibull(), n as f64 * dx.powi(3), n, self.seed + k as u64)?;
+            let flaws = match body.integrity {
+                Integrity::Intact => {
+                    deal_flaws(body.material.weibull(), n as f64 * dx.powi(3), n, self.seed + k as u64)?
+                }
+                Integrity::Shattered | Integrity::Strengthless => vec![DamageState::fully_damaged(); n],
+            };
             let mass: f64 = p.mass.iter().sum();
             bodies.push((p, flaws, mass));
         }

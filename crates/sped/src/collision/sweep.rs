@@ -131,6 +131,9 @@ impl CaseKey {
 /// A body as a sweep's CSV names it (no commas: one CSV field).
 fn describe(b: &CollisionBody) -> String {
     let mut d = format!("{} R={:?} N={}", b.material.name(), b.radius, b.particles);
+    if b.integrity != super::Integrity::Intact {
+        d.push_str(&format!(" {}", b.integrity.name()));
+    }
     if b.spin != sped_math::DVec3::ZERO {
         d.push_str(&format!(" spin=({:?} {:?} {:?})", b.spin.x, b.spin.y, b.spin.z));
     }

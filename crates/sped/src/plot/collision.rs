@@ -11,7 +11,7 @@ impl CollisionResult {
     /// Write the energy history to `dir/STEM.csv` (see
     /// [`CollisionResult::energy_csv`]) and plot it to `dir/STEM.svg` (and
     /// PNG): kinetic, internal, gravitational and total energy against time
-    /// after contact.
+    /// after contact, and the internal energy the artificial viscosity made.
     pub fn write_energy(&self, dir: &Path, stem: &str) -> Result<(), Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
         write_text(&dir.join(format!("{stem}.csv")), &self.energy_csv())?;
@@ -28,6 +28,7 @@ impl CollisionResult {
             &[
                 series("kinetic", &|s| s.kinetic),
                 series("internal", &|s| s.internal),
+                series("internal made by the artificial viscosity", &|s| s.viscous),
                 series("gravitational", &|s| s.potential),
                 series("total", &|s| s.total()),
             ],
