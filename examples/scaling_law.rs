@@ -10,8 +10,10 @@
 //! Each case is a row of `DIR/scaling.csv` as soon as it has run; cases
 //! already there (same speed, resolution, rock and viscosity) are skipped,
 //! so an interrupted sweep continues where it stopped. The speeds are those
-//! of each ratio for `c* = 1.9` and for `c* = 5`. Draws `DIR/scaling.svg`
-//! (and PNG) from every row of the CSV; ends with one JSON line.
+//! of each ratio for `c* = 1.9` and for `c* = 5`. Each case's energy
+//! history goes to `DIR/energy_v…csv` (and its plot), with the internal
+//! energy the artificial viscosity made. Draws `DIR/scaling.svg` (and PNG)
+//! from every row of the CSV; ends with one JSON line.
 
 use clap::{Parser, ValueEnum};
 use sped::analysis::scaling::{
@@ -215,6 +217,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 largest_remnant_fraction(q_r / q5)
             );
             append(&csv, &line)?;
+            // The case's energy history, with the viscosity's share.
+            let stem = format!("energy_v{v}_{per_body}_{}_alpha{}_beta{}", integrity.name(), args.alpha, args.beta);
+            if let Err(e) = r.write_energy(&dir, &stem) {
+                eprintln!("scaling_law: warning: the energy history was not written: {e}");
+            }
             rows = read_rows(&csv)?;
         }
     }

@@ -21,7 +21,7 @@ fn code(name: &str, args: &[&str]) -> (i32, String) {
 #[test]
 fn examples_reject_unknown_flags_and_bad_values() {
     // (example, a flag its --help names, a bad value of one of its flags)
-    let cases: [(&str, &str, &[&str]); 15] = [
+    let cases: [(&str, &str, &[&str]); 16] = [
         ("bench", "--particles", &["--particles", "abc"]),
         ("blast_wave", "--side", &["--side", "3"]),
         ("cliff_collapse", "--aspects", &["--aspects", "1,-2"]),
@@ -33,6 +33,7 @@ fn examples_reject_unknown_flags_and_bad_values() {
         ("hydrostatic_sphere", "--always", &["--always=3"]),
         ("oscillating_plate", "--formulation", &["--h", "-1"]),
         ("planetesimal_collision", "--theta", &["--v", "abc"]),
+        ("scaling_law", "--integrity", &["--ratios", "0.5,-1"]),
         ("stability", "--quick", &["--quick=3"]),
         ("tensile_bar", "--rates", &["--rates", "1e3,-5"]),
         ("tensile_bar", "--crack-volume", &["--particles", "2"]),

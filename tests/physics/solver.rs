@@ -30,9 +30,8 @@ fn metering_the_viscosity_changes_nothing_and_reports_its_heating() {
     use sped::core::terms::Metered;
     // A block with random velocities of a few m/s: approaching pairs that
     // the viscosity brakes; the same state under three terms.
-    fn block<T: PairTerm>(
-        terms: T,
-    ) -> Simulation<Models<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, CellList, T>> {
+    type Block<T> = Simulation<Models<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, CellList, T>>;
+    fn block<T: PairTerm>(terms: T) -> Block<T> {
         let (materials, particles) = random_block(6);
         SimulationBuilder::new(D3, CubicSpline, materials, particles)
             .config(block_config())
@@ -47,7 +46,11 @@ fn metering_the_viscosity_changes_nothing_and_reports_its_heating() {
     // The heating reported is the kinetic energy the viscous forces take,
     // `−Σ m_i v_i · a_i^visc` (the pair forces are antisymmetric, so each
     // pair's work on the two velocities is its heat): the same sum taken
-    // two ways, equal to round-off of its largest term.
+    // two ways. `a^visc` is the difference of two evaluations whose
+    // accelerations the stress divergence dominates, so its round-off is
+    // about 1e-16 of `|a|`, not of `|a^visc|`: 1e-9 of the sum's scale
+    // leaves room for `|a|/|a^visc|` up to 1e6 (a sign error or a missing
+    // half is a relative error of order one).
     let p = metered.particles();
     let (mut work, mut scale) = (0.0, 0.0);
     for i in 0..p.len() {
@@ -65,6 +68,37 @@ fn metering_the_viscosity_changes_nothing_and_reports_its_heating() {
     assert_eq!(plain.state_hash(), metered.state_hash());
     assert!(metered.dissipated_energy() > 0.0);
     assert_eq!((plain.dissipated_energy(), plain.dissipation_power()), (0.0, 0.0));
+}
+
+#[test]
+fn the_deviatoric_stress_work_is_the_elastic_energy_it_stores() {
+    // Hooke's law without yielding, from zero stress: the deviatoric
+    // stress's work `∫ Σ m S : ∇v / ρ dt` is the shear energy it holds,
+    // `Σ m S : S / (4 μ ρ)` (dS/dt = 2μ ε̇' plus a rotation that keeps
+    // S : S), up to the density's change inside `m/ρ` (below 1.2e-3 here)
+    // and the integrator's error, which halves with the step: a wrong
+    // factor in the work's rate would stay as the step shrinks.
+    let mismatch = |courant: f64| {
+        let (materials, particles) = random_block(6);
+        let mut control = TimeStepControl::default();
+        control.courant = courant;
+        let mut sim = SimulationBuilder::new(D3, CubicSpline, materials, particles)
+            .config(block_config())
+            .time_step(control)
+            .build()
+            .unwrap();
+        sim.run_until(0.02).unwrap();
+        let mu = 22.7e9;
+        let p = sim.particles();
+        let stored: f64 = (0..p.len())
+            .map(|i| p.mass[i] * p.deviatoric_stress[i].double_dot(&p.deviatoric_stress[i]) / (4.0 * mu * p.density[i]))
+            .sum();
+        assert!(stored > 0.0);
+        (sim.deviatoric_work() / stored - 1.0).abs()
+    };
+    let (coarse, fine) = (mismatch(0.3), mismatch(0.15));
+    eprintln!("deviatoric work against stored shear energy: {coarse:e} (Courant 0.3), {fine:e} (0.15)");
+    assert!(coarse < 2e-2 && fine < 0.6 * coarse, "{coarse:e} → {fine:e}");
 }
 
 #[test]

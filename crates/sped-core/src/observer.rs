@@ -32,6 +32,10 @@ pub struct StepInfo {
     /// `Metered`) have made since the start (J; zero without one, and in
     /// the per-step stop condition).
     pub dissipated: f64,
+    /// The work the deviatoric stress has done on the internal energy since
+    /// the start (J; zero without deviatoric stress, and in the per-step
+    /// stop condition).
+    pub deviatoric_work: f64,
 }
 
 /// The state an observer sees.

@@ -641,6 +641,14 @@ impl<S: Scheme> Simulation<S> {
         self.system.dissipation_power()
     }
 
+    /// The work the deviatoric stress has done on the internal energy since
+    /// the start of the run, `∫ Σ m S : ∇v / ρ dt` (J; kept in checkpoints;
+    /// zero without deviatoric stress): the elastic energy it holds plus
+    /// what yielding has dissipated.
+    pub fn deviatoric_work(&self) -> f64 {
+        self.system.deviatoric_work()
+    }
+
     /// The gravity model.
     pub fn gravity(&self) -> &S::Gravity {
         self.system.gravity()
@@ -871,6 +879,7 @@ impl<S: Scheme> Simulation<S> {
             initial: self.initial,
             end_time: end,
             dissipated: self.system.dissipated_energy(),
+            deviatoric_work: self.system.deviatoric_work(),
         }
     }
 
@@ -962,6 +971,7 @@ impl<S: Scheme> Simulation<S> {
                 initial: self.initial,
                 end_time: end,
                 dissipated: 0.0,
+                deviatoric_work: 0.0,
             };
             if stop(&info, self.system.particles()) {
                 break StopReason::Condition;

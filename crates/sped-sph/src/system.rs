@@ -139,6 +139,9 @@ pub(crate) struct OwnTerms {
     /// `σ_i L_i Σ_j V_j ∇_i W_ij / ρ_i` (its neighbours' share is pass 2's;
     /// zero without [`KernelCorrection::Consistent`]).
     pub self_force: DVec3,
+    /// `S : ∇v / ρ`, the deviatoric stress's power per mass (the energy
+    /// budget's elastic–plastic channel; zero without deviatoric stress).
+    pub deviatoric_power: f64,
 }
 
 /// Per-particle results of pass 2 besides the acceleration.
@@ -218,6 +221,14 @@ pub struct SphSystem<S: Scheme> {
     /// have turned into heat since the start), and its value at `save`.
     dissipated: f64,
     saved_dissipated: f64,
+    /// `Σ m_i S_i : ∇v_i / ρ_i` of the last evaluation (zero without
+    /// deviatoric stress), its integral as the kicks applied it (the work
+    /// of the deviatoric stress since the start: elastic energy stored, or
+    /// dissipated where the yield return takes it back), and its value at
+    /// `save`.
+    deviatoric_power: f64,
+    deviatoric_work: f64,
+    saved_deviatoric_work: f64,
     /// Self-gravity softened with smoothing lengths that follow the density:
     /// the field is computed before the passes, with `∂φ_i/∂h_i`, whose
     /// work enters the momentum equation as the isotropic stress
@@ -275,6 +286,9 @@ impl<S: Scheme> SphSystem<S> {
             dissipation_power: 0.0,
             dissipated: 0.0,
             saved_dissipated: 0.0,
+            deviatoric_power: 0.0,
+            deviatoric_work: 0.0,
+            saved_deviatoric_work: 0.0,
             saved_impulse: DVec3::ZERO,
             softening_term,
             gravity_field: Vec::new(),
@@ -364,6 +378,21 @@ impl<S: Scheme> SphSystem<S> {
     /// have made since the start.
     pub fn dissipated_energy(&self) -> f64 {
         self.dissipated
+    }
+
+    /// The rate of work of the deviatoric stress at the last evaluation,
+    /// `Σ m_i S_i : ∇v_i / ρ_i` (W; zero without deviatoric stress).
+    pub fn deviatoric_power(&self) -> f64 {
+        self.deviatoric_power
+    }
+
+    /// The time integral of [`SphSystem::deviatoric_power`] as the kicks
+    /// applied the energy rates (J): the work the deviatoric stress has
+    /// done on the internal energy since the start, the elastic energy it
+    /// holds plus what yielding has dissipated (the rest of the internal
+    /// energy's change, beside the metered terms' heat, is the pressure's).
+    pub fn deviatoric_work(&self) -> f64 {
+        self.deviatoric_work
     }
 
     /// Derivative evaluations so far.
@@ -982,6 +1011,10 @@ impl<S: Scheme> System for SphSystem<S> {
         }
         let t_soft = tg.elapsed();
         self.pass1();
+        if S::Rheology::HAS_DEVIATORIC_STRESS {
+            let (m, own) = (&self.particles.mass, &self.own);
+            self.deviatoric_power = crate::diagnostics::ordered_sum_index(m.len(), |i| m[i] * own[i].deviatoric_power);
+        }
         let t2 = std::time::Instant::now();
         self.pass2();
         if self.terms.meters_heating() {
@@ -1009,6 +1042,7 @@ impl<S: Scheme> System for SphSystem<S> {
     fn kick(&mut self, dt: f64) {
         self.gravity_angular_impulse += self.gravity_torque * dt;
         self.dissipated += self.dissipation_power * dt;
+        self.deviatoric_work += self.deviatoric_power * dt;
         self.advance_fields(dt, false, true);
     }
 
@@ -1018,12 +1052,14 @@ impl<S: Scheme> System for SphSystem<S> {
     fn predict(&mut self, dt: f64) {
         self.gravity_angular_impulse += self.gravity_torque * dt;
         self.dissipated += self.dissipation_power * dt;
+        self.deviatoric_work += self.deviatoric_power * dt;
         self.advance_fields(dt, false, false);
     }
 
     fn save(&mut self) {
         self.saved_impulse = self.gravity_angular_impulse;
         self.saved_dissipated = self.dissipated;
+        self.saved_deviatoric_work = self.deviatoric_work;
         self.particles.save_into(&mut self.saved, S::Rheology::HAS_DEVIATORIC_STRESS);
     }
 
@@ -1034,6 +1070,7 @@ impl<S: Scheme> System for SphSystem<S> {
     fn kick_from_saved(&mut self, dt: f64) {
         self.gravity_angular_impulse = self.saved_impulse + self.gravity_torque * dt;
         self.dissipated = self.saved_dissipated + self.dissipation_power * dt;
+        self.deviatoric_work = self.saved_deviatoric_work + self.deviatoric_power * dt;
         self.advance_fields(dt, true, true);
     }
 

@@ -57,6 +57,7 @@ impl<S: Scheme> SphSystem<S> {
         let keep = keeps_correction(&self.config);
         let quadratic = self.config.kernel_correction == KernelCorrection::Quadratic;
         let bulk_signal = self.config.signal_speed == SignalSpeed::Bulk;
+        let deviatoric_stress = S::Rheology::HAS_DEVIATORIC_STRESS;
         // Kernel values are kept only for what reads them (terms such as
         // the artificial stress and XSPH, the quadratic fit); without them
         // the pair loop evaluates the gradient factor alone.
@@ -145,6 +146,8 @@ impl<S: Scheme> SphSystem<S> {
                         };
                         let own_part = own_stress(consistent, &input, &corrected, &sums.volume_gradient);
                         (own.self_force, own.stress_power) = (own_part.self_force, own_part.stress_power);
+                        own.deviatoric_power =
+                            if deviatoric_stress { r.sigma.deviatoric().double_dot_full(&grad) / rho_i } else { 0.0 };
                         if let Some(slot) = slot {
                             *slot = corrected.correction.transposed();
                         }

@@ -25,6 +25,8 @@ impl<S: Scheme> SphSystem<S> {
         out.vec3(self.gravity_angular_impulse);
         out.f64(self.dissipation_power);
         out.f64(self.dissipated);
+        out.f64(self.deviatoric_power);
+        out.f64(self.deviatoric_work);
         encode_step_limit(out, self.limits.courant);
         encode_step_limit(out, self.limits.force);
         encode_step_limit(out, self.limits.relative_change);
@@ -69,6 +71,8 @@ impl<S: Scheme> SphSystem<S> {
         self.gravity_angular_impulse = input.vec3()?;
         self.dissipation_power = input.f64()?;
         self.dissipated = input.f64()?;
+        self.deviatoric_power = input.f64()?;
+        self.deviatoric_work = input.f64()?;
         self.limits.courant = decode_step_limit(input)?;
         self.limits.force = decode_step_limit(input)?;
         self.limits.relative_change = decode_step_limit(input)?;

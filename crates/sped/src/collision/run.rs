@@ -113,6 +113,11 @@ pub struct EnergySample {
     /// The internal energy the artificial viscosity has made since the
     /// start (its pair forces' work, summed apart; part of `internal`).
     pub viscous: f64,
+    /// The work the deviatoric stress has done on the internal energy since
+    /// the start (the elastic energy held and what yielding dissipated;
+    /// part of `internal`: the rest of its change, beside `viscous`, is
+    /// the pressure's).
+    pub deviatoric: f64,
 }
 
 impl EnergySample {
@@ -137,6 +142,7 @@ impl Observer<DamageState> for EnergyRecorder {
             internal: c.internal_energy,
             potential: c.potential_energy,
             viscous: obs.info.dissipated,
+            deviatoric: obs.info.deviatoric_work,
         };
         let mut v = self.0.lock().map_err(|e| e.to_string())?;
         // The end of a run is observed once more at the same step.
@@ -737,13 +743,15 @@ impl CollisionResult {
 
     /// The energy history as CSV (a header line, then one line per sample):
     /// time, kinetic, internal, gravitational and total energy, the
-    /// total's change relative to the first sample, and the internal energy
-    /// the artificial viscosity has made since the start (part of the
-    /// internal energy: the rest is the work of pressure and stress).
+    /// total's change relative to the first sample, the internal energy the
+    /// artificial viscosity has made since the start and the deviatoric
+    /// stress's work (both part of the internal energy: the rest of its
+    /// change is the pressure's work).
     pub fn energy_csv(&self) -> String {
         use std::fmt::Write;
         let e0 = self.energy.first().map_or(f64::NAN, |s| s.total());
-        let mut csv = String::from("time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change,viscous_J\n");
+        let mut csv =
+            String::from("time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change,viscous_J,deviatoric_J\n");
         for s in &self.energy {
             // (Writing into a `String` cannot fail.)
             let _ = writeln!(
@@ -751,14 +759,15 @@ impl CollisionResult {
                 // (`{:e}`: the shortest form that reads back to the bits; `{}`
                 // writes 1.3e22 J as a 23-digit integer, which numeric
                 // readers take for an overflowing int64.)
-                "{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
                 s.time,
                 s.kinetic,
                 s.internal,
                 s.potential,
                 s.total(),
                 (s.total() - e0) / e0.abs(),
-                s.viscous
+                s.viscous,
+                s.deviatoric
             );
         }
         csv

@@ -531,6 +531,39 @@ mod tests {
     use super::*;
 
     #[test]
+    fn strengthless_and_shattered_bodies_start_fully_damaged() {
+        use sped_rheology::YieldCriterion;
+        let body = CollisionBody::new(50e3, RockPreset::Basalt, 60);
+        for integrity in Integrity::ALL {
+            assert_eq!(Integrity::from_name(integrity.name()), Some(integrity));
+            let b = body.with_integrity(integrity);
+            let mut scene = CollisionBuilder::two_bodies(b, body, 200.0, 0.0);
+            scene.separation_factor = 1.2;
+            let (p, _) = scene.particles().unwrap();
+            let target: Vec<f64> =
+                (0..p.len()).filter(|&i| p.material[i] == 0).map(|i| p.rheology_state[i].damage()).collect();
+            let impactor_intact =
+                (0..p.len()).filter(|&i| p.material[i] == 1).all(|i| p.rheology_state[i].damage() == 0.0);
+            assert!(impactor_intact, "{integrity:?}: the other body keeps its own integrity");
+            let (_, rock) = b.models().unwrap();
+            // At 10 MPa of confining pressure, fully damaged: μ_d P (below
+            // the intact strength, which caps it), or none.
+            let y = rock.yield_criterion.yield_stress(1e7, 0.0, 1.0);
+            match integrity {
+                Integrity::Intact => assert!(target.iter().all(|&d| d == 0.0)),
+                Integrity::Shattered => {
+                    assert!(target.iter().all(|&d| d == 1.0));
+                    assert!((y / (40f64.to_radians().tan() * 1e7) - 1.0).abs() < 1e-12, "{y}");
+                }
+                Integrity::Strengthless => {
+                    assert!(target.iter().all(|&d| d == 1.0));
+                    assert_eq!(y, 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
     fn back_integration_meets_at_the_requested_speed_and_angle() {
         let g = GRAVITATIONAL_CONSTANT;
         let m = 1.4137e18;

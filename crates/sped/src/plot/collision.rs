@@ -11,7 +11,8 @@ impl CollisionResult {
     /// Write the energy history to `dir/STEM.csv` (see
     /// [`CollisionResult::energy_csv`]) and plot it to `dir/STEM.svg` (and
     /// PNG): kinetic, internal, gravitational and total energy against time
-    /// after contact, and the internal energy the artificial viscosity made.
+    /// after contact, and the internal energy the artificial viscosity and
+    /// the deviatoric stress made.
     pub fn write_energy(&self, dir: &Path, stem: &str) -> Result<(), Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
         write_text(&dir.join(format!("{stem}.csv")), &self.energy_csv())?;
@@ -29,6 +30,7 @@ impl CollisionResult {
                 series("kinetic", &|s| s.kinetic),
                 series("internal", &|s| s.internal),
                 series("internal made by the artificial viscosity", &|s| s.viscous),
+                series("internal made by the deviatoric stress", &|s| s.deviatoric),
                 series("gravitational", &|s| s.potential),
                 series("total", &|s| s.total()),
             ],
