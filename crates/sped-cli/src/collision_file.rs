@@ -582,4 +582,22 @@ mod tests {
         let e = CollisionFile::parse(&format!("{SEED}[solver]\ncourrant = 0.3\n")).unwrap_err().to_string();
         assert!(e.contains("courrant"), "{e}");
     }
+
+    /// A body's integrity: intact unless named (and then not written), any
+    /// of the three by name through the round trip, an unknown name refused
+    /// naming the key and the choices.
+    #[test]
+    fn a_body_is_intact_unless_its_integrity_is_named() {
+        let plain = CollisionFile::parse(SEED).unwrap();
+        assert!(!plain.to_toml().contains("integrity"));
+        assert_eq!(plain.collision_builder().unwrap().target.integrity, Integrity::Intact);
+        let text = SEED.replace("particles = 100\n", "particles = 100\nintegrity = \"strengthless\"\n");
+        let file = CollisionFile::parse(&text).unwrap();
+        assert_eq!(CollisionFile::parse(&file.to_toml()).unwrap(), file);
+        let scene = file.collision_builder().unwrap();
+        assert_eq!((scene.target.integrity, scene.impactor.integrity), (Integrity::Strengthless, Integrity::Intact));
+        let bad = SEED.replace("particles = 100\n", "particles = 100\nintegrity = \"rubble\"\n");
+        let e = CollisionFile::parse(&bad).and_then(|f| f.collision_builder().map(|_| ())).unwrap_err().to_string();
+        assert!(e.contains("collision.target.integrity") && e.contains("shattered"), "{e}");
+    }
 }

@@ -101,6 +101,16 @@ fn collide_without_a_font_keeps_its_result() {
     }
     let energy = std::fs::read_to_string(dir.join("energy_v200_theta15.csv")).unwrap();
     assert!(energy.starts_with("time_s,kinetic_J,") && energy.lines().count() > 2, "{energy}");
+    // The budget: the impact's kinetic energy goes, and the viscosity's
+    // heat and the friction's work (the deviatoric stress's, yielding
+    // takes it) are each a share of the internal energy's rise.
+    let b = &j["energy_budget_J"];
+    let part = |k: &str| b[k].as_f64().unwrap_or_else(|| panic!("energy_budget_J.{k}: {b}"));
+    assert!(part("kinetic_start") > part("kinetic_end"), "{b}");
+    for k in ["viscous", "deviatoric"] {
+        assert!(part(k) > 0.0 && part(k) < part("internal_change"), "{k}: {b}");
+    }
+    assert_eq!(j["bodies"]["target"]["integrity"], "intact");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -738,6 +738,19 @@ impl CollisionResult {
             serde_json::json!({"full": r.gravity_evaluations.0, "reused": r.gravity_evaluations.1}),
         );
         e.insert("neighbour_rebuilds".into(), r.neighbour_rebuilds.into());
+        // Where the energy went, start to end: the internal energy's change
+        // split into the artificial viscosity's heat, the deviatoric
+        // stress's work and the pressure's (the rest).
+        if let (Some(a), Some(b)) = (r.energy.first(), r.energy.last()) {
+            let internal = b.internal - a.internal;
+            e.insert(
+                "energy_budget_J".into(),
+                serde_json::json!({"kinetic_start": a.kinetic, "kinetic_end": b.kinetic,
+                    "potential_change": b.potential - a.potential, "internal_change": internal,
+                    "viscous": b.viscous - a.viscous, "deviatoric": b.deviatoric - a.deviatoric,
+                    "pressure": internal - (b.viscous - a.viscous) - (b.deviatoric - a.deviatoric)}),
+            );
+        }
         h
     }
 
