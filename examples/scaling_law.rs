@@ -294,7 +294,14 @@ fn draw(dir: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
     let q_max = rows.iter().map(|r| r.q_r).fold(1e3, f64::max) * 1.05;
     for (c, name) in [(C_STAR_STRONG, "law, c* = 1.9"), (C_STAR_STRENGTHLESS, "law, c* = 5")] {
         let q = catastrophic_threshold(c, g, m_tot);
-        let points = (0..=60).map(|k| q_max * k as f64 / 60.0).map(|x| (x, largest_remnant_fraction(x / q))).collect();
+        // (A dozen points, and the kink where the law turns
+        // super-catastrophic at 1.8 Q*_RD.)
+        let mut xs: Vec<f64> = (0..=12).map(|k| q_max * k as f64 / 12.0).collect();
+        if 1.8 * q < q_max {
+            xs.push(1.8 * q);
+        }
+        xs.sort_by(f64::total_cmp);
+        let points = xs.into_iter().map(|x| (x, largest_remnant_fraction(x / q))).collect();
         series.push(Series { name: name.into(), points });
     }
     plot(
