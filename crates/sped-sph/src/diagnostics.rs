@@ -38,6 +38,18 @@ pub fn ordered_sum_index<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> f64 {
     partial.iter().sum()
 }
 
+/// As [`ordered_sum_index`], with the chunk sums in `partial` (resized to
+/// the number of chunks, so a buffer reused from step to step allocates
+/// nothing once it has grown).
+pub fn ordered_sum_index_in<F: Fn(usize) -> f64 + Sync>(n: usize, partial: &mut Vec<f64>, f: F) -> f64 {
+    partial.resize(n.div_ceil(CHUNK), 0.0);
+    partial
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, s)| *s = (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum::<f64>());
+    partial.iter().sum()
+}
+
 /// Totals of the conserved quantities.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 pub struct Conserved {

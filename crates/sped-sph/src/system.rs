@@ -229,6 +229,9 @@ pub struct SphSystem<S: Scheme> {
     deviatoric_power: f64,
     deviatoric_work: f64,
     saved_deviatoric_work: f64,
+    /// The chunk sums of the two powers' reproducible reductions (kept, so
+    /// that a step allocates nothing).
+    power_chunks: Vec<f64>,
     /// Self-gravity softened with smoothing lengths that follow the density:
     /// the field is computed before the passes, with `∂φ_i/∂h_i`, whose
     /// work enters the momentum equation as the isotropic stress
@@ -289,6 +292,7 @@ impl<S: Scheme> SphSystem<S> {
             deviatoric_power: 0.0,
             deviatoric_work: 0.0,
             saved_deviatoric_work: 0.0,
+            power_chunks: Vec::new(),
             saved_impulse: DVec3::ZERO,
             softening_term,
             gravity_field: Vec::new(),
@@ -1013,13 +1017,16 @@ impl<S: Scheme> System for SphSystem<S> {
         self.pass1();
         if S::Rheology::HAS_DEVIATORIC_STRESS {
             let (m, own) = (&self.particles.mass, &self.own);
-            self.deviatoric_power = crate::diagnostics::ordered_sum_index(m.len(), |i| m[i] * own[i].deviatoric_power);
+            self.deviatoric_power = crate::diagnostics::ordered_sum_index_in(m.len(), &mut self.power_chunks, |i| {
+                m[i] * own[i].deviatoric_power
+            });
         }
         let t2 = std::time::Instant::now();
         self.pass2();
         if self.terms.meters_heating() {
             let (m, p2) = (&self.particles.mass, &self.pass2);
-            self.dissipation_power = crate::diagnostics::ordered_sum_index(m.len(), |i| m[i] * p2[i].dissipation);
+            self.dissipation_power =
+                crate::diagnostics::ordered_sum_index_in(m.len(), &mut self.power_chunks, |i| m[i] * p2[i].dissipation);
         }
         let t3 = std::time::Instant::now();
         self.add_gravity();
