@@ -314,7 +314,7 @@ pub const COLLISION_GRAVITY_UPDATE: UpdatePolicy =
 /// Steps between the collision's renumberings of its particles along the
 /// Z-order curve (`SphConfig::reorder_every`): the bodies mix and scatter,
 /// and a renumbered store keeps each particle's neighbours near it in
-/// memory (docs/performance.md, session 23). A renumbering costs about one
+/// memory (docs/performance.md). A renumbering costs about one
 /// step's copies; at one per 1 000 steps, nothing measurable.
 pub const COLLISION_REORDER_EVERY: u64 = 1000;
 

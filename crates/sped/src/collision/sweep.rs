@@ -119,7 +119,7 @@ impl CaseKey {
             settings += &format!("|relative_change={:?}", p.relative_change);
         }
         // The stop that waits for landings and the settle rule's trend test
-        // (session 19) change every run the rule watches: those keys change.
+        // change every run the rule watches: they are part of the key.
         if p.settle.is_some() {
             settings += &format!("|stop=landing,trend|landing_limit={:?}", p.landing_time());
         }
