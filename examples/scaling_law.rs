@@ -5,8 +5,12 @@
 //!
 //! ```text
 //! cargo run --release --example scaling_law -- [--particles N] [--ratios 0.25,0.5,1,1.5 | --speeds V,…]
-//!     [--integrity strengthless|shattered|intact] [--alpha A] [--beta B] [--output DIR] [--report]
+//!     [--integrity strengthless|shattered|intact] [--alpha A] [--beta B]
+//!     [--alpha-min A --alpha-max A] [--output DIR] [--report]
 //! ```
+//! `--alpha-min`/`--alpha-max` below 1 turn on Morris & Monaghan's switch
+//! (each particle's `α` between the two; `--alpha` and `--beta` are then
+//! the coefficients at `α = 1`).
 //! Each case is a row of `DIR/scaling.csv` as soon as it has run; cases
 //! already there (same speed, resolution, rock and viscosity) are skipped,
 //! so an interrupted sweep continues where it stopped. The speeds are those
@@ -21,6 +25,7 @@ use sped::analysis::scaling::{
     specific_energy,
 };
 use sped::collision::{self, CollisionParams, Integrity};
+use sped::core::terms::MorrisMonaghan;
 use sped::plot::{Scale, Series, plot, write_text};
 use sped::prelude::*;
 use sped_validation::output;
@@ -57,6 +62,13 @@ struct Args {
     /// Artificial viscosity's quadratic coefficient β (≥ 0; the collision's 2).
     #[arg(long, default_value_t = collision::COLLISION_VISCOSITY.beta, value_parser = non_negative)]
     beta: f64,
+    /// Morris & Monaghan's α_min: where each particle's α decays to (with
+    /// --alpha-max, both 1 for a constant viscosity).
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    alpha_min: f64,
+    /// Morris & Monaghan's α_max: the limit of α in a shock (≥ --alpha-min).
+    #[arg(long, default_value_t = 1.0, value_parser = non_negative)]
+    alpha_max: f64,
     /// Output folder (default output/scaling_law).
     #[arg(long)]
     output: Option<PathBuf>,
@@ -79,7 +91,7 @@ fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
-const HEADER: &str = "v_m_s,particles_per_body,integrity,alpha,beta,q_r_J_kg,ratio_c1.9,ratio_c5,law_c1.9,law_c5,\
+const HEADER: &str = "v_m_s,particles_per_body,integrity,alpha,beta,alpha_min,alpha_max,q_r_J_kg,ratio_c1.9,ratio_c5,law_c1.9,law_c5,\
 m_lr_over_m_tot,second_over_m_tot,class,outcome,viscous_over_impact_energy,end_time_s,stop,steps,wall_s";
 
 /// One row of the CSV.
@@ -90,6 +102,8 @@ struct Row {
     integrity: String,
     alpha: f64,
     beta: f64,
+    alpha_min: f64,
+    alpha_max: f64,
     q_r: f64,
     /// The law's M_lr/M_tot for c* = 5 at this row's Q_R.
     law5: f64,
@@ -97,7 +111,32 @@ struct Row {
     viscous: f64,
 }
 
+/// The header before the switch's columns (rows of a constant viscosity).
+const HEADER_WITHOUT_SWITCH: &str = "v_m_s,particles_per_body,integrity,alpha,beta,q_r_J_kg,ratio_c1.9,ratio_c5,\
+law_c1.9,law_c5,m_lr_over_m_tot,second_over_m_tot,class,outcome,viscous_over_impact_energy,end_time_s,stop,steps,wall_s";
+
+/// A CSV of the header without the switch's columns, rewritten with them
+/// (1 and 1: the constant viscosity its rows ran with).
+fn migrate(csv: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    let Ok(text) = std::fs::read_to_string(csv) else { return Ok(()) };
+    if text.lines().next() != Some(HEADER_WITHOUT_SWITCH) {
+        return Ok(());
+    }
+    let mut out = format!("{HEADER}\n");
+    for line in text.lines().skip(1) {
+        let mut f: Vec<&str> = line.split(',').collect();
+        if f.len() > 5 {
+            f.splice(5..5, ["1", "1"]);
+        }
+        out.push_str(&f.join(","));
+        out.push('\n');
+    }
+    write_text(csv, &out)?;
+    Ok(())
+}
+
 fn read_rows(csv: &Path) -> Result<Vec<Row>, Box<dyn std::error::Error>> {
+    migrate(csv)?;
     let Ok(text) = std::fs::read_to_string(csv) else { return Ok(Vec::new()) };
     let mut lines = text.lines();
     if lines.next().is_some_and(|h| h != HEADER) {
@@ -117,10 +156,12 @@ fn read_rows(csv: &Path) -> Result<Vec<Row>, Box<dyn std::error::Error>> {
             integrity: f[2].to_string(),
             alpha: num(3)?,
             beta: num(4)?,
-            q_r: num(5)?,
-            law5: num(9)?,
-            m_lr: num(10)?,
-            viscous: num(14)?,
+            alpha_min: num(5)?,
+            alpha_max: num(6)?,
+            q_r: num(7)?,
+            law5: num(11)?,
+            m_lr: num(12)?,
+            viscous: num(16)?,
         });
     }
     Ok(rows)
@@ -128,6 +169,26 @@ fn read_rows(csv: &Path) -> Result<Vec<Row>, Box<dyn std::error::Error>> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
+    if args.alpha_max < args.alpha_min {
+        eprintln!("error: --alpha-max {} is below --alpha-min {}", args.alpha_max, args.alpha_min);
+        std::process::exit(2);
+    }
+    let switch = MorrisMonaghan {
+        alpha_min: args.alpha_min,
+        alpha_max: args.alpha_max,
+        ..MorrisMonaghan::constant(ArtificialViscosity {
+            alpha: args.alpha,
+            beta: args.beta,
+            ..collision::COLLISION_VISCOSITY
+        })
+    };
+    let this = |r: &Row| {
+        r.per_body == args.particles
+            && r.alpha == args.alpha
+            && r.beta == args.beta
+            && r.alpha_min == args.alpha_min
+            && r.alpha_max == args.alpha_max
+    };
     let dir = args.output.clone().unwrap_or_else(|| output::dir("scaling_law"));
     std::fs::create_dir_all(&dir)?;
     let csv = dir.join("scaling.csv");
@@ -162,13 +223,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         speeds.sort_by(f64::total_cmp);
         speeds.dedup();
         for v in speeds {
-            let same = |r: &Row| {
-                r.v == v
-                    && r.per_body == per_body
-                    && r.integrity == integrity.name()
-                    && r.alpha == args.alpha
-                    && r.beta == args.beta
-            };
+            let same = |r: &Row| r.v == v && r.integrity == integrity.name() && this(r);
             if rows.iter().any(same) {
                 eprintln!("scaling_law: {v} m/s already in {}", csv.display());
                 continue;
@@ -176,7 +231,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut p = CollisionParams::new(per_body as usize, v, 0.0);
             p.scene.target = p.scene.target.with_integrity(integrity);
             p.scene.impactor = p.scene.impactor.with_integrity(integrity);
-            p.viscosity = ArtificialViscosity { alpha: args.alpha, beta: args.beta, ..collision::COLLISION_VISCOSITY };
+            p.viscosity = switch;
             p.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
             let r = collision::run(&p)?;
             steps += r.steps;
@@ -192,10 +247,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let impact = 0.5 * m1 * (m_tot - m1) / m_tot * v * v;
             let viscous = r.energy.last().map_or(f64::NAN, |s| s.viscous) / impact;
             let line = format!(
-                "{v},{per_body},{},{},{},{q_r:e},{},{},{},{},{m_lr},{},{},{},{viscous},{},{},{},{:.1}",
+                "{v},{per_body},{},{},{},{},{},{q_r:e},{},{},{},{},{m_lr},{},{},{},{viscous},{},{},{},{:.1}",
                 integrity.name(),
                 args.alpha,
                 args.beta,
+                args.alpha_min,
+                args.alpha_max,
                 q_r / q1,
                 q_r / q5,
                 largest_remnant_fraction(q_r / q1),
@@ -218,7 +275,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
             append(&csv, &line)?;
             // The case's energy history, with the viscosity's share.
-            let stem = format!("energy_v{v}_{per_body}_{}_alpha{}_beta{}", integrity.name(), args.alpha, args.beta);
+            let mut stem = format!("energy_v{v}_{per_body}_{}_alpha{}_beta{}", integrity.name(), args.alpha, args.beta);
+            if !switch.is_constant() || args.alpha_min != 1.0 {
+                stem.push_str(&format!("_mm{}-{}", args.alpha_min, args.alpha_max));
+            }
             if let Err(e) = r.write_energy(&dir, &stem) {
                 eprintln!("scaling_law: warning: the energy history was not written: {e}");
             }
@@ -229,12 +289,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     draw(&dir, &rows)?;
     // The headline: this resolution's and viscosity's largest distance from
     // the strengthless law (c* = 5), the quantity the issue bounds by 0.1.
-    let mine: Vec<&Row> = rows
-        .iter()
-        .filter(|r| {
-            r.per_body == per_body && r.integrity == integrity.name() && r.alpha == args.alpha && r.beta == args.beta
-        })
-        .collect();
+    let mine: Vec<&Row> = rows.iter().filter(|r| r.integrity == integrity.name() && this(r)).collect();
     let worst = mine.iter().map(|r| (r.m_lr - r.law5).abs()).fold(f64::NAN, f64::max);
     let json = serde_json::json!({
         "case": "scaling_law",
@@ -247,6 +302,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "integrity": integrity.name(),
         "alpha": args.alpha,
         "beta": args.beta,
+        "alpha_min": args.alpha_min,
+        "alpha_max": args.alpha_max,
         "viscous_over_impact_energy": mine.iter().map(|r| r.viscous).collect::<Vec<_>>(),
         "m_lr_over_m_tot": mine.iter().map(|r| r.m_lr).collect::<Vec<_>>(),
         "v_m_s": mine.iter().map(|r| r.v).collect::<Vec<_>>(),
@@ -275,21 +332,23 @@ fn draw(dir: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
     let m_tot = 2.0 * 2700.0 * 4.0 / 3.0 * std::f64::consts::PI * 50e3f64.powi(3);
     let g = GRAVITATIONAL_CONSTANT;
     let mut series: Vec<Series> = Vec::new();
-    let mut keys: Vec<(u64, String, f64, f64)> = Vec::new();
+    let key = |r: &Row| (r.per_body, r.integrity.clone(), r.alpha, r.beta, r.alpha_min, r.alpha_max);
+    let mut keys: Vec<(u64, String, f64, f64, f64, f64)> = Vec::new();
     for r in rows {
-        let k = (r.per_body, r.integrity.clone(), r.alpha, r.beta);
-        if !keys.contains(&k) {
-            keys.push(k);
+        if !keys.contains(&key(r)) {
+            keys.push(key(r));
         }
     }
-    for (n, integrity, alpha, beta) in &keys {
-        let mut points: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| r.per_body == *n && &r.integrity == integrity && r.alpha == *alpha && r.beta == *beta)
-            .map(|r| (r.q_r, r.m_lr))
-            .collect();
+    for k in &keys {
+        let mut points: Vec<(f64, f64)> = rows.iter().filter(|r| key(r) == *k).map(|r| (r.q_r, r.m_lr)).collect();
         points.sort_by(|a, b| a.0.total_cmp(&b.0));
-        series.push(Series { name: format!("sped, {n} per body, {integrity}, α {alpha}, β {beta}"), points });
+        let (n, integrity, alpha, beta, lo, hi) = k;
+        let viscosity = if lo == hi && *lo == 1.0 {
+            format!("α {alpha}, β {beta}")
+        } else {
+            format!("switch α {lo}–{hi} (× {alpha}, {beta})")
+        };
+        series.push(Series { name: format!("sped, {n} per body, {integrity}, {viscosity}"), points });
     }
     let q_max = rows.iter().map(|r| r.q_r).fold(1e3, f64::max) * 1.05;
     for (c, name) in [(C_STAR_STRONG, "law, c* = 1.9"), (C_STAR_STRENGTHLESS, "law, c* = 5")] {

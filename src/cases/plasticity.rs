@@ -349,6 +349,16 @@ pub struct PlateResult {
 /// `−v/2`. Stress profiles are read in Lagrangian coordinates (initial
 /// positions), where the precursor moves at `c_L` exactly.
 pub fn flyer_plate<I: Integrator>(integrator: I, params: PlateParams) -> Result<PlateResult, SpedError> {
+    flyer_plate_with_terms(integrator, params, Some(ArtificialViscosity::default()))
+}
+
+/// [`flyer_plate`] with the pair terms `terms` in place of Monaghan's
+/// viscosity α = 1, β = 2 (a viscosity switch, say).
+pub fn flyer_plate_with_terms<I: Integrator, T: PairTerm>(
+    integrator: I,
+    params: PlateParams,
+    terms: T,
+) -> Result<PlateResult, SpedError> {
     let m = params.material;
     let n = params.particles_per_plate;
     let l = params.thickness;
@@ -366,11 +376,8 @@ pub fn flyer_plate<I: Integrator>(integrator: I, params: PlateParams) -> Result<
     let mut control = TimeStepControl::default();
     control.fixed_dt = Some(dt);
     let mut sim = SimulationBuilder::new(D1, CubicSpline, m.materials(), particles)
-        .config(SphConfig {
-            viscosity: Some(ArtificialViscosity::default()),
-            kernel_correction: params.kernel_correction,
-            ..Default::default()
-        })
+        .config(SphConfig { kernel_correction: params.kernel_correction, ..Default::default() })
+        .terms(terms)
         .time_step(control)
         .integrator(integrator)
         .build()?;

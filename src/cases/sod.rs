@@ -110,6 +110,22 @@ pub fn run<K: Kernel, I: Integrator + Default>(
     neighbours: f64,
     courant: f64,
 ) -> Result<SodResult, SpedError> {
+    run_with_terms::<K, I, _>(
+        n,
+        neighbours,
+        courant,
+        Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
+    )
+}
+
+/// [`run`] with the pair terms `terms` in place of the viscosity α = 1,
+/// β = 2 (a viscosity switch, say).
+pub fn run_with_terms<K: Kernel, I: Integrator + Default, T: PairTerm>(
+    n: usize,
+    neighbours: f64,
+    courant: f64,
+    terms: T,
+) -> Result<SodResult, SpedError> {
     let dx_l = 0.5 / n as f64;
     let dx_r = 8.0 * dx_l;
     let mass = LEFT.0 * dx_l;
@@ -135,7 +151,6 @@ pub fn run<K: Kernel, I: Integrator + Default>(
     let config = SphConfig {
         density: DensityMode::Summation,
         smoothing: SmoothingMode::FollowDensity { eta },
-        viscosity: Some(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 }),
         artificial_stress: None,
         ..Default::default()
     };
@@ -143,6 +158,7 @@ pub fn run<K: Kernel, I: Integrator + Default>(
     control.courant = courant;
     let mut sim = SimulationBuilder::new(D1, K::default(), vec![Material::new("gas", eos, Fluid)], particles)
         .config(config)
+        .terms(terms)
         .time_step(control)
         .integrator(I::default())
         .build()?;

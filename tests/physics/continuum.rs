@@ -193,6 +193,25 @@ fn sod_shock_tube_converges() {
     assert!(r[2].l1_density < 8e-3, "{r:?}");
 }
 
+/// Morris & Monaghan's switch (α between 0.1 and 1, β = 2α) still
+/// resolves the Sod tube: its L1 error at 200 particles stays within the
+/// bound of the constant α = 1 above (8e-3), beside the constant run's.
+#[test]
+fn a_viscosity_switch_still_resolves_the_sod_shock() {
+    use sped::core::terms::MorrisMonaghan;
+    use sped_validation::cases::sod;
+    let plain = sod::run::<CubicSpline, Leapfrog>(200, 5.0, 0.3).unwrap();
+    let switched = sod::run_with_terms::<CubicSpline, Leapfrog, _>(
+        200,
+        5.0,
+        0.3,
+        MorrisMonaghan::new(ArtificialViscosity::default()),
+    )
+    .unwrap();
+    eprintln!("Sod L1 at 200: constant α {:.3e}, switched {:.3e}", plain.l1_density, switched.l1_density);
+    assert!(switched.l1_density < 8e-3, "{switched:?} against {plain:?}");
+}
+
 /// The quadratic gradient in 3D: a random block stays finite and keeps
 /// momentum to round-off (the momentum equation is the symmetric one), and
 /// its state differs from the first-order run (the fit is applied).

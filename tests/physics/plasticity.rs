@@ -263,6 +263,44 @@ fn flyer_plate_meets_precursor_elastic_limit_and_hugoniot() {
     }
 }
 
+/// Morris & Monaghan's switch (α between 0.1 and 1, β = 2α) in place of
+/// the constant α = 1, β = 2: the plate impact's shock raises α where it
+/// passes, so the precursor, the elastic limit and the Hugoniot plateau
+/// keep the constant viscosity's values within 1 % (measured at 800
+/// particles per plate: −0.4 %, +0.8 %, −0.3 %). The release is another
+/// matter: the kinetic energy left after it is the viscosity's work, and
+/// the constant α's is far from converged (0.21, 0.49, 0.58, 0.64 of the
+/// initial at 400, 800, 1 600, 3 200 per plate; the switch's 0.50, 0.60,
+/// 0.67, 0.72). The switch at 800 is nearer the constant α at 1 600 than
+/// the constant α at 800 is: it removes spurious heating, and the test
+/// asserts that.
+#[test]
+fn a_viscosity_switch_keeps_the_plate_impacts_hugoniot_and_nears_the_converged_release() {
+    use sped::core::terms::MorrisMonaghan;
+    let _cores = crate::common::all_cores();
+    let plain = plasticity::flyer_plate(AnyIntegrator::from(Leapfrog), PlateParams::new(800, 0.3)).unwrap();
+    let finer = plasticity::flyer_plate(AnyIntegrator::from(Leapfrog), PlateParams::new(1600, 0.3)).unwrap();
+    let switched = plasticity::flyer_plate_with_terms(
+        AnyIntegrator::from(Leapfrog),
+        PlateParams::new(800, 0.3),
+        MorrisMonaghan::new(ArtificialViscosity::default()),
+    )
+    .unwrap();
+    report("constant α", &plain);
+    report("constant α, 1 600 per plate", &finer);
+    report("Morris & Monaghan", &switched);
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(rel(switched.precursor_speed, plain.precursor_speed) < 0.01, "{switched:?}");
+    assert!(rel(switched.elastic_limit, plain.elastic_limit) < 0.01, "{switched:?}");
+    assert!(rel(switched.plateau, plain.plateau) < 0.01, "{switched:?}");
+    assert!(switched.max_yield_excess <= 1e-12);
+    let (k_switched, k_plain, k_finer) = (switched.kinetic_fraction, plain.kinetic_fraction, finer.kinetic_fraction);
+    assert!(
+        (k_switched - k_finer).abs() < 0.5 * (k_plain - k_finer).abs(),
+        "kinetic energy left: switched {k_switched}, constant {k_plain}, constant at twice the resolution {k_finer}"
+    );
+}
+
 #[test]
 fn flyer_plate_release_converges_with_the_step_for_both_integrators() {
     let _cores = crate::common::all_cores();

@@ -71,6 +71,44 @@ fn metering_the_viscosity_changes_nothing_and_reports_its_heating() {
 }
 
 #[test]
+fn a_constant_switch_is_the_plain_viscosity_bit_for_bit() {
+    use sped::core::terms::{Metered, MorrisMonaghan};
+    // Morris & Monaghan's switch with α_min = α_max = 1 holds every α at
+    // exactly 1 (its rate is 0), so each pair force is the plain
+    // viscosity's times 1.0: the same bits (the collision's default).
+    type Block<T> = Simulation<Models<D3, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, CellList, T>>;
+    fn block<T: PairTerm>(terms: T) -> Block<T> {
+        let (materials, particles) = random_block(6);
+        SimulationBuilder::new(D3, CubicSpline, materials, particles)
+            .config(block_config())
+            .terms(terms)
+            .build()
+            .unwrap()
+    }
+    let visc = ArtificialViscosity { alpha: 0.7, beta: 1.3, ..Default::default() };
+    let (mut plain, mut constant) = (block(Metered(visc)), block(Metered(MorrisMonaghan::constant(visc))));
+    plain.run_steps(20).unwrap();
+    constant.run_steps(20).unwrap();
+    let bits = |s: &[DVec3]| s.iter().flat_map(|v| v.to_array().map(f64::to_bits)).collect::<Vec<_>>();
+    let (a, b) = (plain.particles(), constant.particles());
+    assert_eq!(bits(&a.position), bits(&b.position));
+    assert_eq!(bits(&a.velocity), bits(&b.velocity));
+    assert_eq!(
+        a.energy.iter().map(|e| e.to_bits()).collect::<Vec<_>>(),
+        b.energy.iter().map(|e| e.to_bits()).collect::<Vec<_>>()
+    );
+    assert_eq!(plain.dissipated_energy().to_bits(), constant.dissipated_energy().to_bits());
+    assert!(constant.term_state().iter().all(|s| s.0.0 == 1.0));
+    // With the switch free, α leaves 1 (the block's random motions are
+    // subsonic: α decays towards α_min where nothing converges fast).
+    let mut switched = block(Metered(MorrisMonaghan::new(ArtificialViscosity::default())));
+    switched.run_steps(20).unwrap();
+    let alphas: Vec<f64> = switched.term_state().iter().map(|s| s.0.0).collect();
+    assert!(alphas.iter().all(|&a| (0.1..=1.0).contains(&a)), "{alphas:?}");
+    assert!(alphas.iter().any(|&a| a > 0.1), "converging pairs raise α: {alphas:?}");
+}
+
+#[test]
 fn the_deviatoric_stress_work_is_the_elastic_energy_it_stores() {
     // Hooke's law without yielding, from zero stress: the deviatoric
     // stress's work `∫ Σ m S : ∇v / ρ dt` is the shear energy it holds,
@@ -586,6 +624,34 @@ fn collisions_renumber_on_schedule_and_resume_across_it() {
     let mut resumed = setup(&p, Particles::new()).unwrap().config(every).resume(&ck).unwrap();
     resumed.run_steps(33).unwrap();
     assert_eq!(resumed.state_digest(), straight.state_digest());
+}
+
+/// Morris & Monaghan's switch on the collision: α moves, renumbers with
+/// the store, and travels in the checkpoint (a resumed run is the
+/// straight one bit for bit, α included: the state hash covers it).
+#[test]
+fn a_switched_collision_renumbers_and_resumes_with_its_alpha() {
+    use sped::collision::{COLLISION_VISCOSITY, CollisionParams, setup, sph_config};
+    use sped::core::terms::MorrisMonaghan;
+    let mut p = CollisionParams::new(100, 200.0, 30.0);
+    p.viscosity = MorrisMonaghan::new(COLLISION_VISCOSITY);
+    let (particles, _) = p.scene.particles().unwrap();
+    let every = SphConfig { reorder_every: 10, ..sph_config(&p) };
+    let mut straight = setup(&p, particles.clone()).unwrap().config(every).build().unwrap();
+    straight.run_steps(60).unwrap();
+    let mut first = setup(&p, particles).unwrap().config(every).build().unwrap();
+    first.run_steps(27).unwrap();
+    let ck = Checkpoint::from_bytes(&first.checkpoint_bytes(&[])).unwrap();
+    let mut resumed = setup(&p, Particles::new()).unwrap().config(every).resume(&ck).unwrap();
+    resumed.run_steps(33).unwrap();
+    assert_eq!(resumed.state_hash(), straight.state_hash());
+    assert_eq!(resumed.state_digest(), straight.state_digest());
+    let alphas: Vec<f64> = straight.term_state().iter().map(|s| s.0.0).collect();
+    assert!(alphas.iter().all(|&a| (0.1..=1.0).contains(&a)), "{alphas:?}");
+    assert!(alphas.iter().any(|&a| a > 0.1), "the bodies settle under gravity and meet: α rises somewhere");
+    // A checkpoint of the switched run does not resume a constant one.
+    let constant = CollisionParams::new(100, 200.0, 30.0);
+    assert!(setup(&constant, Particles::new()).unwrap().config(every).resume(&ck).is_err());
 }
 
 #[test]

@@ -7,7 +7,7 @@ use crate::material::Material;
 use crate::neighbours::{CellList, NeighbourSearch};
 use crate::observer::{Observation, Observer, Schedule, StepInfo};
 use crate::particles::{Particles, material_morton_order};
-use crate::scheme::{MaterialStateOf, Models, Scheme, StateOf};
+use crate::scheme::{MaterialStateOf, Models, Scheme, StateOf, TermStateOf};
 use crate::terms::{PairTerm, StandardTerms};
 use sped_eos::EquationOfState;
 use sped_gravity::{Gravity, NoGravity};
@@ -575,6 +575,12 @@ impl<S: Scheme> Simulation<S> {
         self.system.particles()
     }
 
+    /// The pair terms' state of each particle, in the store's order
+    /// ([`PairTerm::State`]: a time-dependent viscosity's `α`).
+    pub fn term_state(&self) -> &[TermStateOf<S>] {
+        self.system.term_state()
+    }
+
     /// Mutable access to the particles between steps (e.g. to prescribe a
     /// boundary velocity). Derivatives are re-evaluated before the next step.
     pub fn particles_mut(&mut self) -> &mut Particles<StateOf<S>> {
@@ -1049,15 +1055,18 @@ impl<S: Scheme> Simulation<S> {
 
     /// A hash of the bit patterns of every evolved field (positions,
     /// velocities, masses, densities, energies, stresses, smoothing lengths,
-    /// rheology state) in persistent-id order: equal hashes mean
+    /// rheology state, the terms' state) in persistent-id order: equal hashes mean
     /// bit-identical states.
     pub fn state_hash(&self) -> u64 {
         let p = self.system.particles();
         let mut order: Vec<usize> = (0..p.len()).collect();
         order.sort_unstable_by_key(|&i| p.id[i]);
         let mut h = HASH_SEED;
+        let terms = self.system.term_state();
         for &i in &order {
             p.hash_particle(i, &mut h);
+            let s = &terms[i];
+            crate::diagnostics::hash_f64(&mut h, (0..TermStateOf::<S>::FIELD_COUNT).map(|k| s.field(k)));
         }
         h
     }

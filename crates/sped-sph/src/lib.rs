@@ -41,5 +41,5 @@ pub use error::SpedError;
 pub use material::Material;
 pub use neighbours::{CellList, KdTree, NeighbourLists, NeighbourSearch, SearchRadii};
 pub use particles::{ParticleInit, ParticleKind, Particles};
-pub use scheme::{EosStateOf, MaterialStateOf, Models, RheologyStateOf, Scheme, StateOf};
+pub use scheme::{EosStateOf, MaterialStateOf, Models, RheologyStateOf, Scheme, StateOf, TermStateOf};
 pub use system::SphSystem;

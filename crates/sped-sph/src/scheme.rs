@@ -45,6 +45,10 @@ pub type StateOf<S> = MaterialStateOf<<S as Scheme>::Eos, <S as Scheme>::Rheolog
 /// The per-particle state of a material of EOS `E` and rheology `R`.
 pub type MaterialStateOf<E, R> = <<E as EquationOfState>::State as EosState>::With<<R as Rheology>::State>;
 
+/// The state a scheme's pair terms carry per particle
+/// ([`crate::terms::PairTerm::State`]).
+pub type TermStateOf<S> = <<S as Scheme>::Terms as crate::terms::PairTerm>::State;
+
 /// The EOS's part of a scheme's per-particle state.
 pub type EosStateOf<S> = <<S as Scheme>::Eos as EquationOfState>::State;
 

@@ -20,7 +20,7 @@ use crate::error::SpedError;
 use crate::material::Material;
 use crate::neighbours::NeighbourSearch;
 use crate::particles::{ParticleKind, Particles};
-use crate::scheme::{EosStateOf, Scheme, StateOf};
+use crate::scheme::{EosStateOf, Scheme, StateOf, TermStateOf};
 use crate::terms::PairTerm;
 use rayon::prelude::*;
 use sped_eos::{EosState, EquationOfState};
@@ -203,6 +203,12 @@ pub struct SphSystem<S: Scheme> {
     pairs: Pairs,
     pass2: Vec<Pass2>,
     state_rate: Vec<StateOf<S>>,
+    /// The terms' state of each particle ([`PairTerm::State`]: empty of
+    /// memory for terms without one), its rate from the last evaluation,
+    /// and its value at the integrator's `save`.
+    term_state: Vec<TermStateOf<S>>,
+    term_rate: Vec<TermStateOf<S>>,
+    saved_term_state: Vec<TermStateOf<S>>,
     stage_times: crate::diagnostics::StageTimes,
     /// `Σ m x × g` of the last evaluation's gravity (zero without gravity):
     /// exact pairwise gravity exerts none, so this is the approximation's
@@ -265,6 +271,7 @@ impl<S: Scheme> SphSystem<S> {
         terms: S::Terms,
     ) -> Self {
         let n = particles.len();
+        let term_state = vec![terms.initial_state(); n];
         let softening_term =
             gravity.is_self_gravity() && matches!(config.smoothing, SmoothingMode::FollowDensity { .. });
         Self {
@@ -283,6 +290,9 @@ impl<S: Scheme> SphSystem<S> {
             pairs: Pairs::default(),
             pass2: vec![Pass2::default(); n],
             state_rate: vec![StateOf::<S>::default(); n],
+            term_state,
+            term_rate: vec![TermStateOf::<S>::default(); n],
+            saved_term_state: Vec::new(),
             stage_times: Default::default(),
             gravity_torque: DVec3::ZERO,
             gravity_angular_impulse: DVec3::ZERO,
@@ -397,6 +407,12 @@ impl<S: Scheme> SphSystem<S> {
     /// energy's change, beside the metered terms' heat, is the pressure's).
     pub fn deviatoric_work(&self) -> f64 {
         self.deviatoric_work
+    }
+
+    /// The terms' state of each particle, in the store's order
+    /// ([`PairTerm::State`]; `()` for terms without one).
+    pub fn term_state(&self) -> &[TermStateOf<S>] {
+        &self.term_state
     }
 
     /// Derivative evaluations so far.
@@ -544,6 +560,9 @@ impl<S: Scheme> SphSystem<S> {
             + b(&self.pairs.count)
             + b(&self.pass2)
             + b(&self.state_rate)
+            + b(&self.term_state)
+            + b(&self.term_rate)
+            + b(&self.saved_term_state)
             + b(&self.volume)
             + b(&self.lists.built_position)
             + b(&self.lists.built_h)
@@ -639,6 +658,11 @@ impl<S: Scheme> SphSystem<S> {
         apply(&mut self.pass1, order);
         apply(&mut self.pass2, order);
         apply(&mut self.state_rate, order);
+        apply(&mut self.term_state, order);
+        apply(&mut self.term_rate, order);
+        if self.saved_term_state.len() == n {
+            apply(&mut self.saved_term_state, order);
+        }
         apply(&mut self.correction, order);
         // What the next evaluation overwrites, moved all the same so that no
         // array is ever in another particle's order.
@@ -761,6 +785,7 @@ impl<S: Scheme> SphSystem<S> {
             && self.pass1[i].density_rate.is_finite()
             && self.pass1[i].stress_rate.is_finite()
             && self.pass2[i].energy_rate.is_finite()
+            && self.term_state[i].is_finite()
     }
 
     /// The error naming the first non-finite field of particle `i`: the
@@ -774,6 +799,10 @@ impl<S: Scheme> SphSystem<S> {
             ("density_rate", p1.density_rate)
         } else if !p1.stress_rate.is_finite() {
             ("stress_rate", p1.stress_rate.max_abs())
+        } else if !self.term_state[i].is_finite() {
+            let s = &self.term_state[i];
+            let k = (0..TermStateOf::<S>::FIELD_COUNT).find(|&k| !s.field(k).is_finite()).unwrap_or(0);
+            (TermStateOf::<S>::field_name(k), s.field(k))
         } else {
             ("energy_rate", p2.energy_rate)
         });
@@ -902,6 +931,16 @@ impl<S: Scheme> SphSystem<S> {
                         mat.rheology.return_stress(pressure, *u, EosStateOf::<S>::rheology(state), stress);
                     }
                 });
+        }
+        if std::mem::size_of::<TermStateOf<S>>() > 0 {
+            let (rate, base) = (&self.term_rate, &self.saved_term_state);
+            self.term_state.par_iter_mut().enumerate().with_min_len(4096).for_each(|(i, state)| {
+                if from_saved {
+                    state.advance_from(&base[i], &rate[i], dt);
+                } else {
+                    state.advance(&rate[i], dt);
+                }
+            });
         }
     }
 
@@ -1068,6 +1107,7 @@ impl<S: Scheme> System for SphSystem<S> {
         self.saved_dissipated = self.dissipated;
         self.saved_deviatoric_work = self.deviatoric_work;
         self.particles.save_into(&mut self.saved, S::Rheology::HAS_DEVIATORIC_STRESS);
+        self.saved_term_state.clone_from(&self.term_state);
     }
 
     fn drift_from_saved_mean(&mut self, dt: f64) {

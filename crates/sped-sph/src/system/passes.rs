@@ -99,8 +99,8 @@ impl<S: Scheme> SphSystem<S> {
                 .zip(p.deviatoric_stress[a..b].par_iter_mut())
                 .zip(p.rheology_state[a..b].par_iter_mut())
                 .zip(self.state_rate[a..b].par_iter_mut())
-                .zip(p.pressure[a..b].par_iter_mut())
-                .zip(p.sound_speed[a..b].par_iter_mut())
+                .zip(self.term_state[a..b].par_iter().zip(self.term_rate[a..b].par_iter_mut()))
+                .zip(p.pressure[a..b].par_iter_mut().zip(p.sound_speed[a..b].par_iter_mut()))
                 .zip(corrections)
                 .enumerate()
                 .with_min_len(MIN_LEN)
@@ -108,7 +108,13 @@ impl<S: Scheme> SphSystem<S> {
                     |(
                         k,
                         (
-                            (((((((((((out, own), count), pj), pg), pw), nb), stress), state), rate), pressure), sound),
+                            (
+                                (
+                                    (((((((((out, own), count), pj), pg), pw), nb), stress), state), rate),
+                                    (term_state, term_rate),
+                                ),
+                                (pressure, sound),
+                            ),
                             slot,
                         ),
                     )| {
@@ -171,8 +177,9 @@ impl<S: Scheme> SphSystem<S> {
                             density: rho_i,
                             mass: mass[i],
                             smoothing_length: hi,
-                            terms: terms.record(&setup, &particle),
+                            terms: terms.record(&setup, term_state, &particle),
                         };
+                        *term_rate = terms.state_rate(&setup, term_state, &particle);
                     },
                 );
         }

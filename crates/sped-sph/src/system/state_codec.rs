@@ -3,7 +3,7 @@
 
 use super::{Neighbour, OwnTerms, Pass1, Pass2, SphSystem};
 use crate::particles::Particles;
-use crate::scheme::{Scheme, StateOf};
+use crate::scheme::{Scheme, StateOf, TermStateOf};
 use sped_gravity::Gravity;
 use sped_integrators::StepLimit;
 use sped_math::bytes::{DecodeError, Decoder, Encoder};
@@ -54,6 +54,10 @@ impl<S: Scheme> SphSystem<S> {
         }
         for r in &self.state_rate {
             r.encode(out);
+        }
+        for (state, rate) in self.term_state.iter().zip(&self.term_rate) {
+            state.encode(out);
+            rate.encode(out);
         }
         let mut g = Encoder::new();
         self.gravity.save_state(&mut g);
@@ -114,6 +118,9 @@ impl<S: Scheme> SphSystem<S> {
             })
             .collect::<Result<_, DecodeError>>()?;
         self.state_rate = (0..n).map(|_| StateOf::<S>::decode(input)).collect::<Result<_, _>>()?;
+        (self.term_state, self.term_rate) = (0..n)
+            .map(|_| Ok((TermStateOf::<S>::decode(input)?, TermStateOf::<S>::decode(input)?)))
+            .collect::<Result<(Vec<_>, Vec<_>), DecodeError>>()?;
         let blob = input.blob()?;
         let mut g = Decoder::new(blob);
         self.gravity.restore_state(&mut g)?;

@@ -44,6 +44,7 @@ impl PairTerm for ArtificialStress {
     type Record = SymTensor;
     type Setup = ArtificialStressSetup;
     type Sum = ();
+    type State = ();
 
     fn validate(&self) -> Result<(), ParameterError> {
         require_non_negative("ArtificialStress", "epsilon", self.epsilon)?;
@@ -68,7 +69,7 @@ impl PairTerm for ArtificialStress {
     }
 
     #[inline(always)]
-    fn record(&self, _: &ArtificialStressSetup, p: &Particle) -> SymTensor {
+    fn record(&self, _: &ArtificialStressSetup, _: &(), p: &Particle) -> SymTensor {
         artificial_stress(&p.stress, self.epsilon * (1.0 / (p.density * p.density)))
     }
 

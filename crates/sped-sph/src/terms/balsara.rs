@@ -39,6 +39,7 @@ impl<V: PairTerm> PairTerm for Balsara<V> {
     type Record = (f64, V::Record);
     type Setup = V::Setup;
     type Sum = V::Sum;
+    type State = V::State;
 
     fn validate(&self) -> Result<(), ParameterError> {
         self.0.validate()
@@ -64,9 +65,18 @@ impl<V: PairTerm> PairTerm for Balsara<V> {
         self.0.meters_heating()
     }
 
+    fn initial_state(&self) -> V::State {
+        self.0.initial_state()
+    }
+
     #[inline(always)]
-    fn record(&self, setup: &V::Setup, p: &Particle) -> (f64, V::Record) {
-        (Self::switch(&p.velocity_gradient, p.sound_speed, p.smoothing_length), self.0.record(setup, p))
+    fn record(&self, setup: &V::Setup, state: &V::State, p: &Particle) -> (f64, V::Record) {
+        (Self::switch(&p.velocity_gradient, p.sound_speed, p.smoothing_length), self.0.record(setup, state, p))
+    }
+
+    #[inline(always)]
+    fn state_rate(&self, setup: &V::Setup, state: &V::State, p: &Particle) -> V::State {
+        self.0.state_rate(setup, state, p)
     }
 
     #[inline(always)]

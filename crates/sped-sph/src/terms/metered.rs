@@ -27,6 +27,7 @@ impl<T: PairTerm> PairTerm for Metered<T> {
     type Setup = T::Setup;
     /// The term's own sums, and the heating.
     type Sum = (T::Sum, f64);
+    type State = T::State;
 
     fn validate(&self) -> Result<(), ParameterError> {
         self.0.validate()
@@ -52,9 +53,18 @@ impl<T: PairTerm> PairTerm for Metered<T> {
         true
     }
 
+    fn initial_state(&self) -> T::State {
+        self.0.initial_state()
+    }
+
     #[inline(always)]
-    fn record(&self, setup: &T::Setup, particle: &Particle) -> T::Record {
-        self.0.record(setup, particle)
+    fn record(&self, setup: &T::Setup, state: &T::State, particle: &Particle) -> T::Record {
+        self.0.record(setup, state, particle)
+    }
+
+    #[inline(always)]
+    fn state_rate(&self, setup: &T::Setup, state: &T::State, particle: &Particle) -> T::State {
+        self.0.state_rate(setup, state, particle)
     }
 
     #[inline(always)]

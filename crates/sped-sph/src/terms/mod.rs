@@ -3,7 +3,9 @@
 //!
 //! A term is a model ([`PairTerm`]): what it keeps of each particle for
 //! its neighbours to read (its [`PairTerm::Record`], written at the end of
-//! pass 1), what it adds per pair in pass 2 (to the pair's stress before the
+//! pass 1), what it carries of each particle from step to step and evolves
+//! in time (its [`PairTerm::State`]: [`MorrisMonaghan`]'s `α`), what it adds
+//! per pair in pass 2 (to the pair's stress before the
 //! product with the kernel gradient, to the pair's force, or to sums of its
 //! own), and how it finishes each particle (the signal speed of the Courant
 //! limit, the drift velocity). Terms are composed at compile time: `()` is
@@ -29,18 +31,20 @@
 mod artificial_stress;
 mod balsara;
 mod metered;
+mod morris_monaghan;
 mod viscosity;
 mod xsph;
 
 pub use artificial_stress::{ArtificialStress, artificial_stress};
 pub use balsara::Balsara;
 pub use metered::Metered;
+pub use morris_monaghan::{MorrisMonaghan, ViscosityAlpha};
 pub use viscosity::ArtificialViscosity;
 pub use xsph::Xsph;
 
 use sped_kernels::Kernel;
 use sped_math::lanes::{SymTensorx2, Vec3x2, f64x2};
-use sped_math::{DVec3, Dimension, ParameterError, SymTensor, Tensor3};
+use sped_math::{DVec3, Dimension, ModelState, ParameterError, SymTensor, Tensor3};
 use std::fmt::Debug;
 
 /// The standard terms, switched by [`crate::SphConfig`]'s `viscosity`,
@@ -213,6 +217,12 @@ pub trait PairTerm: Clone + Debug + Send + Sync + 'static {
     type Setup: Copy + Debug + Send + Sync;
     /// What the term sums over one particle's pairs (per lane).
     type Sum: Copy + Debug + Default;
+    /// What the term carries of each particle from step to step and evolves
+    /// in time (`()` for nothing; a time-dependent viscosity's `α`): the
+    /// system stores it beside the particles, integrates it with
+    /// [`PairTerm::state_rate`] as it does the rheology's state, and keeps
+    /// it in checkpoints.
+    type State: ModelState;
 
     /// Check the parameters (the builder calls this before the first step).
     fn validate(&self) -> Result<(), ParameterError> {
@@ -244,10 +254,22 @@ pub trait PairTerm: Clone + Debug + Send + Sync + 'static {
         false
     }
 
-    /// The record of one particle (end of pass 1).
+    /// The state every particle starts with.
+    fn initial_state(&self) -> Self::State {
+        Self::State::default()
+    }
+
+    /// The record of one particle (end of pass 1), from its state and what
+    /// pass 1 found.
     #[inline(always)]
-    fn record(&self, _setup: &Self::Setup, _particle: &Particle) -> Self::Record {
+    fn record(&self, _setup: &Self::Setup, _state: &Self::State, _particle: &Particle) -> Self::Record {
         Self::Record::default()
+    }
+
+    /// The time derivative of the particle's state (end of pass 1).
+    #[inline(always)]
+    fn state_rate(&self, _setup: &Self::Setup, _state: &Self::State, _particle: &Particle) -> Self::State {
+        Self::State::default()
     }
 
     /// The pair stress the term adds to `σ_i/ρ_i² + σ_j/ρ_j²` (`None`: none).
@@ -326,6 +348,7 @@ impl PairTerm for () {
     type Record = ();
     type Setup = ();
     type Sum = ();
+    type State = ();
 
     #[inline(always)]
     fn setup<D: Dimension, K: Kernel>(&self) {}
@@ -353,6 +376,7 @@ impl<T: PairTerm> PairTerm for Option<T> {
     type Record = T::Record;
     type Setup = Option<T::Setup>;
     type Sum = T::Sum;
+    type State = T::State;
 
     fn validate(&self) -> Result<(), ParameterError> {
         self.as_ref().map_or(Ok(()), T::validate)
@@ -378,11 +402,23 @@ impl<T: PairTerm> PairTerm for Option<T> {
         self.as_ref().is_some_and(T::meters_heating)
     }
 
+    fn initial_state(&self) -> T::State {
+        self.as_ref().map(T::initial_state).unwrap_or_default()
+    }
+
     #[inline(always)]
-    fn record(&self, setup: &Self::Setup, particle: &Particle) -> T::Record {
+    fn record(&self, setup: &Self::Setup, state: &T::State, particle: &Particle) -> T::Record {
         match (self, setup) {
-            (Some(t), Some(s)) => t.record(s, particle),
+            (Some(t), Some(s)) => t.record(s, state, particle),
             _ => T::Record::default(),
+        }
+    }
+
+    #[inline(always)]
+    fn state_rate(&self, setup: &Self::Setup, state: &T::State, particle: &Particle) -> T::State {
+        match (self, setup) {
+            (Some(t), Some(s)) => t.state_rate(s, state, particle),
+            _ => T::State::default(),
         }
     }
 
@@ -461,6 +497,7 @@ macro_rules! tuple_terms {
             type Record = ($($t::Record,)+);
             type Setup = ($($t::Setup,)+);
             type Sum = ($($t::Sum,)+);
+            type State = ($($t::State,)+);
 
             fn validate(&self) -> Result<(), ParameterError> {
                 $(self.$k.validate()?;)+
@@ -487,9 +524,18 @@ macro_rules! tuple_terms {
                 false $(|| self.$k.meters_heating())+
             }
 
+            fn initial_state(&self) -> Self::State {
+                ($(self.$k.initial_state(),)+)
+            }
+
             #[inline(always)]
-            fn record(&self, setup: &Self::Setup, particle: &Particle) -> Self::Record {
-                ($(self.$k.record(&setup.$k, particle),)+)
+            fn record(&self, setup: &Self::Setup, state: &Self::State, particle: &Particle) -> Self::Record {
+                ($(self.$k.record(&setup.$k, &state.$k, particle),)+)
+            }
+
+            #[inline(always)]
+            fn state_rate(&self, setup: &Self::Setup, state: &Self::State, particle: &Particle) -> Self::State {
+                ($(self.$k.state_rate(&setup.$k, &state.$k, particle),)+)
             }
 
             #[inline(always)]
@@ -660,6 +706,11 @@ mod tests {
             lanes_equal_scalar(&Metered(ArtificialViscosity::default()), [(); 3], pairs, own, f);
             lanes_equal_scalar(&Metered(Balsara(ArtificialViscosity::default())), [(s[0], ()), (s[1], ()), (s[2], ())], pairs, own, f);
             lanes_equal_scalar(&None::<ArtificialViscosity>, [(); 3], pairs, own, f);
+            lanes_equal_scalar(
+                &Metered(MorrisMonaghan::new(ArtificialViscosity::default())),
+                [(s[0], ()), (s[1], ()), (s[2], ())],
+                pairs, own, f,
+            );
             let standard: StandardTerms =
                 (Some(ArtificialViscosity::default()), Some(ArtificialStress::gray(0.77)), Some(Xsph { epsilon: 0.3 }));
             lanes_equal_scalar(&standard, r.map(|t| ((), t, ())), pairs, own, f);

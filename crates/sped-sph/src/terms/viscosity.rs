@@ -34,6 +34,7 @@ impl PairTerm for ArtificialViscosity {
     type Setup = ();
     /// The largest `−μ_ij` (approaching pairs) of the particle.
     type Sum = f64;
+    type State = ();
 
     fn validate(&self) -> Result<(), ParameterError> {
         require_non_negative("ArtificialViscosity", "alpha", self.alpha)?;

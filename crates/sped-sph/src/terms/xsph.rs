@@ -20,6 +20,7 @@ impl PairTerm for Xsph {
     type Setup = ();
     /// `Σ_j` of the drift correction.
     type Sum = DVec3;
+    type State = ();
 
     fn validate(&self) -> Result<(), ParameterError> {
         require_non_negative("Xsph", "epsilon", self.epsilon).map(|_| ())

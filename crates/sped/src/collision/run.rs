@@ -4,7 +4,7 @@
 use super::remnant::{RemnantSample, measure_remnant};
 use super::scene::{CollisionBuilder, Rock};
 use crate::analysis::{Axes, ShapeClass};
-use crate::core::terms::Metered;
+use crate::core::terms::{Metered, MorrisMonaghan};
 use crate::prelude::*;
 use crate::summary::Headline;
 
@@ -69,9 +69,12 @@ pub struct CollisionParams {
     pub remnant_every: u64,
     /// Particle snapshots during the run.
     pub snapshots: Option<CollisionSnapshots>,
-    /// The artificial viscosity ([`COLLISION_VISCOSITY`] by default), its
-    /// heating metered for the energy budget ([`EnergySample::viscous`]).
-    pub viscosity: ArtificialViscosity,
+    /// The artificial viscosity: Monaghan's ([`COLLISION_VISCOSITY`] by
+    /// default) with its coefficients at `α = 1`, scaled by each pair's
+    /// mean `α` of Morris & Monaghan's switch (constant at 1 by default:
+    /// [`MorrisMonaghan::constant`]); its heating metered for the energy
+    /// budget ([`EnergySample::viscous`]).
+    pub viscosity: MorrisMonaghan<ArtificialViscosity>,
 }
 
 /// Particle snapshots of a collision while it runs: `snapshot_NNNNN.*` in
@@ -201,7 +204,7 @@ impl CollisionParams {
             final_snapshot: None,
             remnant_every: 500,
             snapshots: None,
-            viscosity: COLLISION_VISCOSITY,
+            viscosity: MorrisMonaghan::constant(COLLISION_VISCOSITY),
         }
     }
 }
@@ -294,8 +297,10 @@ pub struct CollisionResult {
 
 /// The collision's terms beside the stress divergence: Monaghan's
 /// viscosity alone, compiled in (no artificial stress or XSPH record in the
-/// neighbour records), its heating metered for the energy budget.
-pub type CollisionTerms = Metered<ArtificialViscosity>;
+/// neighbour records), with Morris & Monaghan's per-particle `α` (constant
+/// unless [`CollisionParams::viscosity`] lets it move), its heating metered
+/// for the energy budget.
+pub type CollisionTerms = Metered<MorrisMonaghan<ArtificialViscosity>>;
 
 /// The collision's Courant factor: half the measured stability limit of
 /// leapfrog on the intact rock's longitudinal wave (`dt ≈ 0.27 h/c_L`
@@ -362,7 +367,7 @@ pub type CollisionSimulation = Simulation<CollisionModels>;
 /// floor (as standard terms; [`setup`] compiles the viscosity in instead).
 pub fn sph_config(p: &CollisionParams) -> SphConfig {
     SphConfig {
-        viscosity: Some(p.viscosity),
+        viscosity: Some(p.viscosity.viscosity),
         artificial_stress: None,
         kernel_correction: p.kernel_correction,
         density_floor: p.density_floor,
