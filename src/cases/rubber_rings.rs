@@ -3,6 +3,7 @@
 //! the reference sheet: K = 1, μ = 0.22, ρ0 = 1, radii 3 and 4, centres at
 //! x = ±5, each moving toward the other at 0.059.
 
+use sped::core::terms::MorrisMonaghan;
 use sped::prelude::*;
 
 /// Parameters.
@@ -20,6 +21,10 @@ pub struct RingParams {
     pub xsph: Option<f64>,
     /// Kernel-gradient correction.
     pub kernel_correction: KernelCorrection,
+    /// Morris & Monaghan's viscosity switch with this `α_min` (and
+    /// `α_max` = 1) in place of the constant α = 1, β = 2; `None` for the
+    /// constant.
+    pub viscosity_alpha_min: Option<f64>,
 }
 
 impl RingParams {
@@ -32,6 +37,7 @@ impl RingParams {
             remedy,
             xsph: None,
             kernel_correction: KernelCorrection::VelocityGradient,
+            viscosity_alpha_min: None,
         }
     }
     /// The CI test's size.
@@ -43,6 +49,7 @@ impl RingParams {
             remedy,
             xsph: None,
             kernel_correction: KernelCorrection::VelocityGradient,
+            viscosity_alpha_min: None,
         }
     }
 }
@@ -143,7 +150,7 @@ fn ring_state(p: &Particles<()>, ring_of: impl Fn(u64) -> usize, ring: usize) ->
 
 /// Run the case.
 pub fn run(params: RingParams) -> Result<RingResult, SpedError> {
-    let RingParams { dx, h_over_dx, end_time, remedy, xsph, kernel_correction } = params;
+    let RingParams { dx, h_over_dx, end_time, remedy, xsph, kernel_correction, viscosity_alpha_min } = params;
     let h = h_over_dx * dx;
     let (r_in, r_out, x_c, v0) = (3.0, 4.0, 5.0, 0.059);
     let mut particles = Particles::new();
@@ -174,23 +181,56 @@ pub fn run(params: RingParams) -> Result<RingResult, SpedError> {
         }),
         ..Default::default()
     };
-    let mut sim = SimulationBuilder::new(D2, CubicSpline, materials, particles).config(config).build()?;
-    let e0 = sim.conserved();
-    let start: Vec<f64> = (0..2).map(|r| ring_state(sim.particles(), ring_of, r).1).collect();
-    sim.observe(Schedule::Steps(50), Progress::new(if remedy { "rings (remedy)" } else { "rings (plain)" }, end_time));
-    let summary = sim.run_until(end_time)?;
-    let e1 = sim.conserved();
-    let mut rings = [RingIntegrity { max_gap: 0.0, pieces: 0, detached: 0, vx_start: 0.0, vx_end: 0.0 }; 2];
-    for r in 0..2 {
-        let (pts, vx) = ring_state(sim.particles(), ring_of, r);
-        let (max_gap, pieces, detached) = integrity(&pts, dx);
-        rings[r] = RingIntegrity { max_gap, pieces, detached, vx_start: start[r], vx_end: vx };
+    let builder = SimulationBuilder::new(D2, CubicSpline, materials, particles).config(config);
+    let measure = Measure { ring_of, dx, remedy, end_time, particles: counts[0] + counts[1] };
+    match viscosity_alpha_min {
+        None => measure.run(builder.build()?),
+        Some(alpha_min) => {
+            let viscosity = MorrisMonaghan {
+                alpha_min,
+                ..MorrisMonaghan::new(ArtificialViscosity { alpha: 1.0, beta: 2.0, epsilon: 0.01 })
+            };
+            let terms = (viscosity, config.artificial_stress, xsph.map(|epsilon| Xsph { epsilon }));
+            measure.run(builder.terms(terms).build()?)
+        }
     }
-    Ok(RingResult {
-        rings,
-        energy_error: (e1.total_energy() - e0.total_energy()).abs() / e0.kinetic_energy,
-        particles: counts[0] + counts[1],
-        steps: summary.steps,
-        wall_s: summary.wall_seconds,
-    })
+}
+
+/// What the run measures, for whichever terms it runs.
+struct Measure<F> {
+    ring_of: F,
+    dx: f64,
+    remedy: bool,
+    end_time: f64,
+    particles: usize,
+}
+
+impl<F: Fn(u64) -> usize + Copy> Measure<F> {
+    fn run<T: PairTerm>(
+        self,
+        mut sim: Simulation<Models<D2, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, CellList, T>>,
+    ) -> Result<RingResult, SpedError> {
+        let Measure { ring_of, dx, remedy, end_time, particles } = self;
+        let e0 = sim.conserved();
+        let start: Vec<f64> = (0..2).map(|r| ring_state(sim.particles(), ring_of, r).1).collect();
+        sim.observe(
+            Schedule::Steps(50),
+            Progress::new(if remedy { "rings (remedy)" } else { "rings (plain)" }, end_time),
+        );
+        let summary = sim.run_until(end_time)?;
+        let e1 = sim.conserved();
+        let mut rings = [RingIntegrity { max_gap: 0.0, pieces: 0, detached: 0, vx_start: 0.0, vx_end: 0.0 }; 2];
+        for r in 0..2 {
+            let (pts, vx) = ring_state(sim.particles(), ring_of, r);
+            let (max_gap, pieces, detached) = integrity(&pts, dx);
+            rings[r] = RingIntegrity { max_gap, pieces, detached, vx_start: start[r], vx_end: vx };
+        }
+        Ok(RingResult {
+            rings,
+            energy_error: (e1.total_energy() - e0.total_energy()).abs() / e0.kinetic_energy,
+            particles,
+            steps: summary.steps,
+            wall_s: summary.wall_seconds,
+        })
+    }
 }

@@ -116,6 +116,14 @@ fn rubber_rings_bounce_whole_only_with_artificial_stress() {
     assert!(without.rings.iter().any(|r| !r.whole()), "tearing not detected");
     // Energy is conserved to the time-discretisation error.
     assert!(with.energy_error < 1e-4, "{}", with.energy_error);
+    // Morris & Monaghan's viscosity switch in place of the constant α = 1:
+    // the rings still bounce whole, and keep their energy.
+    let switched = rubber_rings::run(RingParams { viscosity_alpha_min: Some(0.1), ..RingParams::ci(true) }).unwrap();
+    for r in &switched.rings {
+        eprintln!("remedy, viscosity switch: {r:?}");
+        assert!(r.whole() && r.reversed(), "with the switch: {r:?}");
+    }
+    assert!(switched.energy_error < 1e-4, "{}", switched.energy_error);
 }
 
 #[test]

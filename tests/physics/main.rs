@@ -12,5 +12,6 @@ mod gravity;
 mod plasticity;
 mod porosity;
 mod rotation;
+mod scaling;
 mod settle;
 mod solver;

@@ -26,6 +26,7 @@
 //! opening_angle = 0.4      # Barnes–Hut θ
 //! gravity_reuse = 0.2      # reuse gravity until a particle moved this × h (0: never)
 //! relative_change = 0.1    # largest relative change of ρ or S per step
+//! viscosity_alpha_min = 1.0  # below 1: Morris & Monaghan's switch, α between this and 1
 //! ```
 
 use crate::error::CliError;
@@ -75,6 +76,12 @@ pub struct SolverSection {
     /// Largest relative change of density or deviatoric stress per step, > 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relative_change: Option<f64>,
+    /// Morris & Monaghan's viscosity switch: the α each particle's
+    /// coefficient decays to away from shocks (rising towards 1 where the
+    /// flow converges), in [0, 1]; 1 (the default) is the constant α = 1,
+    /// β = 2.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity_alpha_min: Option<f64>,
 }
 
 impl SolverSection {
@@ -114,6 +121,12 @@ impl SolverSection {
                 return Err(usage("solver.relative_change", format!("{r} is not a positive fraction")));
             }
             p.relative_change = r;
+        }
+        if let Some(a) = self.viscosity_alpha_min {
+            if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
+                return Err(usage("solver.viscosity_alpha_min", format!("{a} is not a coefficient in [0, 1]")));
+            }
+            p.viscosity.alpha_min = a;
         }
         Ok(())
     }
@@ -277,7 +290,7 @@ fn check_positive(key: &str, v: f64) -> Result<f64, CliError> {
 }
 
 /// A scene file's key as the flag of `sped collide` that sets it.
-const FLAGS: [(&str, &str); 27] = [
+const FLAGS: [(&str, &str); 28] = [
     ("collision.speed", "--v"),
     ("collision.angle", "--theta"),
     ("collision.impact_parameter", "--impact-parameter"),
@@ -305,6 +318,7 @@ const FLAGS: [(&str, &str); 27] = [
     ("solver.opening_angle", "--opening-angle"),
     ("solver.gravity_reuse", "--gravity-reuse"),
     ("solver.relative_change", "--relative-change"),
+    ("solver.viscosity_alpha_min", "--viscosity-alpha-min"),
 ];
 
 /// An error about a scene file's key, reworded for the flags that made
@@ -559,13 +573,16 @@ mod tests {
             (0.5, COLLISION_GRAVITY_UPDATE, SignalSpeed::Longitudinal)
         );
         let text = format!(
-            "{SEED}[solver]\ncourant = 0.3\nsignal_speed = \"bulk\"\ngravity_reuse = 0.0\nopening_angle = 0.6\n"
+            "{SEED}[solver]\ncourant = 0.3\nsignal_speed = \"bulk\"\ngravity_reuse = 0.0\nopening_angle = 0.6\n\
+             viscosity_alpha_min = 0.1\n"
         );
         let file = CollisionFile::parse(&text).unwrap();
         assert_eq!(CollisionFile::parse(&file.to_toml()).unwrap(), file);
         let p = file.params(true, Path::new(".")).unwrap();
         assert_eq!((p.courant, p.signal_speed, p.opening_angle), (0.3, SignalSpeed::Bulk, 0.6));
         assert_eq!(p.gravity_update, UpdatePolicy::Always);
+        assert_eq!((p.viscosity.alpha_min, p.viscosity.alpha_max), (0.1, 1.0));
+        assert_eq!(CollisionFile::parse(SEED).unwrap().params(true, Path::new(".")).unwrap().viscosity.alpha_min, 1.0);
         assert_eq!(p.relative_change, CollisionParams::for_scene(file.collision_builder().unwrap()).relative_change);
         for (key, value) in [
             ("courant", "0.0"),
@@ -575,6 +592,8 @@ mod tests {
             ("gravity_reuse", "-0.1"),
             ("gravity_reuse", "nan"),
             ("relative_change", "0.0"),
+            ("viscosity_alpha_min", "1.5"),
+            ("viscosity_alpha_min", "-0.1"),
         ] {
             let e = CollisionFile::parse(&format!("{SEED}[solver]\n{key} = {value}\n")).unwrap_err().to_string();
             assert!(e.contains(&format!("solver.{key}")), "{key} = {value}: {e}");

@@ -238,6 +238,11 @@ struct CollideArgs {
     /// (default 0.1).
     #[arg(long, allow_negative_numbers = true)]
     relative_change: Option<f64>,
+    /// Morris & Monaghan's viscosity switch: the α each particle's
+    /// viscosity decays to away from shocks, rising towards 1 where the
+    /// flow converges, in [0, 1] (default 1: the constant α = 1, β = 2).
+    #[arg(long, allow_negative_numbers = true)]
+    viscosity_alpha_min: Option<f64>,
     /// Output folder (default: the scene file's `output.dir`, else output/collide).
     #[arg(long)]
     output: Option<PathBuf>,
@@ -253,7 +258,7 @@ struct CollideArgs {
 }
 
 /// The flags a collision scene file replaces.
-const SCENE_FLAGS: [&str; 29] = [
+const SCENE_FLAGS: [&str; 30] = [
     "v",
     "theta",
     "impact_parameter",
@@ -282,6 +287,7 @@ const SCENE_FLAGS: [&str; 29] = [
     "opening_angle",
     "gravity_reuse",
     "relative_change",
+    "viscosity_alpha_min",
     "write_scene",
 ];
 
@@ -367,6 +373,7 @@ impl CollideArgs {
                     opening_angle: self.opening_angle,
                     gravity_reuse: self.gravity_reuse,
                     relative_change: self.relative_change,
+                    viscosity_alpha_min: self.viscosity_alpha_min,
                 };
                 // (The same checks as a file's, naming the flags.)
                 let scene = f.collision_builder().map_err(as_flags)?;
@@ -493,7 +500,8 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
             "particles": i.particles, "spin_rad_s": i.spin.to_array()}});
     // The settings of the solver that ran (the `[solver]` table's keys).
     line["solver"] = serde_json::json!({"courant": p.courant, "signal_speed": p.signal_speed.name(),
-        "opening_angle": p.opening_angle, "gravity_reuse": p.gravity_reuse(), "relative_change": p.relative_change});
+        "opening_angle": p.opening_angle, "gravity_reuse": p.gravity_reuse(), "relative_change": p.relative_change,
+        "viscosity_alpha_min": p.viscosity.alpha_min, "viscosity_alpha_max": p.viscosity.alpha_max});
     emit(&line)?;
     if let Err(e) = r.write_energy(output, &format!("energy_v{v}_theta{theta}")) {
         eprintln!("sped: warning: the energy history was not written: {e}");

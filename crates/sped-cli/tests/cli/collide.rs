@@ -11,8 +11,10 @@ use super::*;
 #[test]
 fn collision_and_analysis_parameters_exit_2_naming_the_flag() {
     let dir = tmp("params");
-    let bad: [&[&str]; 22] = [
+    let bad: [&[&str]; 24] = [
         &["collide", "--settle", "NaN"],
+        &["collide", "--viscosity-alpha-min", "1.5"],
+        &["collide", "--viscosity-alpha-min", "-0.1"],
         &["collide", "--landing-limit", "0"],
         &["collide", "--landing-limit", "50", "--settle", "100"],
         // (Below the default end time, eight free-fall times: 18 850 s.)
@@ -111,6 +113,11 @@ fn collide_without_a_font_keeps_its_result() {
         assert!(part(k) > 0.0 && part(k) < part("internal_change"), "{k}: {b}");
     }
     assert_eq!(j["bodies"]["target"]["integrity"], "intact");
+    // The viscosity that ran: the constant α = 1 unless switched.
+    assert_eq!(
+        (j["solver"]["viscosity_alpha_min"].as_f64(), j["solver"]["viscosity_alpha_max"].as_f64()),
+        (Some(1.0), Some(1.0))
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -152,6 +159,8 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
         "bulk",
         "--gravity-reuse",
         "0.1",
+        "--viscosity-alpha-min",
+        "0.2",
     ];
     let run_dir = dir.join("flags");
     let o = sped().args(["-q", "collide"]).args(flags).arg("--output").arg(&run_dir).output().unwrap();
@@ -164,6 +173,10 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     let solver = &line["solver"];
     assert_eq!((solver["courant"].as_f64(), solver["signal_speed"].as_str()), (Some(0.4), Some("bulk")), "{line}");
     assert_eq!((solver["gravity_reuse"].as_f64(), solver["opening_angle"].as_f64()), (Some(0.1), Some(0.4)));
+    assert_eq!(
+        (solver["viscosity_alpha_min"].as_f64(), solver["viscosity_alpha_max"].as_f64()),
+        (Some(0.2), Some(1.0))
+    );
     // b = 0.5 is θ = 30° (asin rounded to 1e-10°, so that file names read 30).
     assert_eq!(line["theta"].as_f64().unwrap(), 30.0, "{line}");
     // The impactor spins with an 8 h period about (1, 0, 1)/√2.
@@ -202,6 +215,7 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     let text = std::fs::read_to_string(&file).unwrap();
     assert!(text.contains("[collision.impactor]") && text.contains("material = \"ice\""), "{text}");
     assert!(text.contains("[solver]") && text.contains("signal_speed = \"bulk\""), "{text}");
+    assert!(text.contains("viscosity_alpha_min = 0.2"), "{text}");
     let o = sped().args(["-q", "run"]).arg(&file).arg("--output").arg(dir.join("file")).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     let from_file = json(&o);

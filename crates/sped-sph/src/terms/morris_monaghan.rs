@@ -93,6 +93,12 @@ impl<V> MorrisMonaghan<V> {
         self.alpha_min == self.alpha_max
     }
 
+    /// True when every `α` stays at 1 ([`MorrisMonaghan::constant`]).
+    #[inline(always)]
+    fn is_unit(&self) -> bool {
+        self.alpha_min == 1.0 && self.alpha_max == 1.0
+    }
+
     /// `dα/dt` of a particle with coefficient `alpha`, velocity divergence
     /// `divergence`, sound speed `c` and smoothing length `h`.
     #[inline(always)]
@@ -190,6 +196,12 @@ impl<V: PairTerm> PairTerm for MorrisMonaghan<V> {
         force: &mut DVec3,
         sum: &mut V::Sum,
     ) {
+        if self.is_unit() {
+            // (α = 1 on every particle: the inner force as it is, the same
+            // bits as scaling it by 1.)
+            self.viscosity.pair::<D>(setup, &i.1, &j.1, own, pair, force, sum);
+            return;
+        }
         let mut inner = DVec3::ZERO;
         self.viscosity.pair::<D>(setup, &i.1, &j.1, own, pair, &mut inner, sum);
         *force += inner * (0.5 * (i.0 + j.0));
@@ -206,6 +218,10 @@ impl<V: PairTerm> PairTerm for MorrisMonaghan<V> {
         force: &mut Vec3x2,
         sum: &mut [V::Sum; 2],
     ) {
+        if self.is_unit() {
+            self.viscosity.pair_x2::<D>(setup, &i.1, [&j[0].1, &j[1].1], own, pair, force, sum);
+            return;
+        }
         let mut inner = Vec3x2::ZERO;
         self.viscosity.pair_x2::<D>(setup, &i.1, [&j[0].1, &j[1].1], own, pair, &mut inner, sum);
         *force += inner * (f64x2::splat(0.5) * (f64x2::splat(i.0) + pack(j[0].0, j[1].0)));

@@ -18,6 +18,7 @@
 //! `sped::plot::sweep_report` (cargo feature `plot`).
 
 use super::{CollisionBody, CollisionParams, CollisionResult};
+use crate::core::terms::MorrisMonaghan;
 use crate::prelude::{SignalSpeed, TimeStepControl};
 use std::fs::OpenOptions;
 use std::io::Write;
@@ -117,6 +118,9 @@ impl CaseKey {
         }
         if p.relative_change != TimeStepControl::default().relative_change {
             settings += &format!("|relative_change={:?}", p.relative_change);
+        }
+        if p.viscosity != MorrisMonaghan::constant(super::COLLISION_VISCOSITY) {
+            settings += &format!("|viscosity={:?}", p.viscosity);
         }
         // The stop that waits for landings and the settle rule's trend test
         // change every run the rule watches: they are part of the key.

@@ -1,0 +1,47 @@
+//! Whole outcomes against the literature's laws: the scaling-law
+//! verification of docs/verification.md ("Disruption against the gravity
+//! regime's scaling law"), repeated.
+
+use sped::analysis::scaling::{
+    C_STAR_STRENGTHLESS, catastrophic_threshold, equal_mass_speed, largest_remnant_fraction, specific_energy,
+};
+use sped::collision::{self, CollisionParams, Integrity};
+
+/// Strengthless equal-mass head-on collisions of two 50 km basalt bodies,
+/// 1 000 particles per body, at `Q_R/Q*_RD` = 0.5 and 1 of the
+/// strengthless law (`c* = 5`, Leinhardt & Stewart 2012): the largest
+/// remnant within ±0.1 of the total mass of the law's
+/// `1 − Q_R/(2 Q*_RD)`, the issue's goal. Measured with the collision's
+/// viscosity (α = 1, β = 2): 0.994 and 0.944 against 0.750 and 0.500, so
+/// it fails until the viscosity stops taking the impact's energy.
+#[test]
+#[ignore = "known gap (issue 39): the viscosity keeps the mass the law disperses; two collisions of 2 × 1 000 particles, about 5 minutes"]
+fn strengthless_disruption_follows_the_gravity_regimes_law() {
+    let _cores = crate::common::all_cores();
+    let base = CollisionParams::new(1000, 100.0, 0.0);
+    let strengthless = |p: &mut CollisionParams| {
+        p.scene.target = p.scene.target.with_integrity(Integrity::Strengthless);
+        p.scene.impactor = p.scene.impactor.with_integrity(Integrity::Strengthless);
+    };
+    let mut scene = base.clone();
+    strengthless(&mut scene);
+    let (particles, _) = scene.scene.particles().unwrap();
+    let m1: f64 = (0..particles.len()).filter(|&i| particles.material[i] == 0).map(|i| particles.mass[i]).sum();
+    let m_tot: f64 = particles.mass.iter().sum();
+    let g = scene.scene.gravitational_constant;
+    let mut misses = Vec::new();
+    for ratio in [0.5, 1.0] {
+        let v = (equal_mass_speed(ratio, C_STAR_STRENGTHLESS, g, m_tot) * 10.0).round() / 10.0;
+        let mut p = CollisionParams::new(1000, v, 0.0);
+        strengthless(&mut p);
+        let r = collision::run(&p).unwrap();
+        let m_lr = r.mass_fraction * m1 / m_tot;
+        let q = specific_energy(m1, m_tot - m1, v) / catastrophic_threshold(C_STAR_STRENGTHLESS, g, m_tot);
+        let law = largest_remnant_fraction(q);
+        eprintln!("{v} m/s: Q_R/Q*_RD {q:.3}, M_lr/M_tot {m_lr:.3} against the law's {law:.3}");
+        if (m_lr - law).abs() > 0.1 {
+            misses.push((v, m_lr, law));
+        }
+    }
+    assert!(misses.is_empty(), "more than 0.1 from the law (v, M_lr/M_tot, law): {misses:?}");
+}
