@@ -13,7 +13,8 @@
 //! the coefficients at `α = 1`).
 //! Each case is a row of `DIR/scaling.csv` as soon as it has run; cases
 //! already there (same speed, resolution, rock and viscosity) are skipped,
-//! so an interrupted sweep continues where it stopped. The speeds are those
+//! and a case under way checkpoints to `DIR/checkpoint_v….ck` every ten
+//! minutes, so an interrupted sweep continues where it stopped. The speeds are those
 //! of each ratio for `c* = 1.9` and for `c* = 5`. Each case's energy
 //! history goes to `DIR/energy_v…csv` (and its plot), with the internal
 //! energy the artificial viscosity made. Draws `DIR/scaling.svg` (and PNG)
@@ -233,7 +234,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             p.scene.impactor = p.scene.impactor.with_integrity(integrity);
             p.viscosity = switch;
             p.progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let r = collision::run(&p)?;
+            // A checkpoint every ten minutes of wall time, so that a long
+            // case (4 000 per body and up) goes on from where an interrupted
+            // sweep left it; removed once its row is written.
+            let mut stem = format!("v{v}_{per_body}_{}_alpha{}_beta{}", integrity.name(), args.alpha, args.beta);
+            if !switch.is_constant() || args.alpha_min != 1.0 {
+                stem.push_str(&format!("_mm{}-{}", args.alpha_min, args.alpha_max));
+            }
+            let checkpoint = dir.join(format!("checkpoint_{stem}.ck"));
+            p.checkpoint = Some((checkpoint.clone(), CheckpointEvery::WallSeconds(600.0), Vec::new()));
+            let resumed = if checkpoint.exists() {
+                let c = Checkpoint::read(&checkpoint)?;
+                eprintln!("scaling_law: {v} m/s goes on from {} (step {})", checkpoint.display(), c.header.step);
+                Some(c)
+            } else {
+                None
+            };
+            let r = collision::run_from(&p, resumed.as_ref())?;
             steps += r.steps;
             let q_r = specific_energy(m1, m_tot - m1, v);
             let (q1, q5) = (
@@ -274,12 +291,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 largest_remnant_fraction(q_r / q5)
             );
             append(&csv, &line)?;
-            // The case's energy history, with the viscosity's share.
-            let mut stem = format!("energy_v{v}_{per_body}_{}_alpha{}_beta{}", integrity.name(), args.alpha, args.beta);
-            if !switch.is_constant() || args.alpha_min != 1.0 {
-                stem.push_str(&format!("_mm{}-{}", args.alpha_min, args.alpha_max));
+            if let Err(e) = std::fs::remove_file(&checkpoint)
+                && e.kind() != std::io::ErrorKind::NotFound
+            {
+                eprintln!("scaling_law: warning: {} was not removed: {e}", checkpoint.display());
             }
-            if let Err(e) = r.write_energy(&dir, &stem) {
+            // The case's energy history, with the viscosity's share.
+            if let Err(e) = r.write_energy(&dir, &format!("energy_{stem}")) {
                 eprintln!("scaling_law: warning: the energy history was not written: {e}");
             }
             rows = read_rows(&csv)?;

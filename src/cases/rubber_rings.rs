@@ -196,6 +196,10 @@ pub fn run(params: RingParams) -> Result<RingResult, SpedError> {
     }
 }
 
+/// The rings' simulation with pair terms `T`.
+type RingSimulation<T> =
+    Simulation<Models<D2, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, CellList, T>>;
+
 /// What the run measures, for whichever terms it runs.
 struct Measure<F> {
     ring_of: F,
@@ -206,10 +210,7 @@ struct Measure<F> {
 }
 
 impl<F: Fn(u64) -> usize + Copy> Measure<F> {
-    fn run<T: PairTerm>(
-        self,
-        mut sim: Simulation<Models<D2, CubicSpline, LinearElastic, HookeElastic, NoGravity, Leapfrog, CellList, T>>,
-    ) -> Result<RingResult, SpedError> {
+    fn run<T: PairTerm>(self, mut sim: RingSimulation<T>) -> Result<RingResult, SpedError> {
         let Measure { ring_of, dx, remedy, end_time, particles } = self;
         let e0 = sim.conserved();
         let start: Vec<f64> = (0..2).map(|r| ring_state(sim.particles(), ring_of, r).1).collect();

@@ -129,8 +129,8 @@ fn tick(v: f64) -> String {
     }
 }
 
-/// Draw `series` as lines with markers into an SVG at `path` and a PNG
-/// beside it (atomically).
+/// Draw `series` as lines with markers, their names in a legend right of
+/// the chart, into an SVG at `path` and a PNG beside it (atomically).
 pub fn plot(
     path: &Path,
     title: &str,
@@ -175,9 +175,22 @@ pub fn plot(
     };
     let (x0, x1) = pad(x0, x1, scales.0);
     let (y0, y1) = pad(y0, y1, scales.1);
-    render_both!(path, (800, 560), root => {
+    // The legend in a column of its own right of the chart, wide enough
+    // for its longest name, so that it never covers a line.
+    let longest = series.iter().map(|s| s.name.chars().count()).max().unwrap_or(0);
+    let legend_width = if series.is_empty() { 0 } else { (40 + 8 * longest as u32).min(480) };
+    render_both!(path, (800 + legend_width, 560), root => {
         root.fill(&WHITE)?;
-        let mut builder = ChartBuilder::on(&root);
+        let (chart_area, legend_area) = root.split_horizontally(800);
+        let mut y = 60;
+        for (k, s) in series.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            legend_area.draw(&PathElement::new(vec![(4, y), (28, y)], color.stroke_width(2)))?;
+            legend_area.draw(&Circle::new((16, y), 3, color.filled()))?;
+            legend_area.draw(&Text::new(s.name.clone(), (34, y - 7), ("sans-serif", 14)))?;
+            y += 22;
+        }
+        let mut builder = ChartBuilder::on(&chart_area);
         builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(45).y_label_area_size(70);
         macro_rules! draw {
             ($chart:expr) => {{
@@ -193,13 +206,9 @@ pub fn plot(
                     let color = Palette99::pick(k).to_rgba();
                     let points: Vec<(f64, f64)> =
                         s.points.iter().copied().filter(|&(x, y)| ok(x, scales.0) && ok(y, scales.1)).collect();
-                    chart
-                        .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?
-                        .label(s.name.clone())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    chart.draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?;
                     chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
                 }
-                chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
             }};
         }
         match scales {
