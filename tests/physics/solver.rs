@@ -829,6 +829,45 @@ fn checkpoints_keep_wall_time_and_name_their_file() {
     assert!(e.to_string().contains("no particles"), "{e}");
 }
 
+/// An interrupt (the flag a signal handler raises) stops the run at the
+/// end of the step it was raised in, writes the end-of-run checkpoint
+/// there, and stops the next run before its first step; resumed from that
+/// checkpoint, the run ends in the straight run's state, bit for bit.
+#[test]
+fn an_interrupted_run_checkpoints_its_step_and_resumes_bit_for_bit() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let dir = std::env::temp_dir().join(format!("sped-interrupt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.sped");
+    let mut straight = stretched_rock(50.0, 3);
+    straight.run_steps(30).unwrap();
+    let mut sim = stretched_rock(50.0, 3);
+    let flag = Arc::new(AtomicBool::new(false));
+    sim.interrupt_on(flag.clone());
+    sim.checkpoint_every(&path, CheckpointEvery::AtEnd, b"user".to_vec());
+    // (Raised after step 12, as a signal arriving during it would be.)
+    let raise = flag.clone();
+    let s = sim
+        .run(None, Some(30), move |info, _| {
+            if info.step == 12 {
+                raise.store(true, Ordering::SeqCst);
+            }
+            false
+        })
+        .unwrap();
+    assert_eq!((s.reason, s.steps, sim.step_count()), (StopReason::Interrupted, 12, 12));
+    let ck = Checkpoint::read(&path).unwrap();
+    assert_eq!((ck.header.step, ck.user_data()), (12, &b"user"[..]));
+    let again = sim.run_steps(5).unwrap();
+    assert_eq!((again.reason, again.steps), (StopReason::Interrupted, 0));
+    let mut resumed = stretched_rock_scene(50.0, 3, false).resume(&ck).unwrap();
+    resumed.run_steps(18).unwrap();
+    assert_eq!(resumed.step_count(), 30);
+    assert_eq!(resumed.state_hash(), straight.state_hash(), "the resumed run's state is the straight run's");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Each particle is searched with its own radius: a 20³ gas lattice with
 /// one corner particle's `h` five (and ten) times the rest costs that
 /// particle its own long list and nothing more. Before, every list was

@@ -32,7 +32,8 @@
 use crate::error::CliError;
 use serde::{Deserialize, Serialize};
 use sped::collision::{
-    CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots, Integrity, MIN_PARTICLES_PER_BODY, RockPreset,
+    CollisionBody, CollisionBuilder, CollisionParams, CollisionSnapshots, HistoryFiles, Integrity,
+    MIN_PARTICLES_PER_BODY, RockPreset,
 };
 use sped::core::Formats;
 use sped::prelude::*;
@@ -246,6 +247,11 @@ pub struct CollisionOutput {
     /// A checkpoint every this many steps.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint_every: Option<u64>,
+    /// A checkpoint every this many minutes of wall time (without
+    /// `checkpoint_every`; default [`DEFAULT_CHECKPOINT_MINUTES`]; 0: none
+    /// on a schedule, one only where the run is interrupted).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint_minutes: Option<f64>,
     /// A particle snapshot every this many steps.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub snapshot_every: Option<u64>,
@@ -273,6 +279,7 @@ impl Default for CollisionOutput {
         Self {
             dir: None,
             checkpoint_every: None,
+            checkpoint_minutes: None,
             snapshot_every: None,
             snapshot_interval: None,
             snapshot_formats: vtu(),
@@ -522,6 +529,25 @@ impl CollisionFile {
         Ok(())
     }
 
+    /// When the run writes its checkpoint: every `output.checkpoint_every`
+    /// steps, else every `output.checkpoint_minutes` minutes of wall time
+    /// (default [`DEFAULT_CHECKPOINT_MINUTES`]; 0: only at the end, where
+    /// an interrupted run writes it).
+    pub fn checkpoint_schedule(&self) -> Result<CheckpointEvery, CliError> {
+        checkpoint_schedule(
+            self.output.checkpoint_every,
+            self.output.checkpoint_minutes,
+            "output.checkpoint_every",
+            "output.checkpoint_minutes",
+        )
+    }
+
+    /// Whether the file asks for checkpoints (a run that did not ask
+    /// removes the one of its default schedule when it finishes).
+    pub fn asks_for_checkpoints(&self) -> bool {
+        self.output.checkpoint_every.is_some() || self.output.checkpoint_minutes.is_some()
+    }
+
     /// The run's parameters, writing into `output`.
     pub fn params(&self, quiet: bool, output: &Path) -> Result<CollisionParams, CliError> {
         let scene = self.collision_builder()?;
@@ -537,18 +563,46 @@ impl CollisionFile {
         // The last state, to analyse again or open in ParaView.
         p.final_snapshot = Some(output.join(format!("final_v{v}_theta{theta}.csv")));
         p.progress = !quiet;
+        // Always a checkpoint: on its schedule, and where a signal stops the run.
+        let every = self.checkpoint_schedule()?;
+        let mut file = self.clone();
+        file.output.dir = Some(output.display().to_string());
+        let mut user = serde_json::json!({"command": "collide", "scene": file.to_toml(),
+            "output": output.display().to_string()});
         if let Some(n) = self.output.checkpoint_every {
-            if n == 0 {
-                return Err(usage("output.checkpoint_every", "0 steps: at least 1"));
-            }
-            let mut file = self.clone();
-            file.output.dir = Some(output.display().to_string());
-            let user = serde_json::json!({"command": "collide", "scene": file.to_toml(),
-                "output": output.display().to_string(), "checkpoint_every": n});
-            p.checkpoint =
-                Some((output.join("checkpoint.sped"), CheckpointEvery::Steps(n), user.to_string().into_bytes()));
+            user["checkpoint_every"] = n.into();
         }
+        p.checkpoint = Some((output.join("checkpoint.sped"), every, user.to_string().into_bytes()));
+        p.history_files = Some(HistoryFiles {
+            remnant: output.join(format!("remnant_history_v{v}_theta{theta}.csv")),
+            energy: output.join(format!("energy_v{v}_theta{theta}.csv")),
+        });
         Ok(p)
+    }
+}
+
+/// Minutes of wall time between a run's checkpoints when nothing else is
+/// asked for: a job killed at its time limit loses at most this much.
+pub const DEFAULT_CHECKPOINT_MINUTES: f64 = 10.0;
+
+/// The checkpoint schedule of `steps` (named `steps_key`) or `minutes`
+/// (named `minutes_key`, ≥ 0; 0: only at the end of the run), by default
+/// every [`DEFAULT_CHECKPOINT_MINUTES`].
+pub fn checkpoint_schedule(
+    steps: Option<u64>,
+    minutes: Option<f64>,
+    steps_key: &str,
+    minutes_key: &str,
+) -> Result<CheckpointEvery, CliError> {
+    match (steps, minutes) {
+        (Some(0), _) => Err(usage(steps_key, "0 steps: at least 1")),
+        (Some(n), _) => Ok(CheckpointEvery::Steps(n)),
+        (None, Some(m)) if !(m.is_finite() && m >= 0.0) => {
+            Err(usage(minutes_key, format!("{m}: minutes of wall time, at least 0 (0: only where the run stops)")))
+        }
+        (None, Some(0.0)) => Ok(CheckpointEvery::AtEnd),
+        (None, Some(m)) => Ok(CheckpointEvery::WallSeconds(60.0 * m)),
+        (None, None) => Ok(CheckpointEvery::WallSeconds(60.0 * DEFAULT_CHECKPOINT_MINUTES)),
     }
 }
 

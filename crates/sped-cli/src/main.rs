@@ -9,6 +9,7 @@ use sped::prelude::*;
 use sped_cli::analyze::{AnalyzeOptions, analyze};
 use sped_cli::collision_file::{BodySection, CollisionFile, CollisionOutput, SolverSection, as_flags};
 use sped_cli::error::{CliError, EXIT_OK};
+use sped_cli::interrupt::Interrupt;
 use sped_cli::runner::{Existing, check_memory, output_folder, run_files, writable_dir};
 use sped_cli::{RunOptions, Scene, run_scene};
 use std::path::{Path, PathBuf};
@@ -24,10 +25,19 @@ fn particles_per_body(s: &str) -> Result<usize, String> {
     }
 }
 
+/// Minutes of wall time between checkpoints: a finite number, at least 0.
+fn minutes(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(m) if m.is_finite() && m >= 0.0 => Ok(m),
+        _ => Err(format!("`{s}` is not a number of minutes (at least 0; 0: a checkpoint only where the run stops)")),
+    }
+}
+
 const EXIT_CODES: &str = "Exit codes: 0 finished (end time, step budget or settled); 1 the simulation \
 stopped with an error (non-finite state, collapsing time step, energy blow-up); 2 bad arguments, scene \
 file or parameters; 3 a file could not be read or written; 4 a checkpoint is unreadable or belongs to \
-another scene.";
+another scene; 130 (SIGINT, Ctrl-C) or 143 (SIGTERM) stopped at the end of a step with its checkpoint \
+written (`sped resume` continues; a second signal ends at once).";
 
 #[derive(Parser, Debug)]
 #[command(name = "sped", version, about = "Smoothed Particle Elastic Dynamics", after_help = EXIT_CODES)]
@@ -51,6 +61,10 @@ enum Command {
         /// Write a checkpoint every N steps (default: the scene's setting).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         checkpoint_every: Option<u64>,
+        /// Write a checkpoint every M minutes of wall time (default: the
+        /// scene's setting, else 10; 0: only where the run is interrupted).
+        #[arg(long, value_name = "M", value_parser = minutes, conflicts_with = "checkpoint_every")]
+        checkpoint_minutes: Option<f64>,
         /// Check everything before the first step and stop: the scene file,
         /// the memory its particles need, the output folder (nothing is
         /// written), and its first state built.
@@ -249,6 +263,11 @@ struct CollideArgs {
     /// Write a checkpoint every N steps to OUTPUT/checkpoint.sped.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: Option<u64>,
+    /// Write a checkpoint every M minutes of wall time (default 10; 0: only
+    /// where the run is interrupted). Without --checkpoint-every or this
+    /// flag, a run that finishes removes its checkpoint.
+    #[arg(long, value_name = "M", value_parser = minutes, conflicts_with = "checkpoint_every")]
+    checkpoint_minutes: Option<f64>,
     /// Write the collision scene file these flags describe to FILE and
     /// stop (nothing runs); `sped run FILE` runs it.
     #[arg(long, value_name = "FILE")]
@@ -385,7 +404,10 @@ impl CollideArgs {
             }
         };
         if let Some(n) = self.checkpoint_every {
-            f.output.checkpoint_every = Some(n);
+            (f.output.checkpoint_every, f.output.checkpoint_minutes) = (Some(n), None);
+        }
+        if let Some(m) = self.checkpoint_minutes {
+            (f.output.checkpoint_every, f.output.checkpoint_minutes) = (None, Some(m));
         }
         if let Some(dir) = &self.output {
             f.output.dir = Some(dir.display().to_string());
@@ -485,9 +507,25 @@ fn collide_preflight(
     Ok((dir, draw))
 }
 
-fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&Checkpoint>) -> Result<(), CliError> {
+/// Run the collision `p` into `output` (continued from `checkpoint`),
+/// print its result line, write its histories and pictures, and say which
+/// files it wrote. `keep_checkpoint`: the checkpoint was asked for (or the
+/// run resumed from it); otherwise a finished run removes it.
+fn collide(
+    p: &CollisionParams,
+    output: &Path,
+    draw: bool,
+    checkpoint: Option<&Checkpoint>,
+    keep_checkpoint: bool,
+) -> Result<(), CliError> {
     let (v, theta) = (p.scene.speed, p.scene.angle_deg);
     let r = collision::run_from(p, checkpoint)?;
+    for w in &r.warnings {
+        eprintln!("sped: warning: {w}");
+    }
+    if !keep_checkpoint && let Some((path, _, _)) = &p.checkpoint {
+        sped_cli::runner::remove_unasked_checkpoint(path)?;
+    }
     // The result first; the picture last, its failure a warning.
     eprintln!("{}", r.describe(v, theta));
     let mut line = r.headline(v, theta, p.scene.target.particles).to_json();
@@ -512,7 +550,22 @@ fn collide(p: &CollisionParams, output: &Path, draw: bool, checkpoint: Option<&C
     if draw && let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
         eprintln!("sped: warning: the remnant picture was not drawn: {e}");
     }
+    say_written(output, &collision_files(p, output));
     Ok(())
+}
+
+/// Tell the user which files a run wrote into `dir` (a snapshot series as
+/// its index and frame count).
+fn say_written(dir: &Path, files: &[PathBuf]) {
+    let name = |f: &PathBuf| f.file_name().unwrap_or_default().to_string_lossy().into_owned();
+    let frames = files.iter().filter(|f| name(f).starts_with("snapshot_")).count();
+    let mut names: Vec<String> = files.iter().map(name).filter(|n| !n.starts_with("snapshot_")).collect();
+    if frames > 0 {
+        names.push(format!("{frames} snapshot frames"));
+    }
+    if !names.is_empty() {
+        eprintln!("sped: wrote into {}: {}", dir.display(), names.join(", "));
+    }
 }
 
 /// Print a result line on stdout; a stdout that cannot take it (a full
@@ -547,6 +600,7 @@ fn collide_file(
     existing: Existing,
     quiet: bool,
     check: bool,
+    interrupt: &Interrupt,
 ) -> Result<(), CliError> {
     let output = output
         .map(Path::to_path_buf)
@@ -567,26 +621,32 @@ fn collide_file(
             o.dir = dir.clone();
         }
     }
-    collide(&p, &dir, draw, None)
+    p.interrupt = Some(interrupt.flag.clone());
+    collide(&p, &dir, draw, None, file.asks_for_checkpoints())
 }
 
-fn main_inner(cli: Cli) -> Result<(), CliError> {
+fn main_inner(cli: Cli, interrupt: &Interrupt) -> Result<(), CliError> {
     match cli.command {
-        Command::Run { scene, output, checkpoint_every, check, existing } => {
+        Command::Run { scene, output, checkpoint_every, checkpoint_minutes, check, existing } => {
             let text = read_text(&scene)?;
             if is_collision_file(&text) {
                 let mut file =
                     CollisionFile::parse(&text).map_err(|e| CliError::Usage(format!("{}: {e}", scene.display())))?;
                 if checkpoint_every.is_some() {
-                    file.output.checkpoint_every = checkpoint_every;
+                    (file.output.checkpoint_every, file.output.checkpoint_minutes) = (checkpoint_every, None);
                 }
-                return collide_file(&file, output.as_deref(), existing.policy(), cli.quiet, check);
+                if checkpoint_minutes.is_some() {
+                    (file.output.checkpoint_every, file.output.checkpoint_minutes) = (None, checkpoint_minutes);
+                }
+                return collide_file(&file, output.as_deref(), existing.policy(), cli.quiet, check, interrupt);
             }
             let s = Scene::parse(&text).map_err(|e| CliError::Usage(format!("{}: {e}", scene.display())))?;
             let opts = RunOptions {
                 quiet: cli.quiet,
                 output_dir: output,
                 checkpoint_every_steps: checkpoint_every,
+                checkpoint_minutes,
+                interrupt: Some(interrupt.flag.clone()),
                 existing: existing.policy(),
                 check_only: check,
             };
@@ -605,6 +665,7 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 return Ok(());
             }
             emit(&r.json("run"))?;
+            say_written(&r.output_dir, &run_files(&r.output_dir));
         }
         Command::Collide(args) => {
             let file = args.file()?;
@@ -623,7 +684,7 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                 eprintln!("sped: wrote {}; `sped run {}` runs it", path.display(), path.display());
                 return Ok(());
             }
-            collide_file(&file, None, args.existing.policy(), cli.quiet, false)?;
+            collide_file(&file, None, args.existing.policy(), cli.quiet, false, interrupt)?;
         }
         Command::Sweep { grid, speeds, angles, particles, scene, index, csv, report } => {
             if report {
@@ -674,7 +735,10 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                     CliError::Usage(m) => CliError::Usage(format!("{flag}, v = {v}, θ = {theta}: {m}")),
                     e => e,
                 })?;
-                p.final_snapshot = None;
+                // (A case writes its CSV line only; an interrupted case
+                // runs again from its start when the sweep is run again.)
+                (p.final_snapshot, p.checkpoint, p.history_files) = (None, None, None);
+                p.interrupt = Some(interrupt.flag.clone());
                 Ok(p)
             };
             let mut key = None;
@@ -751,11 +815,14 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                         quiet: cli.quiet,
                         output_dir: Some(output),
                         checkpoint_every_steps: None,
+                        checkpoint_minutes: None,
+                        interrupt: Some(interrupt.flag.clone()),
                         existing: if redirected { existing.policy() } else { Existing::Replace },
                         check_only: false,
                     };
                     let r = run_scene(&s, &opts, Some(&ck))?;
                     emit(&r.json("run"))?;
+                    say_written(&r.output_dir, &run_files(&r.output_dir));
                 }
                 Some("collide") => {
                     let bad = |message: String| {
@@ -786,7 +853,8 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
                     };
                     let mut p = file.params(cli.quiet, &output)?;
                     let (dir, draw) = collide_preflight(&mut p, &output, existing.policy(), !redirected)?;
-                    collide(&p, &dir, draw, Some(&ck))?;
+                    p.interrupt = Some(interrupt.flag.clone());
+                    collide(&p, &dir, draw, Some(&ck), true)?;
                 }
                 other => {
                     return Err(CliError::Simulation(SpedError::Checkpoint {
@@ -802,8 +870,26 @@ fn main_inner(cli: Cli) -> Result<(), CliError> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match main_inner(cli) {
+    let interrupt = Interrupt::install().unwrap_or_else(|e| {
+        eprintln!("sped: warning: no handler for Ctrl-C and SIGTERM ({e}): a signal ends the run without a checkpoint");
+        Interrupt::none()
+    });
+    match main_inner(cli, &interrupt) {
         Ok(()) => ExitCode::from(EXIT_OK),
+        Err(CliError::Simulation(SpedError::Interrupted { step, time, checkpoint })) => {
+            let (signal, code) = interrupt.received();
+            match checkpoint {
+                Some(ck) => eprintln!(
+                    "sped: {signal}: stopped at the end of step {step} (t = {time:e} s); its state is in {ck}, \
+                     the histories up to it beside it. Continue with: sped resume {ck}"
+                ),
+                None => eprintln!(
+                    "sped: {signal}: stopped at the end of step {step} (t = {time:e} s); the sweep's finished cases \
+                     are in its CSV: run the same command again to go on with the rest"
+                ),
+            }
+            ExitCode::from(code)
+        }
         Err(e) => {
             eprintln!("sped: {e}");
             ExitCode::from(e.exit_code())

@@ -18,6 +18,13 @@ pub struct RunOptions {
     pub output_dir: Option<PathBuf>,
     /// Steps between checkpoints (overrides the scene's).
     pub checkpoint_every_steps: Option<u64>,
+    /// Minutes of wall time between checkpoints (overrides the scene's
+    /// `checkpoint_every_seconds`; 0: only where the run stops).
+    pub checkpoint_minutes: Option<f64>,
+    /// Stop at the end of the step during which this flag is raised,
+    /// writing the checkpoint: the run returns
+    /// [`SpedError::Interrupted`] naming it.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     /// What to do when the output folder holds another run's output.
     pub existing: Existing,
     /// Check everything (scene, memory, outputs) and build the scene's
@@ -358,11 +365,13 @@ fn go<D: Dimension, K: Kernel, E: FamilyEos, R: FamilyRheology>(
         }
         None => options.output_dir.clone().unwrap_or_else(|| PathBuf::from(&out.dir)),
     };
-    let every = match (options.checkpoint_every_steps.or(out.checkpoint_every_steps), out.checkpoint_every_seconds) {
-        (Some(n), _) => Some(CheckpointEvery::Steps(n.max(1))),
-        (None, Some(s)) => Some(CheckpointEvery::WallSeconds(s)),
-        (None, None) => None,
-    };
+    // Always a checkpoint: on its schedule (by default every ten minutes
+    // of wall time), and where a signal stops the run.
+    let steps = options.checkpoint_every_steps.or(out.checkpoint_every_steps);
+    let minutes = options.checkpoint_minutes.or(out.checkpoint_every_seconds.map(|s| s / 60.0));
+    let asked = steps.is_some() || minutes.is_some();
+    let every =
+        crate::collision_file::checkpoint_schedule(steps, minutes, "--checkpoint-every", "--checkpoint-minutes")?;
     let ck_path = dir.join("checkpoint.sped");
     let report = |sim: &Simulation<Models<D, K, E, R, AnyGravity, AnyIntegrator>>,
                   reason,
@@ -376,7 +385,7 @@ fn go<D: Dimension, K: Kernel, E: FamilyEos, R: FamilyRheology>(
         energy_error,
         momentum_error,
         output_dir: dir.clone(),
-        checkpoint: every.map(|_| ck_path.clone()),
+        checkpoint: Some(ck_path.clone()),
         state_digest: sim.state_digest(),
         bytes_per_particle: sim.bytes_per_particle(),
     };
@@ -419,8 +428,9 @@ fn go<D: Dimension, K: Kernel, E: FamilyEos, R: FamilyRheology>(
             sim.observe(Schedule::Time(every), snapshots);
         }
     }
-    if let Some(every) = every {
-        sim.checkpoint_every(&ck_path, every, run_user_data(scene, &dir));
+    sim.checkpoint_every(&ck_path, every, run_user_data(scene, &dir));
+    if let Some(flag) = &options.interrupt {
+        sim.interrupt_on(flag.clone());
     }
     let c0 = sim.initial_conserved();
     // The scene's step budget covers the whole run, resumed or not.
@@ -431,13 +441,38 @@ fn go<D: Dimension, K: Kernel, E: FamilyEos, R: FamilyRheology>(
     let reason = match summary.reason {
         StopReason::EndTime => "end_time",
         StopReason::MaxSteps => "max_steps",
+        StopReason::Interrupted => {
+            return Err(CliError::Simulation(SpedError::Interrupted {
+                step: sim.step_count(),
+                time: sim.time(),
+                checkpoint: Some(ck_path.display().to_string()),
+            }));
+        }
         _ => "condition",
     };
-    Ok(report(
+    let mut report = report(
         &sim,
         reason,
         (c1.total_energy() - c0.total_energy()).abs() / scale.max(f64::MIN_POSITIVE),
         // Σ m|v| at the start, or at the end for a body that starts at rest.
         (c1.momentum - c0.momentum).length() / c0.momentum_scale.max(c1.momentum_scale).max(f64::MIN_POSITIVE),
-    ))
+    );
+    // The checkpoint of the default schedule was for a run that might not
+    // finish: a finished one keeps only what was asked for (and a resumed
+    // one the checkpoint it was resumed from).
+    if !asked && checkpoint.is_none() {
+        remove_unasked_checkpoint(&ck_path)?;
+        report.checkpoint = None;
+    }
+    Ok(report)
+}
+
+/// Remove the checkpoint a finished run wrote on the default schedule
+/// (nobody asked for it; its run is complete).
+pub fn remove_unasked_checkpoint(path: &Path) -> Result<(), CliError> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(CliError::Io(format!("removing the finished run's checkpoint {}: {e}", path.display()))),
+    }
 }

@@ -479,6 +479,9 @@ pub enum CheckpointEvery {
     /// After at least this many wall-clock seconds since the last one (for
     /// queue limits on shared machines).
     WallSeconds(f64),
+    /// Only at the end of each run, an interrupted one included
+    /// ([`crate::Simulation::interrupt_on`]).
+    AtEnd,
 }
 
 /// The bytes a simulation's scheduled checkpoints store beside its state
@@ -524,6 +527,7 @@ impl Checkpointing {
             CheckpointEvery::Steps(n) => n > 0 && step.is_multiple_of(n),
             CheckpointEvery::SimulatedTime(dt) => dt > 0.0 && (t1 / dt).floor() > (t0 / dt).floor(),
             CheckpointEvery::WallSeconds(s) => self.last_wall.elapsed().as_secs_f64() >= s,
+            CheckpointEvery::AtEnd => false,
         }
     }
 }

@@ -313,6 +313,7 @@ where
             wall_seconds: first_evaluation,
             dirty: false,
             checkpointing: None,
+            interrupt: None,
             time: 0.0,
             step: 0,
             terms_fingerprint,
@@ -453,6 +454,7 @@ where
             wall_seconds: checkpoint.wall_seconds,
             dirty,
             checkpointing: None,
+            interrupt: None,
             time,
             step,
             terms_fingerprint,
@@ -505,6 +507,9 @@ pub enum StopReason {
     MaxSteps,
     /// The user's stop condition said so.
     Condition,
+    /// The flag of [`Simulation::interrupt_on`] was raised (a signal, say):
+    /// the run stopped at the end of the step it was raised in.
+    Interrupted,
 }
 
 /// Summary of one run.
@@ -539,6 +544,9 @@ pub struct Simulation<S: Scheme> {
     wall_seconds: f64,
     dirty: bool,
     checkpointing: Option<crate::observer::Checkpointing>,
+    /// Raised from outside (a signal handler) to stop the run at the end of
+    /// the current step.
+    interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     /// The clock: simulated time and steps taken (the simulation alone
     /// advances them).
     time: f64,
@@ -753,6 +761,17 @@ impl<S: Scheme> Simulation<S> {
         Ok(())
     }
 
+    /// Stop each run at the end of the step during which `flag` is raised
+    /// (from a signal handler or another thread), with
+    /// [`StopReason::Interrupted`]: the observers' end and the end-of-run
+    /// checkpoint of [`Simulation::checkpoint_every`] still run, so the run
+    /// can be resumed from where it stopped. A flag raised before a run
+    /// stops it before its first step; the simulation never lowers it.
+    pub fn interrupt_on(&mut self, flag: std::sync::Arc<std::sync::atomic::AtomicBool>) -> &mut Self {
+        self.interrupt = Some(flag);
+        self
+    }
+
     /// Run `observer` on `schedule` (and at the start and end of each run).
     pub fn observe(&mut self, schedule: Schedule, observer: impl Observer<StateOf<S>> + 'static) -> &mut Self {
         self.observers.push(Scheduled { schedule, observer: Box::new(observer) });
@@ -953,6 +972,9 @@ impl<S: Scheme> Simulation<S> {
         let first_step = self.step;
         self.notify(end, |_| true, false)?;
         let reason = loop {
+            if self.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                break StopReason::Interrupted;
+            }
             if let Some(e) = end
                 && self.time >= e
             {

@@ -113,6 +113,21 @@ pub enum SpedError {
         #[source]
         source: std::io::Error,
     },
+    /// The run was interrupted from outside (a signal) and stopped at the
+    /// end of a step; `checkpoint` names the checkpoint written there, from
+    /// which it can be resumed.
+    #[error(
+        "interrupted at step {step}, t = {time:e} s{}",
+        checkpoint.as_ref().map(|c| format!("; the state is in the checkpoint {c}")).unwrap_or_default()
+    )]
+    Interrupted {
+        /// Step number.
+        step: u64,
+        /// Simulated time.
+        time: f64,
+        /// The checkpoint written at the interrupted step, if any.
+        checkpoint: Option<String>,
+    },
     /// An I/O error while reading an input (a checkpoint).
     #[error("reading {path}: {source}")]
     Read {

@@ -393,3 +393,61 @@ fn a_killed_collision_resumes_with_its_remnant_history() {
     assert_eq!(history("killed"), history("straight"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// SIGTERM, as a batch system sends at the end of a job's time, stops a
+/// collision at the end of a step: exit 143, a checkpoint there, a message
+/// naming `sped resume`, and the histories written up to it as the run
+/// went (the straight run's first lines). Resumed, it ends as the straight
+/// run: the same result, and its histories line for line, no line twice.
+#[test]
+fn a_terminated_collision_checkpoints_and_resumes_to_the_straight_run() {
+    let dir = tmp("collide-sigterm");
+    let args = ["-q", "collide", "--particles", "60", "--v", "300", "--theta", "30", "--settle", "2000"];
+    let args = [&args[..], &["--remnant-every", "10", "--output"]].concat();
+    let o = sped().args(&args).arg(dir.join("straight")).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let straight = json(&o);
+    assert!(!dir.join("straight/checkpoint.sped").exists(), "a finished run keeps no checkpoint it was not asked for");
+    assert!(stderr(&o).contains("remnant_history_v300_theta30.csv"), "it names the files it wrote: {}", stderr(&o));
+    let read = |d: &str, what: &str| std::fs::read_to_string(dir.join(d).join(format!("{what}_v300_theta30.csv")));
+    let signalled = dir.join("signalled");
+    let child = sped()
+        .args(&args)
+        .arg(&signalled)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Three remnant samples on disk while it runs, then the signal.
+    let start = std::time::Instant::now();
+    while read("signalled", "remnant_history").map_or(0, |t| t.lines().count()) < 4 {
+        assert!(start.elapsed().as_secs() < 120, "no remnant samples written as the run goes");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(143), "{err}");
+    let ck = signalled.join("checkpoint.sped");
+    assert!(err.contains("SIGTERM") && err.contains(&format!("sped resume {}", ck.display())), "{err}");
+    let ck_step = sped::prelude::Checkpoint::read(&ck).unwrap().header.step;
+    // What the killed run left: the straight run's lines up to its stop.
+    let (full_remnant, full_energy) =
+        (read("straight", "remnant_history").unwrap(), read("straight", "energy").unwrap());
+    let left = read("signalled", "remnant_history").unwrap();
+    assert!(left.lines().count() >= 4 && full_remnant.starts_with(&left), "{left}");
+    let left = read("signalled", "energy").unwrap();
+    // (Its last line is the sample at the step it stopped in.)
+    let before_stop: String = left.lines().take(left.lines().count() - 1).map(|l| format!("{l}\n")).collect();
+    assert!(full_energy.starts_with(&before_stop), "{left}");
+    let o = sped().args(["-q", "resume"]).arg(&ck).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let resumed = json(&o);
+    for key in ["measured", "steps", "stop", "settle_time_s", "outcome", "class", "b_inertia_m"] {
+        assert_eq!(resumed[key], straight[key], "{key} (resumed from step {ck_step})");
+    }
+    assert_eq!(read("signalled", "remnant_history").unwrap(), full_remnant);
+    assert_eq!(read("signalled", "energy").unwrap(), full_energy);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -45,6 +45,54 @@ fn killed_run_resumes_to_the_same_state() {
     let _ = std::fs::remove_dir_all(&straight_dir);
 }
 
+/// Ctrl-C (SIGINT) stops a scene run at the end of a step with exit 130,
+/// its checkpoint written there though none was asked for, and the command
+/// to resume it; resumed, it ends in the straight run's state. A run that
+/// finishes without asking for checkpoints keeps none.
+#[test]
+fn an_interrupted_run_resumes_to_the_same_state() {
+    // (The shipped bar asks for checkpoints: this one does not; it runs
+    // to half the end time, ≈ 10 s unoptimised, long enough to be signalled
+    // after its first frame.)
+    let text = std::fs::read_to_string(scene("rock_bar.toml")).unwrap();
+    assert!(text.contains("checkpoint_every_steps = 200\n") && text.contains("end_time = 2.0e-3\n"));
+    let text = text.replace("checkpoint_every_steps = 200\n", "").replace("end_time = 2.0e-3\n", "end_time = 1.0e-3\n");
+    let bar = write(&tmp("sigint-scene"), "bar.toml", &text);
+    let straight_dir = tmp("sigint-straight");
+    let o = sped().args(["-q", "run"]).arg(&bar).arg("--output").arg(&straight_dir).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let straight = json(&o);
+    assert!(straight["checkpoint"].is_null() && !straight_dir.join("checkpoint.sped").exists());
+    let dir = tmp("sigint");
+    let child = sped()
+        .args(["-q", "run"])
+        .arg(&bar)
+        .arg("--output")
+        .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while !dir.join("snapshot_00001.vtu").exists() {
+        assert!(start.elapsed().as_secs() < 120, "no snapshot written");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    let ck = dir.join("checkpoint.sped");
+    assert!(err.contains("SIGINT") && err.contains(&format!("sped resume {}", ck.display())), "{err}");
+    let o = sped().args(["-q", "resume"]).arg(&ck).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let resumed = json(&o);
+    assert_eq!(resumed["state_digest"], straight["state_digest"]);
+    assert_eq!(resumed["steps"], straight["steps"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&straight_dir);
+}
+
 /// No silent overwrite (issue 17): a second run into a folder with a run's
 /// output is refused (exit 3, the folder named, nothing changed);
 /// `--output-new` writes into `DIR-2` and leaves `DIR` as it was; `--force`

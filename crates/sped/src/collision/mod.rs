@@ -31,20 +31,22 @@
 //! # Ok::<(), sped::core::SpedError>(())
 //! ```
 
+mod history;
 mod remnant;
 mod run;
 mod scene;
 mod settle;
 pub mod sweep;
 
+pub use history::HistoryFiles;
 pub use remnant::{
-    RemnantBody, RemnantEnergy, RemnantSample, largest_remnant, measure_remnant, remnant_csv, remnant_energy,
-    remnant_rotation,
+    REMNANT_CSV_HEADER, RemnantBody, RemnantEnergy, RemnantSample, largest_remnant, measure_remnant, remnant_csv,
+    remnant_csv_line, remnant_energy, remnant_rotation,
 };
 pub use run::{
     COLLISION_COURANT, COLLISION_GRAVITY_UPDATE, COLLISION_REORDER_EVERY, COLLISION_VISCOSITY, CollisionIntegrator,
     CollisionModels, CollisionParams, CollisionResult, CollisionSetup, CollisionSimulation, CollisionSnapshots,
-    CollisionTerms, EnergySample, run, run_from, setup, sph_config,
+    CollisionTerms, ENERGY_CSV_HEADER, EnergySample, run, run_from, setup, sph_config,
 };
 pub use scene::{
     CollisionBody, CollisionBuilder, Integrity, MIN_PARTICLES_PER_BODY, Placement, Rock, RockPreset, place_bodies,

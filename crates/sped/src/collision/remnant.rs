@@ -248,40 +248,44 @@ pub fn measure_remnant<S: RheologyState>(
 /// line per sample; lengths in m, the period in hours, empty for a remnant
 /// at rest).
 pub fn remnant_csv(samples: &[RemnantSample]) -> String {
-    use std::fmt::Write;
-    let mut csv = String::from(
-        "time_s,mass_fraction,body_fraction,second_fraction,satellite_fraction,outcome,clumps,a_caliper_m,b_caliper_m,c_caliper_m,a_inertia_m,b_inertia_m,\
-         c_inertia_m,spin_period_h,spin_axis_x,spin_axis_y,spin_axis_z,class,internal_kinetic_J,binding_J,short_axis_offset\n",
-    );
+    let mut csv = String::from(REMNANT_CSV_HEADER);
     for s in samples {
-        let period = if s.spin_period.is_finite() { format!("{:e}", s.spin_period / 3600.0) } else { String::new() };
-        // (Writing into a `String` cannot fail.)
-        let _ = writeln!(
-            csv,
-            "{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{period},{:e},{:e},{:e},{},{:e},{:e},{:e}",
-            s.time,
-            s.mass_fraction,
-            s.body_fraction,
-            s.second_fraction,
-            s.satellite_fraction,
-            s.outcome.name(),
-            s.clumps,
-            s.calipers.a,
-            s.calipers.b,
-            s.calipers.c,
-            s.inertia.a,
-            s.inertia.b,
-            s.inertia.c,
-            s.spin_axis.x,
-            s.spin_axis.y,
-            s.spin_axis.z,
-            s.class.name(),
-            s.energy.internal_kinetic,
-            s.energy.binding,
-            s.short_axis_offset,
-        );
+        csv.push_str(&remnant_csv_line(s));
     }
     csv
+}
+
+/// The header line of [`remnant_csv`] (with its newline).
+pub const REMNANT_CSV_HEADER: &str = "time_s,mass_fraction,body_fraction,second_fraction,satellite_fraction,outcome,\
+clumps,a_caliper_m,b_caliper_m,c_caliper_m,a_inertia_m,b_inertia_m,c_inertia_m,spin_period_h,spin_axis_x,spin_axis_y,\
+spin_axis_z,class,internal_kinetic_J,binding_J,short_axis_offset\n";
+
+/// One sample's line of [`remnant_csv`] (with its newline).
+pub fn remnant_csv_line(s: &RemnantSample) -> String {
+    let period = if s.spin_period.is_finite() { format!("{:e}", s.spin_period / 3600.0) } else { String::new() };
+    format!(
+        "{:e},{:e},{:e},{:e},{:e},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{period},{:e},{:e},{:e},{},{:e},{:e},{:e}\n",
+        s.time,
+        s.mass_fraction,
+        s.body_fraction,
+        s.second_fraction,
+        s.satellite_fraction,
+        s.outcome.name(),
+        s.clumps,
+        s.calipers.a,
+        s.calipers.b,
+        s.calipers.c,
+        s.inertia.a,
+        s.inertia.b,
+        s.inertia.c,
+        s.spin_axis.x,
+        s.spin_axis.y,
+        s.spin_axis.z,
+        s.class.name(),
+        s.energy.internal_kinetic,
+        s.energy.binding,
+        s.short_axis_offset,
+    )
 }
 
 #[cfg(test)]

@@ -75,6 +75,14 @@ pub struct CollisionParams {
     /// [`MorrisMonaghan::constant`]); its heating metered for the energy
     /// budget ([`EnergySample::viscous`]).
     pub viscosity: MorrisMonaghan<ArtificialViscosity>,
+    /// Append the remnant's time series and the energy history to these
+    /// files as the run goes (see [`HistoryFiles`](super::HistoryFiles)).
+    pub history_files: Option<super::HistoryFiles>,
+    /// Stop at the end of the step during which this flag is raised (a
+    /// signal handler's), writing the checkpoint of
+    /// [`CollisionParams::checkpoint`]: the run returns
+    /// [`SpedError::Interrupted`] naming it.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Particle snapshots of a collision while it runs: `snapshot_NNNNN.*` in
@@ -128,16 +136,59 @@ impl EnergySample {
     pub fn total(&self) -> f64 {
         self.kinetic + self.internal + self.potential
     }
+
+    /// This sample's line of [`CollisionResult::energy_csv`] (with its
+    /// newline), the total's change taken relative to `e0`.
+    pub fn csv_line(&self, e0: f64) -> String {
+        // (`{:e}`: the shortest form that reads back to the bits; `{}`
+        // writes 1.3e22 J as a 23-digit integer, which numeric readers take
+        // for an overflowing int64.)
+        format!(
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            self.time,
+            self.kinetic,
+            self.internal,
+            self.potential,
+            self.total(),
+            (self.total() - e0) / e0.abs(),
+            self.viscous,
+            self.deviatoric
+        )
+    }
+
+    /// The sample a line of [`CollisionResult::energy_csv`] holds (without
+    /// its newline); `None` unless it has the eight numbers.
+    pub fn from_csv_line(line: &str) -> Option<Self> {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse::<f64>()).collect::<Result<_, _>>().ok()?;
+        match v[..] {
+            [time, kinetic, internal, potential, _total, _change, viscous, deviatoric] => {
+                Some(Self { time, kinetic, internal, potential, viscous, deviatoric })
+            }
+            _ => None,
+        }
+    }
 }
 
-/// Records the energies on schedule.
-struct EnergyRecorder(std::sync::Arc<std::sync::Mutex<Vec<EnergySample>>>);
+/// The header line of [`CollisionResult::energy_csv`] (with its newline).
+pub const ENERGY_CSV_HEADER: &str =
+    "time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change,viscous_J,deviatoric_J\n";
 
-impl Observer<DamageState> for EnergyRecorder {
-    fn name(&self) -> &str {
-        "energy history"
-    }
-    fn observe(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
+/// Records the energies on schedule (and appends each to its file, if
+/// one is given).
+struct EnergyRecorder {
+    history: std::sync::Arc<std::sync::Mutex<EnergyHistory>>,
+    every: u64,
+}
+
+/// The energy samples so far and the file they go to.
+#[derive(Debug)]
+struct EnergyHistory {
+    samples: Vec<EnergySample>,
+    log: Option<super::history::CsvLog>,
+}
+
+impl EnergyRecorder {
+    fn record(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
         let c = obs.info.conserved;
         let sample = EnergySample {
             time: obs.info.time,
@@ -147,15 +198,30 @@ impl Observer<DamageState> for EnergyRecorder {
             viscous: obs.info.dissipated,
             deviatoric: obs.info.deviatoric_work,
         };
-        let mut v = self.0.lock().map_err(|e| e.to_string())?;
+        let mut h = self.history.lock().map_err(|e| e.to_string())?;
+        let h = &mut *h;
         // The end of a run is observed once more at the same step.
-        if v.last().is_none_or(|l| l.time < sample.time) {
-            v.push(sample);
+        if h.samples.last().is_none_or(|l| l.time < sample.time) {
+            h.samples.push(sample);
+            if let Some(log) = &mut h.log {
+                log.append(&sample.csv_line(h.samples[0].total()));
+            }
         }
         Ok(())
     }
+}
+
+impl Observer<DamageState> for EnergyRecorder {
+    fn name(&self) -> &str {
+        "energy history"
+    }
+    fn observe(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
+        // On the schedule's steps only: the start of a run resumed between
+        // them is no sample of the straight run.
+        if obs.info.step.is_multiple_of(self.every) { self.record(obs) } else { Ok(()) }
+    }
     fn finish(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
-        self.observe(obs)
+        self.record(obs)
     }
 }
 
@@ -205,6 +271,8 @@ impl CollisionParams {
             remnant_every: 500,
             snapshots: None,
             viscosity: MorrisMonaghan::constant(COLLISION_VISCOSITY),
+            history_files: None,
+            interrupt: None,
         }
     }
 }
@@ -255,7 +323,9 @@ pub struct CollisionResult {
     pub tree_angular_momentum_error: f64,
     /// The rest (SPH forces and time integration): `|ΔL − ∫ Σ m x × g dt| / |L(0)|`.
     pub sph_angular_momentum_error: f64,
-    /// Energies over the run.
+    /// Energies over the run (a resumed run's with the samples before its
+    /// checkpoint read back from its energy file, when
+    /// [`CollisionParams::history_files`] names one).
     pub energy: Vec<EnergySample>,
     /// `max |E(t) − E(0)| / |E(0)|` over the recorded samples.
     pub energy_error: f64,
@@ -286,13 +356,16 @@ pub struct CollisionResult {
     /// Of those, the final analysis after the run (outside `wall_s`).
     pub final_analysis_s: f64,
     /// The largest remnant over the run, every
-    /// [`CollisionParams::remnant_every`] steps and at the end (of this
-    /// sitting, for a resumed run).
+    /// [`CollisionParams::remnant_every`] steps and at the end (a resumed
+    /// run's with the samples its checkpoint carries).
     pub remnant_history: Vec<RemnantSample>,
     /// Positions of the remnant's particles relative to its centre of mass.
     pub remnant_positions: Vec<DVec3>,
     /// Their damage.
     pub remnant_damage: Vec<f64>,
+    /// What went wrong without stopping the run (a history file that could
+    /// not be appended to).
+    pub warnings: Vec<String>,
 }
 
 /// The collision's terms beside the stress divergence: Monaghan's
@@ -471,8 +544,29 @@ fn drive<I: Integrator>(
         let progress = if p.settle.is_some() { progress.past_end(limit, "a satellite to land") } else { progress };
         sim.observe(Schedule::Steps(100), progress);
     }
-    let energy = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-    sim.observe(Schedule::Steps(p.energy_every.max(1)), EnergyRecorder(energy.clone()));
+    // The histories' files, started again from the checkpoint when resumed.
+    let mut earlier_energy = Vec::new();
+    let (mut remnant_log, energy_log) = match &p.history_files {
+        Some(files) => {
+            if checkpoint.is_some() {
+                earlier_energy = super::history::energy_before(&files.energy, sim.time());
+            }
+            let e0 = earlier_energy.first().map_or(f64::NAN, EnergySample::total);
+            let mut energy_text = String::from(ENERGY_CSV_HEADER);
+            earlier_energy.iter().for_each(|s| energy_text.push_str(&s.csv_line(e0)));
+            (
+                Some(super::history::CsvLog::create(&files.remnant, &super::remnant_csv(&history))?),
+                Some(super::history::CsvLog::create(&files.energy, &energy_text)?),
+            )
+        }
+        None => (None, None),
+    };
+    let energy = std::sync::Arc::new(std::sync::Mutex::new(EnergyHistory { samples: earlier_energy, log: energy_log }));
+    let every_energy = p.energy_every.max(1);
+    sim.observe(Schedule::Steps(every_energy), EnergyRecorder { history: energy.clone(), every: every_energy });
+    if let Some(flag) = &p.interrupt {
+        sim.interrupt_on(flag.clone());
+    }
     if let Some((path, every, user)) = &p.checkpoint {
         sim.checkpoint_every(path.clone(), *every, super::settle::checkpoint_data(user, &history));
     }
@@ -531,6 +625,9 @@ fn drive<I: Integrator>(
             let t = std::time::Instant::now();
             let (sample, _) = measure_remnant(ps, info.time, linking, g, target_mass, dx);
             analysis_s += t.elapsed().as_secs_f64();
+            if let Some(log) = &mut remnant_log {
+                log.append(&super::remnant_csv_line(&sample));
+            }
             history.push(sample);
             // (This step's checkpoint, written after this, then carries it.)
             if let (Some(data), Some((_, _, user))) = (&user_data, &p.checkpoint) {
@@ -544,21 +641,36 @@ fn drive<I: Integrator>(
     // (A run without a settle rule: the rule decides at every sample,
     // the last step on the limit included.)
     let stop = stop.unwrap_or(super::Stop::EndTime);
-    if let Err(e) = outcome {
-        // Keep the state the run stopped in (the particle the error names,
-        // by its id, is the row of that id) before reporting the error.
-        if let Some(path) = &p.final_snapshot {
-            let _ = write_final(path, sim.particles(), sim.time());
+    let summary = match outcome {
+        Ok(summary) => summary,
+        Err(e) => {
+            // Keep the state the run stopped in (the particle the error
+            // names, by its id, is the row of that id) before reporting it.
+            if let Some(path) = &p.final_snapshot {
+                let _ = write_final(path, sim.particles(), sim.time());
+            }
+            return Err(e);
         }
-        return Err(e);
+    };
+    if summary.reason == StopReason::Interrupted {
+        // (The run's end wrote its checkpoint; the histories are on disk
+        // up to this step.)
+        return Err(SpedError::Interrupted {
+            step: sim.step_count(),
+            time: sim.time(),
+            checkpoint: p.checkpoint.as_ref().map(|(path, _, _)| path.display().to_string()),
+        });
     }
+    let mut warnings: Vec<String> =
+        remnant_log.as_ref().and_then(|l| l.error()).map(String::from).into_iter().collect();
     let c1 = sim.conserved();
     let l0 = c0.angular_momentum.length();
-    let energy = std::mem::take(
-        &mut *energy
-            .lock()
-            .map_err(|e| SpedError::Observer { name: "energy history".into(), message: e.to_string() })?,
-    );
+    let (energy, energy_log) = {
+        let mut h =
+            energy.lock().map_err(|e| SpedError::Observer { name: "energy history".into(), message: e.to_string() })?;
+        (std::mem::take(&mut h.samples), h.log.take())
+    };
+    warnings.extend(energy_log.as_ref().and_then(|l| l.error()).map(String::from));
     let e0 = c0.total_energy();
     let energy_error = energy.iter().map(|s| (s.total() - e0).abs() / e0.abs()).fold(0.0, f64::max);
     let ps = sim.particles();
@@ -608,6 +720,7 @@ fn drive<I: Integrator>(
         final_analysis_s,
         remnant_damage: body.members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
         remnant_positions: body.positions,
+        warnings,
         remnant_history: {
             // The series ends with the result (a sample the settle rule
             // took at the last step gives way to it: the particles may have
@@ -766,27 +879,10 @@ impl CollisionResult {
     /// stress's work (both part of the internal energy: the rest of its
     /// change is the pressure's work).
     pub fn energy_csv(&self) -> String {
-        use std::fmt::Write;
         let e0 = self.energy.first().map_or(f64::NAN, |s| s.total());
-        let mut csv =
-            String::from("time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change,viscous_J,deviatoric_J\n");
+        let mut csv = String::from(ENERGY_CSV_HEADER);
         for s in &self.energy {
-            // (Writing into a `String` cannot fail.)
-            let _ = writeln!(
-                csv,
-                // (`{:e}`: the shortest form that reads back to the bits; `{}`
-                // writes 1.3e22 J as a 23-digit integer, which numeric
-                // readers take for an overflowing int64.)
-                "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
-                s.time,
-                s.kinetic,
-                s.internal,
-                s.potential,
-                s.total(),
-                (s.total() - e0) / e0.abs(),
-                s.viscous,
-                s.deviatoric
-            );
+            csv.push_str(&s.csv_line(e0));
         }
         csv
     }
