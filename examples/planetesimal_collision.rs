@@ -3,8 +3,9 @@
 //! μ_d = tan 40°, Barnes–Hut self-gravity, artificial viscosity. Runs until
 //! the largest remnant settles (or 8 free-fall times after contact), then
 //! measures its mass, axes (calipers and inertia ellipsoid) and shape class.
-//! Writes a picture of the remnant coloured by damage (three projections in
-//! its caliper frame) and the energy budget (CSV and plot) to
+//! Writes a picture of the remnant coloured by the body each particle came
+//! from, or by damage (`--colour-by`; three projections in its caliper
+//! frame), and the energy budget (CSV and plot) to
 //! `output/planetesimal_collision/`.
 //!
 //! `cargo run --release --example planetesimal_collision -- --v 200 --theta 15 [--particles N] [--settle S]`
@@ -67,6 +68,10 @@ struct Args {
     /// Signal speed of the Courant limit.
     #[arg(long, value_enum, default_value = "longitudinal")]
     signal_speed: SignalArg,
+    /// What colours the remnant's picture: the body each particle came
+    /// from, or its damage.
+    #[arg(long, default_value = "body", value_parser = ["body", "damage"])]
+    colour_by: String,
 }
 
 #[derive(Copy, Clone, Debug, ValueEnum)]
@@ -113,7 +118,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Err(e) = r.write_energy(&case_dir, "energy") {
         eprintln!("planetesimal_collision: warning: the energy history was not written: {e}");
     }
-    if let Err(e) = r.picture(&dir.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
+    let by = sped::plot::ColourBy::from_name(&a.colour_by).unwrap_or_default();
+    if let Err(e) = r.picture(&dir.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta, by) {
         eprintln!("planetesimal_collision: warning: the remnant picture was not drawn: {e}");
     }
     Ok(())

@@ -43,6 +43,23 @@ pub fn catastrophic_threshold(c_star: f64, g: f64, total_mass: f64) -> f64 {
     c_star * 0.8 * PI * RHO_1 * g * rc * rc
 }
 
+/// `μ̄`, the velocity exponent of the coupling parameter (Leinhardt &
+/// Stewart 2012: 0.36 ± 0.01, after Housen & Holsapple).
+pub const MU_BAR: f64 = 0.36;
+
+/// The catastrophic threshold of bodies of mass ratio `gamma = M_p/M_t`
+/// (≤ 1), head-on, from the equal bodies' `q_equal` of the same total mass:
+/// `Q*'_RD = Q*_RD,γ=1 ((1 + γ)²/(4γ))^{2/(3μ̄) − 1}` (their eq. 23). An
+/// oblique impact's interacting mass (their eqs. 11–16) is not included.
+pub fn unequal_mass_threshold(q_equal: f64, gamma: f64) -> f64 {
+    q_equal * ((1.0 + gamma).powi(2) / (4.0 * gamma)).powf(2.0 / (3.0 * MU_BAR) - 1.0)
+}
+
+/// The mutual escape speed of two bodies in contact, `sqrt(2 G (M1 + M2)/(R1 + R2))` (m/s).
+pub fn mutual_escape_speed(g: f64, (m1, r1): (f64, f64), (m2, r2): (f64, f64)) -> f64 {
+    (2.0 * g * (m1 + m2) / (r1 + r2)).sqrt()
+}
+
 /// The largest remnant over the total mass at `Q_R / Q*_RD = ratio`: the
 /// universal law `1 − ratio/2` up to 1.8, the super-catastrophic power law
 /// beyond.
@@ -61,6 +78,21 @@ mod tests {
     use super::*;
 
     const G: f64 = 6.674e-11;
+
+    /// Equal 50 km basalt bodies escape each other at 61.4 m/s (the
+    /// reference sheet); equal masses keep the equal threshold; an eighth
+    /// of the mass raises it by ((9/8)²/(1/2))^{2/1.08 − 1} =
+    /// exp(0.851852 · ln 2.53125) = exp(0.791126) = 2.20588 (by hand), and
+    /// the factor grows as the impactor shrinks.
+    #[test]
+    fn escape_speed_and_the_mass_ratios_threshold() {
+        let m = 2700.0 * 4.0 / 3.0 * PI * 50e3f64.powi(3);
+        let v = mutual_escape_speed(G, (m, 50e3), (m, 50e3));
+        assert!((v - 61.4).abs() < 0.05, "{v}");
+        assert_eq!(unequal_mass_threshold(1.0, 1.0), 1.0);
+        assert!((unequal_mass_threshold(1.0, 0.125) - 2.20588).abs() < 1e-5);
+        assert!(unequal_mass_threshold(1.0, 0.01) > unequal_mass_threshold(1.0, 0.1));
+    }
 
     #[test]
     fn two_basalt_bodies_of_50_km() {

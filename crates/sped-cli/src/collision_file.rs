@@ -455,10 +455,44 @@ impl CollisionFile {
         let angle = self.angle()?;
         let target = self.body("target", &c.target, None)?;
         let impactor = self.body("impactor", &c.impactor, Some(target.spacing()))?;
+        // The result is measured against the target: it is the larger body.
+        if impactor.nominal_mass() > target.nominal_mass() * (1.0 + 1e-12) {
+            return Err(usage(
+                "collision.impactor.radius",
+                format!(
+                    "{} m makes the impactor ({:.4e} kg) heavier than the target ({:.4e} kg, radius {} m): the \
+                     target is the larger body, whose mass the result is measured against; swap the two bodies",
+                    impactor.radius,
+                    impactor.nominal_mass(),
+                    target.nominal_mass(),
+                    target.radius
+                ),
+            ));
+        }
         let mut scene = CollisionBuilder::two_bodies(target, impactor, speed, angle);
         scene.seed = c.seed;
         scene.validate().map_err(|e| CliError::Usage(format!("collision: {e}")))?;
         Ok(scene)
+    }
+
+    /// What looks like a mistake in the file but may be meant, to say
+    /// before the run: a body under 1 km across (a radius typed in km?).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (key, body) in [
+            ("collision.target.radius", &self.collision.target),
+            ("collision.impactor.radius", &self.collision.impactor),
+        ] {
+            if body.radius < 1e3 {
+                out.push(format!(
+                    "{key}: {} m, under 1 km: radii are in metres (a {} km body is {} m)",
+                    body.radius,
+                    body.radius,
+                    body.radius * 1e3
+                ));
+            }
+        }
+        out
     }
 
     /// The snapshots the file asks for, into `dir`.

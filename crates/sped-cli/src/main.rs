@@ -268,6 +268,10 @@ struct CollideArgs {
     /// flag, a run that finishes removes its checkpoint.
     #[arg(long, value_name = "M", value_parser = minutes, conflicts_with = "checkpoint_every")]
     checkpoint_minutes: Option<f64>,
+    /// What colours the remnant's picture: the body each particle came
+    /// from (target, impactor), or its damage.
+    #[arg(long, default_value = "body", value_parser = ["body", "damage"])]
+    colour_by: String,
     /// Write the collision scene file these flags describe to FILE and
     /// stop (nothing runs); `sped run FILE` runs it.
     #[arg(long, value_name = "FILE")]
@@ -463,6 +467,15 @@ fn collision_files(p: &CollisionParams, output: &Path) -> Vec<PathBuf> {
     files
 }
 
+/// What set the bodies' resolution, as the user wrote it: the spacing, or
+/// the particle counts (`nt` and `ni` particles).
+fn resolution_flags(file: &CollisionFile, nt: usize, ni: usize) -> String {
+    match file.collision.target.spacing {
+        Some(dx) => format!("--spacing {dx} ({nt} and {ni} particles)"),
+        None => format!("--particles {nt} and --impactor-particles {ni}"),
+    }
+}
+
 /// Everything a collision checks before its first step: the memory of its
 /// particles, its output folder (writable; the files it would write not
 /// there already, unless `existing` says otherwise), and a font for the
@@ -473,9 +486,10 @@ fn collide_preflight(
     output: &Path,
     existing: Existing,
     resuming: bool,
+    file: &CollisionFile,
 ) -> Result<(PathBuf, bool), CliError> {
     let (nt, ni) = (p.scene.target.particles, p.scene.impactor.particles);
-    check_memory(3, (nt + ni) as f64, true, &format!("--particles {nt} and --impactor-particles {ni}"))?;
+    check_memory(3, (nt + ni) as f64, true, &resolution_flags(file, nt, ni))?;
     // (A resumed collision goes on writing its own files.)
     let policy = if resuming { Existing::Replace } else { existing };
     let dir = output_folder(output, policy, "--output", |d| collision_files(p, d))?;
@@ -509,16 +523,19 @@ fn collide_preflight(
 
 /// Run the collision `p` into `output` (continued from `checkpoint`),
 /// print its result line, write its histories and pictures, and say which
-/// files it wrote. `keep_checkpoint`: the checkpoint was asked for (or the
+/// files it wrote; its picture coloured by `colour_by` (`body` or
+/// `damage`), if `draw`. `keep_checkpoint`: the checkpoint was asked for (or the
 /// run resumed from it); otherwise a finished run removes it.
 fn collide(
     p: &CollisionParams,
     output: &Path,
-    draw: bool,
+    (draw, colour_by): (bool, &str),
     checkpoint: Option<&Checkpoint>,
     keep_checkpoint: bool,
 ) -> Result<(), CliError> {
     let (v, theta) = (p.scene.speed, p.scene.angle_deg);
+    let setup = p.scene.summary();
+    eprintln!("{}", describe_setup(&setup, v));
     let r = collision::run_from(p, checkpoint)?;
     for w in &r.warnings {
         eprintln!("sped: warning: {w}");
@@ -531,11 +548,23 @@ fn collide(
     let mut line = r.headline(v, theta, p.scene.target.particles).to_json();
     line["output"] = output.display().to_string().into();
     let (t, i) = (&p.scene.target, &p.scene.impactor);
-    line["bodies"] = serde_json::json!({
-        "target": {"radius_m": t.radius, "material": t.material.name(), "integrity": t.integrity.name(),
-            "particles": t.particles, "spin_rad_s": t.spin.to_array()},
-        "impactor": {"radius_m": i.radius, "material": i.material.name(), "integrity": i.integrity.name(),
-            "particles": i.particles, "spin_rad_s": i.spin.to_array()}});
+    let placed = |b: &collision::PlacedBody| {
+        serde_json::json!({"particles": b.particles, "particles_requested": b.particles_requested,
+            "mass_kg": b.mass, "radius_of_mass_m": b.radius_of_mass, "spacing_m": b.spacing})
+    };
+    let body = |b: &collision::CollisionBody, s: &collision::PlacedBody| {
+        let mut j = serde_json::json!({"radius_m": b.radius, "material": b.material.name(),
+            "integrity": b.integrity.name(), "spin_rad_s": b.spin.to_array()});
+        j.as_object_mut().into_iter().for_each(|o| o.extend(placed(s).as_object().cloned().unwrap_or_default()));
+        j
+    };
+    line["bodies"] = serde_json::json!({"target": body(t, &setup.target), "impactor": body(i, &setup.impactor)});
+    let [small, strengthless] = setup.catastrophic_threshold;
+    line["setup"] = serde_json::json!({"mass_ratio": setup.mass_ratio, "q_r_J_kg": setup.specific_energy,
+        "escape_speed_m_s": setup.escape_speed,
+        "q_star_rd_J_kg": {"c_star_1_9": small, "c_star_5": strengthless},
+        "q_r_over_q_star_rd": {"c_star_1_9": setup.specific_energy / small,
+            "c_star_5": setup.specific_energy / strengthless}});
     // The settings of the solver that ran (the `[solver]` table's keys).
     line["solver"] = serde_json::json!({"courant": p.courant, "signal_speed": p.signal_speed.name(),
         "opening_angle": p.opening_angle, "gravity_reuse": p.gravity_reuse(), "relative_change": p.relative_change,
@@ -547,11 +576,51 @@ fn collide(
     if let Err(e) = r.write_remnant_history(output, &format!("remnant_history_v{v}_theta{theta}")) {
         eprintln!("sped: warning: the remnant's time series was not written: {e}");
     }
-    if draw && let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta) {
+    let by = sped::plot::ColourBy::from_name(colour_by).unwrap_or_default();
+    if draw && let Err(e) = r.picture(&output.join(format!("remnant_v{v}_theta{theta}.svg")), v, theta, by) {
         eprintln!("sped: warning: the remnant picture was not drawn: {e}");
     }
     say_written(output, &collision_files(p, output));
     Ok(())
+}
+
+/// The physical set-up in a few lines: each body as placed, the mass
+/// ratio, `Q_R` against Leinhardt & Stewart's threshold, the escape speed.
+fn describe_setup(s: &collision::CollisionSummary, v: f64) -> String {
+    let body = |name: &str, b: &collision::PlacedBody| {
+        format!(
+            "{name}: {} particles ({} asked for), {:.4e} kg, radius of its mass {:.4} km, spacing {:.4} km",
+            b.particles,
+            b.particles_requested,
+            b.mass,
+            b.radius_of_mass / 1e3,
+            b.spacing / 1e3
+        )
+    };
+    let [small, strengthless] = s.catastrophic_threshold;
+    format!(
+        "{}\n{}\nmass ratio {:.4}; at {v} m/s Q_R = {:.4e} J/kg = {:.3} Q*_RD (Leinhardt & Stewart 2012, c* = 1.9: \
+         {:.4e} J/kg) or {:.3} Q*_RD (c* = 5, strengthless: {:.4e} J/kg), head-on estimates; mutual escape speed \
+         {:.2} m/s",
+        body("target", &s.target),
+        body("impactor", &s.impactor),
+        s.mass_ratio,
+        s.specific_energy,
+        s.specific_energy / small,
+        small,
+        s.specific_energy / strengthless,
+        strengthless,
+        s.escape_speed
+    )
+}
+
+/// Say what may be a mistake in a collision (a radius in km?) before it
+/// runs, naming the flag when the flags made it.
+fn warn_about(file: &CollisionFile, from_flags: bool) {
+    for w in file.warnings() {
+        let w = if from_flags { as_flags(CliError::Usage(w)).to_string() } else { w };
+        eprintln!("sped: warning: {w}");
+    }
 }
 
 /// Tell the user which files a run wrote into `dir` (a snapshot series as
@@ -601,6 +670,7 @@ fn collide_file(
     quiet: bool,
     check: bool,
     interrupt: &Interrupt,
+    colour_by: &str,
 ) -> Result<(), CliError> {
     let output = output
         .map(Path::to_path_buf)
@@ -609,11 +679,11 @@ fn collide_file(
     let mut p = file.params(quiet, &output)?;
     if check {
         let (n, t) = (p.scene.target.particles, p.scene.impactor.particles);
-        check_memory(3, (n + t) as f64, true, &format!("--particles {n} and --impactor-particles {t}"))?;
+        check_memory(3, (n + t) as f64, true, &resolution_flags(file, n, t))?;
         eprintln!("valid: a collision of {n} + {t} particles; output into {}", output.display());
         return Ok(());
     }
-    let (dir, draw) = collide_preflight(&mut p, &output, existing, false)?;
+    let (dir, draw) = collide_preflight(&mut p, &output, existing, false, file)?;
     if dir != output {
         eprintln!("sped: writing into {}", dir.display());
         p = file.params(quiet, &dir)?;
@@ -622,7 +692,7 @@ fn collide_file(
         }
     }
     p.interrupt = Some(interrupt.flag.clone());
-    collide(&p, &dir, draw, None, file.asks_for_checkpoints())
+    collide(&p, &dir, (draw, colour_by), None, file.asks_for_checkpoints())
 }
 
 fn main_inner(cli: Cli, interrupt: &Interrupt) -> Result<(), CliError> {
@@ -638,7 +708,8 @@ fn main_inner(cli: Cli, interrupt: &Interrupt) -> Result<(), CliError> {
                 if checkpoint_minutes.is_some() {
                     (file.output.checkpoint_every, file.output.checkpoint_minutes) = (None, checkpoint_minutes);
                 }
-                return collide_file(&file, output.as_deref(), existing.policy(), cli.quiet, check, interrupt);
+                warn_about(&file, false);
+                return collide_file(&file, output.as_deref(), existing.policy(), cli.quiet, check, interrupt, "body");
             }
             let s = Scene::parse(&text).map_err(|e| CliError::Usage(format!("{}: {e}", scene.display())))?;
             let opts = RunOptions {
@@ -684,12 +755,30 @@ fn main_inner(cli: Cli, interrupt: &Interrupt) -> Result<(), CliError> {
                 eprintln!("sped: wrote {}; `sped run {}` runs it", path.display(), path.display());
                 return Ok(());
             }
-            collide_file(&file, None, args.existing.policy(), cli.quiet, false, interrupt)?;
+            warn_about(&file, args.scene.is_none());
+            collide_file(&file, None, args.existing.policy(), cli.quiet, false, interrupt, &args.colour_by)?;
         }
         Command::Sweep { grid, speeds, angles, particles, scene, index, csv, report } => {
             if report {
-                return sped::plot::sweep_report(&csv)
-                    .map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())));
+                let start = std::time::Instant::now();
+                sped::plot::sweep_report(&csv).map_err(|e| CliError::Other(format!("--csv {}: {e}", csv.display())))?;
+                // The maps it drew, beside the CSV.
+                let folder = csv.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+                let mut maps: Vec<String> = std::fs::read_dir(folder)
+                    .map(|d| d.filter_map(|e| e.ok()).map(|e| e.file_name().to_string_lossy().into_owned()).collect())
+                    .unwrap_or_default();
+                maps.retain(|n| {
+                    (n.starts_with("mass_fraction") || n.starts_with("shape_class"))
+                        && (n.ends_with(".svg") || n.ends_with(".png"))
+                });
+                maps.sort();
+                let cases = sweep::done(&csv).len();
+                emit(&serde_json::json!({"case": "sweep_report", "resolution": null, "measured": cases,
+                    "reference": null, "rel_err": null, "quantity": "cases drawn",
+                    "wall_s": start.elapsed().as_secs_f64(), "steps": 0, "csv": csv.display().to_string(),
+                    "maps": maps}))?;
+                eprintln!("sped: wrote into {}: {}", folder.display(), maps.join(", "));
+                return Ok(());
             }
             let repeated = |v: &[f64]| v.iter().enumerate().find(|&(k, x)| v[..k].contains(x)).map(|(_, x)| *x);
             if let Some(x) = repeated(&speeds) {
@@ -852,9 +941,9 @@ fn main_inner(cli: Cli, interrupt: &Interrupt) -> Result<(), CliError> {
                         f
                     };
                     let mut p = file.params(cli.quiet, &output)?;
-                    let (dir, draw) = collide_preflight(&mut p, &output, existing.policy(), !redirected)?;
+                    let (dir, draw) = collide_preflight(&mut p, &output, existing.policy(), !redirected, &file)?;
                     p.interrupt = Some(interrupt.flag.clone());
-                    collide(&p, &dir, draw, Some(&ck), true)?;
+                    collide(&p, &dir, (draw, "body"), Some(&ck), true)?;
                 }
                 other => {
                     return Err(CliError::Simulation(SpedError::Checkpoint {

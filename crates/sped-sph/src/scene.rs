@@ -51,7 +51,10 @@ pub fn lattice<D: Dimension>(lo: DVec3, hi: DVec3, dx: f64, inside: impl Fn(DVec
 pub fn hcp_ball(centre: DVec3, radius: f64, dx: f64) -> Vec<DVec3> {
     let a = dx * 2f64.powf(1.0 / 6.0);
     let (sx, sy, sz) = (a, a * 3f64.sqrt() / 2.0, a * (2.0f64 / 3.0).sqrt());
-    let n = (radius / sy).ceil() as i64 + 2;
+    // (Past the radius along every axis: the layers' spacing `sz` is the
+    // smallest; bounded by `sy`, the poles of a ball of more than about 32
+    // spacings, 1.4 × 10⁵ points, were cut off.)
+    let n = (radius / sz).ceil() as i64 + 2;
     let mut out = Vec::new();
     for k in -n..=n {
         let layer = k.rem_euclid(2);
@@ -533,6 +536,24 @@ mod tests {
         }
         assert!((dmin - 2f64.powf(1.0 / 6.0)).abs() < 1e-9, "{dmin}");
         assert!(pts.contains(&DVec3::ZERO));
+    }
+
+    /// A large ball reaches its radius along every axis (within a lattice
+    /// step: 2^{1/6} dx in a layer, `(2/3)^{1/2}` of that between layers)
+    /// and holds its volume to O(dx/R): at 60 spacings (9 × 10⁵ points)
+    /// the poles were cut off 2.2 % of the radius in (the layers were
+    /// counted at the in-layer row spacing, and ran out past ≈ 32).
+    #[test]
+    fn a_large_hcp_ball_is_round() {
+        let r = 60.0;
+        let pts = hcp_ball(DVec3::ZERO, r, 1.0);
+        let a = 2f64.powf(1.0 / 6.0);
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+            let reach = pts.iter().map(|p| p.dot(axis)).fold(0.0, f64::max);
+            assert!(reach > r - a && reach <= r, "{axis}: {reach}");
+        }
+        let volume = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        assert!((pts.len() as f64 / volume - 1.0).abs() < 3.0 / r, "{} of {volume}", pts.len());
     }
 
     #[test]

@@ -25,12 +25,36 @@
 //! assert_eq!(summary.steps, 20);
 //! ```
 //!
+//! A collision of two 50 km basalt bodies, the seed study's case (the
+//! workflow, from placement to the remnant's shape, is [`collision`]):
+//!
+//! ```no_run
+//! use sped::collision::{self, CollisionParams};
+//!
+//! // 1 000 particles per body, 200 m/s at 15°, until the remnant settles.
+//! let result = collision::run(&CollisionParams::new(1000, 200.0, 15.0))?;
+//! println!("M_lr/M_target {:.3}, {}", result.mass_fraction, result.class.name());
+//! # Ok::<(), sped::core::SpedError>(())
+//! ```
+//!
 //! Beyond the facade: [`collision`] (the planetesimal collision workflow:
 //! scene, run, remnant analysis, resumable sweep), [`parse`] (command-line
 //! value parsers), [`summary`] (the one-line JSON result) and, with the
 //! cargo feature `plot`, `plot` (SVG/PNG plots with `plotters`). Elastic
 //! structures that deform moderately and do not break have a second solver,
-//! [`total_lagrangian`].
+//! [`total_lagrangian`]. The crates behind the facade, each re-exported
+//! under its short name: [`core`] (the solver: particles, passes, the
+//! simulation and its observers, checkpoints, snapshots), [`kernels`],
+//! [`eos`] (linear elastic, Tillotson, ideal gas, P–α), [`rheology`]
+//! (Hooke, fracture, strength and friction), [`gravity`] (direct and
+//! Barnes–Hut), [`integrators`] (and the time-step control), [`analysis`]
+//! (remnants, shapes, scaling laws, the seed's estimates) and [`math`].
+//!
+//! The command `sped` (crate `sped-cli` in the repository) runs scene
+//! files, collisions and sweeps without writing Rust. The repository's
+//! `docs/user-guide.md` is the user guide (install, first run, scene files,
+//! checkpoints, output); `docs/physics.md` gives each equation with its
+//! paper, `docs/architecture.md` the crates and how to add a model.
 #![warn(missing_docs)]
 
 pub mod collision;

@@ -167,8 +167,21 @@ fn collide_any_two_bodies_with_snapshots_and_a_scene_file() {
     assert!(o.status.success(), "{}", stderr(&o));
     let line = json(&o);
     assert_eq!(line["bodies"]["impactor"]["material"], "ice");
-    assert_eq!(line["bodies"]["impactor"]["particles"], 50);
     assert_eq!(line["bodies"]["target"]["radius_m"], 50e3);
+    // The set-up as placed: whole shells near the counts asked for, each
+    // body's mass its sphere's, and the mass ratio of those masses.
+    let (t, i) = (&line["bodies"]["target"], &line["bodies"]["impactor"]);
+    assert_eq!((t["particles_requested"].as_u64(), i["particles_requested"].as_u64()), (Some(60), Some(50)));
+    for b in [t, i] {
+        let (asked, placed) = (b["particles_requested"].as_f64().unwrap(), b["particles"].as_f64().unwrap());
+        assert!((placed / asked - 1.0).abs() < 0.2, "{b}");
+        let radius = b["radius_m"].as_f64().unwrap();
+        assert!((b["radius_of_mass_m"].as_f64().unwrap() / radius - 1.0).abs() < 1e-9, "{b}");
+    }
+    let ratio = i["mass_kg"].as_f64().unwrap() / t["mass_kg"].as_f64().unwrap();
+    assert!((line["setup"]["mass_ratio"].as_f64().unwrap() / ratio - 1.0).abs() < 1e-12, "{line}");
+    let q = line["setup"]["q_r_over_q_star_rd"]["c_star_5"].as_f64().unwrap();
+    assert!(q > 0.0 && q.is_finite(), "{line}");
     // The solver's settings: the flags', the rest the defaults.
     let solver = &line["solver"];
     assert_eq!((solver["courant"].as_f64(), solver["signal_speed"].as_str()), (Some(0.4), Some("bulk")), "{line}");
@@ -268,6 +281,13 @@ fn collide_refuses_bodies_outside_the_regime() {
         // A small impactor at the target's spacing has too few particles.
         (vec!["--particles", "60", "--impactor-radius", "10e3"], "--impactor-particles"),
         (vec!["--snapshot-format", "png"], "--snapshot-format"),
+        // The result is measured against the target: the larger body.
+        (
+            vec!["--target-radius", "25000", "--impactor-radius", "50000"],
+            "--impactor-radius: 50000 m makes the impactor",
+        ),
+        // Refused for memory, naming what the user typed.
+        (vec!["--spacing", "100"], "--spacing 100 ("),
     ] {
         let o = sped().args(["-q", "collide"]).args(&args).arg("--output").arg(dir.join("x")).output().unwrap();
         let err = stderr(&o);
@@ -294,6 +314,11 @@ fn collide_refuses_bodies_outside_the_regime() {
     let p = write(&dir, "c.toml", good);
     let o = sped().args(["-q", "run", "--check"]).arg(&p).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
+    // A radius typed in km runs, after a warning that names the key.
+    let p = write(&dir, "km.toml", &good.replace("radius = 50e3", "radius = 50.0"));
+    let o = sped().args(["-q", "run", "--check"]).arg(&p).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("collision.target.radius: 50 m, under 1 km"), "{}", stderr(&o));
 }
 
 /// A sweep of any two bodies (issue 18): `sweep --scene FILE` runs the
@@ -342,6 +367,10 @@ fn a_sweep_of_a_scene_files_bodies_is_keyed_on_them() {
     // Two keys, two pairs of maps.
     let o = sped().args(["-q", "sweep", "--report", "--csv"]).arg(&csv).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
+    // It ends with its JSON line, naming the maps (SVG and PNG of each).
+    let line = json(&o);
+    assert_eq!((line["case"].as_str(), line["quantity"].as_str()), (Some("sweep_report"), Some("cases drawn")));
+    assert!(line["maps"].as_array().is_some_and(|m| m.len() >= 4), "{line}");
     for key in [&first, &seed].map(|j| j["bodies"]["scene"].as_str().unwrap().to_string()) {
         assert!(dir.join(format!("mass_fraction_{key}.svg")).exists(), "{key}");
         assert!(dir.join(format!("shape_class_{key}.svg")).exists(), "{key}");

@@ -49,7 +49,7 @@ pub use run::{
     CollisionTerms, ENERGY_CSV_HEADER, EnergySample, run, run_from, setup, sph_config,
 };
 pub use scene::{
-    CollisionBody, CollisionBuilder, Integrity, MIN_PARTICLES_PER_BODY, Placement, Rock, RockPreset, place_bodies,
-    two_body_until,
+    CollisionBody, CollisionBuilder, CollisionSummary, Integrity, MIN_PARTICLES_PER_BODY, PlacedBody, Placement, Rock,
+    RockPreset, place_bodies, two_body_until,
 };
 pub use settle::{SettleRule, Stop, checkpoint_data, split_checkpoint_data};

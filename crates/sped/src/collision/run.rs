@@ -363,6 +363,8 @@ pub struct CollisionResult {
     pub remnant_positions: Vec<DVec3>,
     /// Their damage.
     pub remnant_damage: Vec<f64>,
+    /// The body each came from (the material: 0 target, 1 impactor).
+    pub remnant_origin: Vec<u32>,
     /// What went wrong without stopping the run (a history file that could
     /// not be appended to).
     pub warnings: Vec<String>,
@@ -719,6 +721,7 @@ fn drive<I: Integrator>(
         analysis_s,
         final_analysis_s,
         remnant_damage: body.members.iter().map(|&i| ps.rheology_state[i].damage()).collect(),
+        remnant_origin: body.members.iter().map(|&i| ps.material[i]).collect(),
         remnant_positions: body.positions,
         warnings,
         remnant_history: {

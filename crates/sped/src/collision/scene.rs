@@ -323,9 +323,63 @@ impl CollisionBody {
         self
     }
 
-    /// Particle spacing `R (4π/3N)^{1/3}`.
-    pub fn spacing(&self) -> f64 {
+    /// The spacing `R (4π/3N)^{1/3}` of `N` = [`CollisionBody::particles`]
+    /// particles of volume `dx³` filling the sphere.
+    pub fn nominal_spacing(&self) -> f64 {
         self.radius * (4.0 / 3.0 * std::f64::consts::PI / self.particles as f64).cbrt()
+    }
+
+    /// The particle spacing: `dx = R (4π/3n)^{1/3}` for the count `n` of
+    /// [`CollisionBody::placed_particles`], so that the `n` particles of
+    /// volume `dx³` (mass `ρ0 dx³`) hold the sphere's volume and mass
+    /// exactly. At the nominal spacing ([`CollisionBody::nominal_spacing`])
+    /// the count was set by where the lattice's shells crossed the surface:
+    /// 967 of 1 000 (3.3 % light), 57 of 63 at 25 km (9.5 % light).
+    pub fn spacing(&self) -> f64 {
+        self.lattice().spacing
+    }
+
+    /// The particles the body is placed with: the whole shells of its HCP
+    /// lattice ([`hcp_ball`](crate::core::scene::hcp_ball)) nearest
+    /// [`CollisionBody::particles`] in number (within one shell: 51 for
+    /// 50, 991 for 1 000, 16 001 for 16 000).
+    pub fn placed_particles(&self) -> usize {
+        self.lattice().count
+    }
+
+    /// Radius out to which the lattice is placed (m): midway between the
+    /// last shell kept and the next, within a spacing of the radius (the
+    /// sphere's volume is the particles' whatever the cut).
+    pub fn placement_radius(&self) -> f64 {
+        self.lattice().cut
+    }
+
+    /// The lattice of the body: the ball's HCP lattice scales with its
+    /// spacing (the points of spacing `dx` inside `r` are the unit
+    /// lattice's inside `r/dx`), so its shells' cumulative counts are
+    /// those of the unit lattice; the one nearest the requested count
+    /// sets `n`, and `dx` follows from `n dx³ = (4π/3) R³`.
+    fn lattice(&self) -> Lattice {
+        use crate::core::scene::hcp_ball;
+        let n0 = self.particles.max(1);
+        if n0 > LATTICE_MATCH_LIMIT {
+            // (Too many to place for a check: the count the memory check
+            // refuses, or a surface error under 0.1 %.)
+            return Lattice { spacing: self.nominal_spacing(), count: n0, cut: self.radius };
+        }
+        // The unit lattice's radii, sorted, out past 1.25 N (and a shell).
+        let reach = (3.0 * (1.25 * n0 as f64 + 64.0) / (4.0 * std::f64::consts::PI)).cbrt() + 1.5;
+        let mut radii: Vec<f64> = hcp_ball(DVec3::ZERO, reach, 1.0).iter().map(|p| p.length()).collect();
+        radii.sort_by(f64::total_cmp);
+        // Whole shells: counts `c` with a gap after the c-th radius (radii
+        // equal to 1e-9 of a spacing are one shell).
+        let shell_ends = (1..radii.len()).filter(|&c| radii[c] - radii[c - 1] > 1e-9);
+        let c = shell_ends.min_by_key(|&c| (c as i64 - n0 as i64).unsigned_abs()).unwrap_or(n0);
+        let spacing = self.radius * (4.0 / 3.0 * std::f64::consts::PI / c as f64).cbrt();
+        let next = radii.get(c).copied().unwrap_or(radii[c - 1] + 1.0);
+        let cut = 0.5 * (radii[c - 1] + next) * spacing;
+        debug_assert_eq!(hcp_ball(DVec3::ZERO, cut, spacing).len(), c);
+        Lattice { spacing, count: c, cut }
     }
 
     /// The mass of the uncompressed sphere, `ρ0 (4π/3) R³`.
@@ -374,6 +428,72 @@ impl CollisionBody {
         }
         Ok(())
     }
+}
+
+/// The physical set-up of a collision as placed, stated before it runs
+/// and in its result line ([`CollisionBuilder::summary`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct CollisionSummary {
+    /// The target as placed.
+    pub target: PlacedBody,
+    /// The impactor as placed.
+    pub impactor: PlacedBody,
+    /// `M_impactor / M_target`.
+    pub mass_ratio: f64,
+    /// `Q_R = ½ μ v² / M_tot` (J/kg), `μ` the reduced mass, `v` the speed
+    /// at contact (Leinhardt & Stewart 2012, eq. 1).
+    pub specific_energy: f64,
+    /// The mutual escape speed at contact (m/s).
+    pub escape_speed: f64,
+    /// Leinhardt & Stewart's catastrophic threshold `Q*'_RD` of this total
+    /// mass and mass ratio, head-on (J/kg), for `c*` = 1.9 (small bodies)
+    /// and 5 (strengthless): an estimate, to set `Q_R` against.
+    pub catastrophic_threshold: [f64; 2],
+}
+
+/// One body as placed.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PlacedBody {
+    /// The particles asked for.
+    pub particles_requested: usize,
+    /// The particles placed ([`CollisionBody::placed_particles`]).
+    pub particles: usize,
+    /// Its mass (kg): `ρ0 dx³` a particle.
+    pub mass: f64,
+    /// The radius of a sphere of that mass at the rock's density (m).
+    pub radius_of_mass: f64,
+    /// Particle spacing (m).
+    pub spacing: f64,
+}
+
+impl PlacedBody {
+    fn of(body: &CollisionBody) -> Self {
+        let lattice = body.lattice();
+        let rho = body.material.density();
+        let mass = rho * lattice.count as f64 * lattice.spacing.powi(3);
+        Self {
+            particles_requested: body.particles,
+            particles: lattice.count,
+            mass,
+            radius_of_mass: (3.0 * mass / (4.0 * std::f64::consts::PI * rho)).cbrt(),
+            spacing: lattice.spacing,
+        }
+    }
+}
+
+/// Above this many particles a body is placed at its nominal spacing: the
+/// lattice is not worked out shell by shell (the unit lattice's radii
+/// would be sorted on every call), and the shells' crossing of the surface
+/// costs its mass little (at the nominal spacing: 1 000 → 967, −3.3 %;
+/// 10⁵ → 100 177, +0.18 %; 2 × 10⁶ → 1 999 393, −0.03 %).
+const LATTICE_MATCH_LIMIT: usize = 2_000_000;
+
+/// A body's lattice: spacing, count, and the radius it is cut at.
+#[derive(Copy, Clone, Debug)]
+struct Lattice {
+    spacing: f64,
+    count: usize,
+    cut: f64,
 }
 
 /// The fewest particles per body the collision accepts.
@@ -472,6 +592,26 @@ impl CollisionBuilder {
         .map(|_| ())
     }
 
+    /// The set-up as the bodies will be placed: counts, masses, the mass
+    /// ratio, `Q_R`, the escape speed and Leinhardt & Stewart's threshold
+    /// (worked out from the lattices, without placing a particle).
+    pub fn summary(&self) -> CollisionSummary {
+        use crate::analysis::scaling;
+        let (t, i) = (PlacedBody::of(&self.target), PlacedBody::of(&self.impactor));
+        let g = self.gravitational_constant;
+        let total = t.mass + i.mass;
+        let gamma = i.mass.min(t.mass) / i.mass.max(t.mass);
+        let threshold = |c: f64| scaling::unequal_mass_threshold(scaling::catastrophic_threshold(c, g, total), gamma);
+        CollisionSummary {
+            target: t,
+            impactor: i,
+            mass_ratio: i.mass / t.mass,
+            specific_energy: scaling::specific_energy(t.mass, i.mass, self.speed),
+            escape_speed: scaling::mutual_escape_speed(g, (t.mass, t.radius_of_mass), (i.mass, i.radius_of_mass)),
+            catastrophic_threshold: [threshold(scaling::C_STAR_STRONG), threshold(scaling::C_STAR_STRENGTHLESS)],
+        }
+    }
+
     /// The particles (material 0: target, 1: impactor) and the placement
     /// of the bodies.
     pub fn particles(&self) -> Result<(Particles<DamageState>, Placement), SpedError> {
@@ -480,9 +620,10 @@ impl CollisionBuilder {
         let mut bodies = Vec::new();
         for (k, body) in [(0u32, self.target), (1u32, self.impactor)] {
             let (eos, _) = body.models()?;
-            let dx = body.spacing();
+            let lattice = body.lattice();
+            let dx = lattice.spacing;
             let mut p: Particles<DamageState> = Particles::new();
-            let n = Body::sphere(DVec3::ZERO, body.radius)
+            let n = Body::sphere(DVec3::ZERO, lattice.cut)
                 .spacing(dx)
                 .smoothing_length(self.h_over_dx * dx)
                 .material(k)
@@ -529,6 +670,48 @@ impl CollisionBuilder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The set-up of the seed's bodies at 200 m/s: equal masses, `Q_R =
+    /// v²/8 = 5 000 J/kg`, the mutual escape speed 61.4 m/s (the reference
+    /// sheet) and the thresholds of `c*` 1.9 and 5 (2.452e3 and 6.454e3
+    /// J/kg, by hand in `sped_analysis::scaling`'s tests).
+    #[test]
+    fn the_summary_states_the_seeds_set_up() {
+        let s = CollisionBuilder::equal_basalt(1000, 200.0, 15.0).summary();
+        assert_eq!((s.target.particles, s.target.particles_requested), (991, 1000));
+        assert!((s.target.radius_of_mass / 50e3 - 1.0).abs() < 1e-12);
+        assert!((s.mass_ratio - 1.0).abs() < 1e-12 && (s.specific_energy / 5000.0 - 1.0).abs() < 1e-12);
+        assert!((s.escape_speed - 61.4).abs() < 0.05, "{}", s.escape_speed);
+        assert!((s.catastrophic_threshold[0] / 2.452e3 - 1.0).abs() < 1e-3, "{:?}", s.catastrophic_threshold);
+        assert!((s.catastrophic_threshold[1] / 6.454e3 - 1.0).abs() < 1e-3, "{:?}", s.catastrophic_threshold);
+    }
+
+    /// Each body's mass is its sphere's, `ρ0 (4π/3) R³`, at 50, 500 and
+    /// 5 000 particles, for the 50 km target and a 25 km impactor (at the
+    /// nominal spacing they were up to 9.5 % off): exact by construction
+    /// (`n dx³ = V`), so to the rounding of the sums (1e-12), far inside
+    /// the 1 % a user needs; the count is within a shell of the request
+    /// (51 for 50, 491 for 500, 5 009 for 5 000: under 3 %) and the
+    /// spacing within 1 % of the nominal.
+    #[test]
+    fn each_body_carries_its_spheres_mass() {
+        for n in [50, 500, 5000] {
+            let target = CollisionBody::new(50e3, RockPreset::Basalt, n);
+            let impactor = CollisionBody::new(25e3, RockPreset::Basalt, n);
+            let scene = CollisionBuilder::two_bodies(target, impactor, 200.0, 15.0);
+            let (p, _) = scene.particles().unwrap();
+            for (k, body) in [(0u32, target), (1u32, impactor)] {
+                let mass: f64 = (0..p.len()).filter(|&i| p.material[i] == k).map(|i| p.mass[i]).sum();
+                let placed = p.material.iter().filter(|&&m| m == k).count();
+                assert_eq!(placed, body.placed_particles(), "{n}, body {k}");
+                let err = (mass / body.nominal_mass() - 1.0).abs();
+                assert!(err < 1e-12, "{n} per body, body {k}: mass off by {err:e}");
+                let off = (placed as f64 / body.particles as f64 - 1.0).abs();
+                assert!(off < 0.03, "{n}, body {k}: {placed} placed of {}", body.particles);
+                assert!((body.spacing() / body.nominal_spacing() - 1.0).abs() < 0.01, "{n}, body {k}");
+            }
+        }
+    }
 
     #[test]
     fn strengthless_and_shattered_bodies_start_fully_damaged() {

@@ -111,8 +111,10 @@ impl CaseKey {
             p.remnant_every
         );
         // (Settings added later enter only away from their default, so the
-        // keys of the cases run before them stay.)
-        let mut settings = settings;
+        // keys of the cases run before them stay; the bodies' lattice, which
+        // changed every case when it came to hold each sphere's mass, is
+        // named in every key since.)
+        let mut settings = settings + "|lattice=mass_of_sphere";
         if p.signal_speed != SignalSpeed::Longitudinal {
             settings += &format!("|signal_speed={:?}", p.signal_speed);
         }

@@ -1,6 +1,6 @@
 //! The pictures of a collision's result and the maps of a sweep.
 
-use super::{MapKey, RGBColor, Scale, Series, impact_map, plot, projections, write_text};
+use super::{Colouring, MapKey, RGBColor, Scale, Series, impact_map, plot, projections, write_text};
 use crate::analysis::estimates;
 use crate::collision::sweep::{HEADER, HEADER_BEFORE_BODIES, check_header, done};
 use crate::collision::{CollisionResult, EnergySample, RemnantSample, RockPreset};
@@ -82,9 +82,18 @@ impl CollisionResult {
     }
 
     /// Draw the remnant of a run at speed `v` (m/s) and angle `theta` (°)
-    /// coloured by damage (three projections in its caliper frame) to
-    /// `path` (SVG, and PNG beside it).
-    pub fn picture(&self, path: &Path, v: f64, theta: f64) -> Result<(), Box<dyn std::error::Error>> {
+    /// in three projections in its caliper frame, each particle coloured by
+    /// `by` (the body it came from, or its damage), to `path` (SVG, and PNG
+    /// beside it).
+    pub fn picture(&self, path: &Path, v: f64, theta: f64, by: ColourBy) -> Result<(), Box<dyn std::error::Error>> {
+        let origin: Vec<usize> = self.remnant_origin.iter().map(|&m| m as usize).collect();
+        let colouring = match by {
+            ColourBy::Body => Colouring::Categories {
+                index: &origin,
+                names: &[("target", RGBColor(0, 114, 178)), ("impactor", RGBColor(230, 159, 0))],
+            },
+            ColourBy::Damage => Colouring::Field { values: &self.remnant_damage, label: "damage D", range: (0.0, 1.0) },
+        };
         projections(
             path,
             &format!(
@@ -95,10 +104,32 @@ impl CollisionResult {
                 self.calipers.c / 1e3
             ),
             &self.remnant_positions,
-            &self.remnant_damage,
-            "damage D",
+            colouring,
             self.calipers.directions,
         )
+    }
+}
+
+/// What colours the particles of a remnant's picture
+/// ([`CollisionResult::picture`]).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum ColourBy {
+    /// The body each particle came from: target or impactor.
+    #[default]
+    Body,
+    /// Damage, 0 (intact) to 1 (fully damaged).
+    Damage,
+}
+
+impl ColourBy {
+    /// By name: `body` or `damage`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "body" => Some(Self::Body),
+            "damage" => Some(Self::Damage),
+            _ => None,
+        }
     }
 }
 

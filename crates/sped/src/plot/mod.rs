@@ -6,13 +6,14 @@
 //! [`png_font`]), as a PNG beside it; each file is written atomically
 //! (a temporary file, then a rename), so a reader never sees half a picture.
 
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 mod collision;
 
-pub use collision::sweep_report;
+pub use collision::{ColourBy, sweep_report};
 /// The colour of a map's cell ([`impact_map`]).
 pub use plotters::style::RGBColor;
 
@@ -262,19 +263,49 @@ where
     Ok(())
 }
 
+/// How the points of [`projections`] are coloured.
+#[derive(Clone, Copy, Debug)]
+pub enum Colouring<'a> {
+    /// By a value, blue at `range.0` to red at `range.1`, with a colour bar
+    /// labelled `label` (with its unit).
+    Field {
+        /// One value a point.
+        values: &'a [f64],
+        /// The colour bar's label.
+        label: &'a str,
+        /// The values at the bar's ends.
+        range: (f64, f64),
+    },
+    /// By category: point `k` in the colour of `names[index[k]]`, with a
+    /// legend of the names.
+    Categories {
+        /// One category a point.
+        index: &'a [usize],
+        /// The categories' names and colours.
+        names: &'a [(&'a str, RGBColor)],
+    },
+}
+
 /// Three orthogonal projections of a point set (on the planes of the axes
 /// `frame[0]`–`frame[1]`, `frame[0]`–`frame[2]`, `frame[1]`–`frame[2]`,
-/// named a, b, c, in km), each point coloured by `value ∈ [0, 1]` from blue
-/// (0) to red (1) with a colour bar labelled `value_label`, into an SVG at
-/// `path` (atomically).
+/// named a, b, c, in km), each point coloured as `colouring` says, with
+/// its colour bar or legend, into an SVG at `path` (atomically).
 pub fn projections(
     path: &Path,
     title: &str,
     points: &[crate::math::DVec3],
-    value: &[f64],
-    value_label: &str,
+    colouring: Colouring<'_>,
     frame: [crate::math::DVec3; 3],
 ) -> Result<(), Box<dyn std::error::Error>> {
+    let colour_of = |k: usize| match colouring {
+        Colouring::Field { values, range: (lo, hi), .. } => {
+            let v = values.get(k).copied().unwrap_or(lo);
+            blue_red(if hi > lo { ((v - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 })
+        }
+        Colouring::Categories { index, names } => {
+            index.get(k).and_then(|&c| names.get(c)).map_or(RGBColor(0, 0, 0), |n| n.1)
+        }
+    };
     let coords: Vec<[f64; 3]> =
         points.iter().map(|p| [p.dot(frame[0]) / 1e3, p.dot(frame[1]) / 1e3, p.dot(frame[2]) / 1e3]).collect();
     let r = coords.iter().flat_map(|c| c.iter().map(|v| v.abs())).fold(0.0, f64::max).max(f64::MIN_POSITIVE) * 1.05;
@@ -304,12 +335,20 @@ pub fn projections(
             let hidden = 3 - i - j;
             let mut order: Vec<usize> = (0..coords.len()).collect();
             order.sort_by(|&a, &b| coords[a][hidden].total_cmp(&coords[b][hidden]));
-            chart.draw_series(order.iter().map(|&k| {
-                let v = value.get(k).copied().unwrap_or(0.0);
-                Circle::new((coords[k][i], coords[k][j]), 2, blue_red(v).filled())
-            }))?;
+            chart.draw_series(
+                order.iter().map(|&k| Circle::new((coords[k][i], coords[k][j]), 2, colour_of(k).filled())),
+            )?;
         }
-        colour_bar(&key, value_label, (0.0, 1.0), &blue_red)?;
+        match colouring {
+            Colouring::Field { label, range, .. } => colour_bar(&key, label, range, &blue_red)?,
+            Colouring::Categories { names, .. } => {
+                for (n, (name, colour)) in names.iter().enumerate() {
+                    let y = 60 + 26 * n as i32;
+                    key.draw(&Circle::new((12, y), 6, colour.filled()))?;
+                    key.draw(&Text::new(name.to_string(), (24, y - 8), ("sans-serif", 15)))?;
+                }
+            }
+        }
     });
     Ok(())
 }
@@ -340,6 +379,10 @@ impl std::fmt::Debug for MapKey<'_> {
     }
 }
 
+/// A line on a map: its label, style, dashes (on, off in pixels; `None`
+/// solid) and points (θ, v).
+type MapLine = (String, ShapeStyle, Option<(u32, u32)>, Vec<(f64, f64)>);
+
 /// A map over (angle, speed): one coloured cell per case with its label,
 /// the seed's three lines (v = 100 m/s, v sin θ = 30 m/s, θ = 30°, black)
 /// and this library's estimates `estimates = (v_crit, (v sin θ)_crit)` (blue)
@@ -358,9 +401,10 @@ pub fn impact_map(
     let (v0, v1) = cells.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.1), b.max(c.1)));
     let (t0, t1) = (t0 - 0.5 * angle_step, t1 + 0.5 * angle_step);
     let (v0, v1) = (v0 - 0.5 * speed_step, v1 + 0.5 * speed_step);
-    render_both!(path, (960, 640), root => {
+    render_both!(path, (1160, 640), root => {
         root.fill(&WHITE)?;
         let (map, side) = root.split_horizontally(800);
+        let (side, lines_key) = side.split_vertically(400);
         let mut chart = ChartBuilder::on(&map)
             .caption(title, ("sans-serif", 20))
             .margin(12)
@@ -381,19 +425,6 @@ pub fn impact_map(
                 c.filled(),
             )
         }))?;
-        chart.draw_series(
-            cells.iter().map(|(t, v, _, l)| Text::new(l.clone(), (*t - 0.4 * angle_step, *v), ("sans-serif", 12))),
-        )?;
-        let line = BLACK.stroke_width(2);
-        let swatch = |c: ShapeStyle| move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 20, y)], c);
-        chart
-            .draw_series(LineSeries::new(vec![(t0, 100.0), (t1, 100.0)], line))?
-            .label("seed: v = 100 m/s")
-            .legend(swatch(line));
-        chart
-            .draw_series(LineSeries::new(vec![(30.0, v0), (30.0, v1)], line))?
-            .label("seed: θ = 30°")
-            .legend(swatch(line));
         let shear = |s: f64| -> Vec<(f64, f64)> {
             (0..=200)
                 .map(|k| t0.max(0.5) + (t1 - t0.max(0.5)) * k as f64 / 200.0)
@@ -401,23 +432,41 @@ pub fn impact_map(
                 .filter(|(_, v)| *v <= v1 && *v >= v0)
                 .collect()
         };
-        chart.draw_series(LineSeries::new(shear(30.0), line))?.label("seed: v sin θ = 30 m/s").legend(swatch(line));
-        let ours = RGBColor(0, 60, 200).stroke_width(2);
-        chart
-            .draw_series(LineSeries::new(vec![(t0, estimates.0), (t1, estimates.0)], ours))?
-            .label(format!("estimate: v = {:.0} m/s", estimates.0))
-            .legend(swatch(ours));
-        chart
-            .draw_series(LineSeries::new(shear(estimates.1), ours))?
-            .label(format!("estimate: v sin θ = {:.0} m/s", estimates.1))
-            .legend(swatch(ours));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()?;
+        // The seed's lines black, the estimates blue; a speed solid, an
+        // angle dashed, a shear speed dotted (each told apart in the key
+        // beside the map, which covers no cell).
+        // (The seed's lines wider: an estimate on one leaves it visible.)
+        let (seed, ours) = (BLACK.stroke_width(4), RGBColor(0, 60, 200).stroke_width(2));
+        let lines: [MapLine; 5] = [
+            ("seed: v = 100 m/s".into(), seed, None, vec![(t0, 100.0), (t1, 100.0)]),
+            ("seed: θ = 30°".into(), seed, Some((10, 6)), vec![(30.0, v0), (30.0, v1)]),
+            ("seed: v sin θ = 30 m/s".into(), seed, Some((3, 4)), shear(30.0)),
+            (format!("estimate: v = {:.0} m/s", estimates.0), ours, None, vec![(t0, estimates.0), (t1, estimates.0)]),
+            (format!("estimate: v sin θ = {:.0} m/s", estimates.1), ours, Some((3, 4)), shear(estimates.1)),
+        ];
+        for (_, style, dash, points) in &lines {
+            match dash {
+                None => {
+                    chart.draw_series(LineSeries::new(points.clone(), *style))?;
+                }
+                Some((on, off)) => {
+                    chart.draw_series(DashedLineSeries::new(points.clone(), *on, *off, *style))?;
+                }
+            }
+        }
+        // The cells' labels over the lines.
+        chart.draw_series(
+            cells.iter().map(|(t, v, _, l)| Text::new(l.clone(), (*t - 0.4 * angle_step, *v), ("sans-serif", 12))),
+        )?;
+        for (k, (label, style, dash, _)) in lines.iter().enumerate() {
+            let y = 20 + 26 * k as i32;
+            let ends = vec![(8, y), (48, y)];
+            match dash {
+                None => lines_key.draw(&PathElement::new(ends, *style))?,
+                Some((on, off)) => lines_key.draw(&DashedPathElement::new(ends, *on, *off, *style))?,
+            }
+            lines_key.draw(&Text::new(label.clone(), (56, y - 8), ("sans-serif", 14)))?;
+        }
         match key {
             MapKey::Bar { label, range, colour } => {
                 let (lo, hi) = range;
