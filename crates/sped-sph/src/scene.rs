@@ -52,8 +52,9 @@ pub fn hcp_ball(centre: DVec3, radius: f64, dx: f64) -> Vec<DVec3> {
     let a = dx * 2f64.powf(1.0 / 6.0);
     let (sx, sy, sz) = (a, a * 3f64.sqrt() / 2.0, a * (2.0f64 / 3.0).sqrt());
     // (Past the radius along every axis: the layers' spacing `sz` is the
-    // smallest; bounded by `sy`, the poles of a ball of more than about 32
-    // spacings, 1.4 × 10⁵ points, were cut off.)
+    // smallest; bounded by the row spacing `sy`, the layers would stop short
+    // of the poles of a ball of more than about 32 spacings, 1.4 × 10⁵
+    // points.)
     let n = (radius / sz).ceil() as i64 + 2;
     let mut out = Vec::new();
     for k in -n..=n {
@@ -540,9 +541,9 @@ mod tests {
 
     /// A large ball reaches its radius along every axis (within a lattice
     /// step: 2^{1/6} dx in a layer, `(2/3)^{1/2}` of that between layers)
-    /// and holds its volume to O(dx/R): at 60 spacings (9 × 10⁵ points)
-    /// the poles were cut off 2.2 % of the radius in (the layers were
-    /// counted at the in-layer row spacing, and ran out past ≈ 32).
+    /// and holds its volume to O(dx/R), at 60 spacings (9 × 10⁵ points):
+    /// with its layers counted at the in-layer row spacing, the poles would
+    /// be cut off 2.2 % of the radius in.
     #[test]
     fn a_large_hcp_ball_is_round() {
         let r = 60.0;

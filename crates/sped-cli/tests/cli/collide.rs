@@ -440,22 +440,11 @@ fn a_terminated_collision_checkpoints_and_resumes_to_the_straight_run() {
     assert!(stderr(&o).contains("remnant_history_v300_theta30.csv"), "it names the files it wrote: {}", stderr(&o));
     let read = |d: &str, what: &str| std::fs::read_to_string(dir.join(d).join(format!("{what}_v300_theta30.csv")));
     let signalled = dir.join("signalled");
-    let child = sped()
-        .args(&args)
-        .arg(&signalled)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
     // Three remnant samples on disk while it runs, then the signal.
-    let start = std::time::Instant::now();
-    while read("signalled", "remnant_history").map_or(0, |t| t.lines().count()) < 4 {
-        assert!(start.elapsed().as_secs() < 120, "no remnant samples written as the run goes");
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
-    let kill = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
-    assert!(kill.success());
-    let out = child.wait_with_output().unwrap();
+    let mut run = sped();
+    run.args(&args).arg(&signalled);
+    let samples = || read("signalled", "remnant_history").map_or(0, |t| t.lines().count());
+    let out = signal_when(run, || samples() >= 4, "-TERM");
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(143), "{err}");
     let ck = signalled.join("checkpoint.sped");

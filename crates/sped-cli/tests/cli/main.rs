@@ -103,6 +103,19 @@ fn within(mut cmd: Command, secs: u64) -> Output {
 /// SIGKILL just after its first checkpoint. True when it had finished
 /// before the kill (the resume then starts from its last checkpoint; said
 /// on stderr, the test still holds).
+/// Run `cmd`, send it `signal` (`-INT`, `-TERM`) once `ready()` holds
+/// (within two minutes), and return what it printed and its status.
+fn signal_when(mut cmd: Command, ready: impl Fn() -> bool, signal: &str) -> Output {
+    let child = cmd.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let start = std::time::Instant::now();
+    while !ready() {
+        assert!(start.elapsed().as_secs() < 120, "not ready to be signalled within 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    assert!(Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap().success());
+    child.wait_with_output().unwrap()
+}
+
 fn kill_after_first_checkpoint(mut cmd: Command, ck: &Path) -> bool {
     let mut child = cmd.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
     let start = std::time::Instant::now();

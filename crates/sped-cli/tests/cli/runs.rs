@@ -64,22 +64,10 @@ fn an_interrupted_run_resumes_to_the_same_state() {
     let straight = json(&o);
     assert!(straight["checkpoint"].is_null() && !straight_dir.join("checkpoint.sped").exists());
     let dir = tmp("sigint");
-    let child = sped()
-        .args(["-q", "run"])
-        .arg(&bar)
-        .arg("--output")
-        .arg(&dir)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = std::time::Instant::now();
-    while !dir.join("snapshot_00001.vtu").exists() {
-        assert!(start.elapsed().as_secs() < 120, "no snapshot written");
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
-    assert!(Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success());
-    let out = child.wait_with_output().unwrap();
+    // Signalled after its first frame.
+    let mut run = sped();
+    run.args(["-q", "run"]).arg(&bar).arg("--output").arg(&dir);
+    let out = signal_when(run, || dir.join("snapshot_00001.vtu").exists(), "-INT");
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(130), "{err}");
     let ck = dir.join("checkpoint.sped");

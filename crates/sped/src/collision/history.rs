@@ -11,8 +11,8 @@
 //! dropped and written again by the resumed run, so the files end as a
 //! straight run's, without a duplicate line.
 
-use super::run::EnergySample;
-use crate::prelude::SpedError;
+use crate::prelude::*;
+use crate::rheology::DamageState;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -71,10 +71,125 @@ impl CsvLog {
 pub(crate) fn energy_before(path: &Path, time: f64) -> Vec<EnergySample> {
     let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
     let mut lines = text.lines();
-    if lines.next().map(|h| format!("{h}\n")).as_deref() != Some(super::run::ENERGY_CSV_HEADER) {
+    if lines.next().map(|h| format!("{h}\n")).as_deref() != Some(ENERGY_CSV_HEADER) {
         return Vec::new();
     }
     lines.map_while(EnergySample::from_csv_line).take_while(|s| s.time < time).collect()
+}
+
+/// Energies of the whole system at one time (J).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct EnergySample {
+    /// Time (s).
+    pub time: f64,
+    /// Σ ½ m v².
+    pub kinetic: f64,
+    /// Σ m u.
+    pub internal: f64,
+    /// Gravitational potential energy.
+    pub potential: f64,
+    /// The internal energy the artificial viscosity has made since the
+    /// start (its pair forces' work, summed apart; part of `internal`).
+    pub viscous: f64,
+    /// The work the deviatoric stress has done on the internal energy since
+    /// the start (the elastic energy held and what yielding dissipated;
+    /// part of `internal`: the rest of its change, beside `viscous`, is
+    /// the pressure's).
+    pub deviatoric: f64,
+}
+
+impl EnergySample {
+    /// Kinetic + internal + potential.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.internal + self.potential
+    }
+
+    /// This sample's line of [`CollisionResult::energy_csv`](super::CollisionResult::energy_csv) (with its
+    /// newline), the total's change taken relative to `e0`.
+    pub fn csv_line(&self, e0: f64) -> String {
+        // (`{:e}`: the shortest form that reads back to the bits; `{}`
+        // writes 1.3e22 J as a 23-digit integer, which numeric readers take
+        // for an overflowing int64.)
+        format!(
+            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            self.time,
+            self.kinetic,
+            self.internal,
+            self.potential,
+            self.total(),
+            (self.total() - e0) / e0.abs(),
+            self.viscous,
+            self.deviatoric
+        )
+    }
+
+    /// The sample a line of [`CollisionResult::energy_csv`](super::CollisionResult::energy_csv) holds (without
+    /// its newline); `None` unless it has the eight numbers.
+    pub fn from_csv_line(line: &str) -> Option<Self> {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse::<f64>()).collect::<Result<_, _>>().ok()?;
+        match v[..] {
+            [time, kinetic, internal, potential, _total, _change, viscous, deviatoric] => {
+                Some(Self { time, kinetic, internal, potential, viscous, deviatoric })
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The header line of [`CollisionResult::energy_csv`](super::CollisionResult::energy_csv) (with its newline).
+pub const ENERGY_CSV_HEADER: &str =
+    "time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change,viscous_J,deviatoric_J\n";
+
+/// Records the energies on schedule (and appends each to its file, if
+/// one is given).
+pub(crate) struct EnergyRecorder {
+    pub(crate) history: std::sync::Arc<std::sync::Mutex<EnergyHistory>>,
+    pub(crate) every: u64,
+}
+
+/// The energy samples so far and the file they go to.
+#[derive(Debug)]
+pub(crate) struct EnergyHistory {
+    pub(crate) samples: Vec<EnergySample>,
+    pub(crate) log: Option<CsvLog>,
+}
+
+impl EnergyRecorder {
+    fn record(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
+        let c = obs.info.conserved;
+        let sample = EnergySample {
+            time: obs.info.time,
+            kinetic: c.kinetic_energy,
+            internal: c.internal_energy,
+            potential: c.potential_energy,
+            viscous: obs.info.dissipated,
+            deviatoric: obs.info.deviatoric_work,
+        };
+        let mut h = self.history.lock().map_err(|e| e.to_string())?;
+        let h = &mut *h;
+        // The end of a run is observed once more at the same step.
+        if h.samples.last().is_none_or(|l| l.time < sample.time) {
+            h.samples.push(sample);
+            if let Some(log) = &mut h.log {
+                log.append(&sample.csv_line(h.samples[0].total()));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Observer<DamageState> for EnergyRecorder {
+    fn name(&self) -> &str {
+        "energy history"
+    }
+    fn observe(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
+        // On the schedule's steps only: the start of a run resumed between
+        // them is no sample of the straight run.
+        if obs.info.step.is_multiple_of(self.every) { self.record(obs) } else { Ok(()) }
+    }
+    fn finish(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
+        self.record(obs)
+    }
 }
 
 #[cfg(test)]
@@ -99,7 +214,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("sped-history-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("energy.csv");
-        let mut log = CsvLog::create(&path, super::super::run::ENERGY_CSV_HEADER).unwrap();
+        let mut log = CsvLog::create(&path, super::ENERGY_CSV_HEADER).unwrap();
         for t in [0.0, 10.0, 20.0, 30.0] {
             log.append(&sample(t).csv_line(e0));
         }

@@ -38,7 +38,7 @@ mod scene;
 mod settle;
 pub mod sweep;
 
-pub use history::HistoryFiles;
+pub use history::{ENERGY_CSV_HEADER, EnergySample, HistoryFiles};
 pub use remnant::{
     REMNANT_CSV_HEADER, RemnantBody, RemnantEnergy, RemnantSample, largest_remnant, measure_remnant, remnant_csv,
     remnant_csv_line, remnant_energy, remnant_rotation,
@@ -46,7 +46,7 @@ pub use remnant::{
 pub use run::{
     COLLISION_COURANT, COLLISION_GRAVITY_UPDATE, COLLISION_REORDER_EVERY, COLLISION_VISCOSITY, CollisionIntegrator,
     CollisionModels, CollisionParams, CollisionResult, CollisionSetup, CollisionSimulation, CollisionSnapshots,
-    CollisionTerms, ENERGY_CSV_HEADER, EnergySample, run, run_from, setup, sph_config,
+    CollisionTerms, run, run_from, setup, sph_config,
 };
 pub use scene::{
     CollisionBody, CollisionBuilder, CollisionSummary, Integrity, MIN_PARTICLES_PER_BODY, PlacedBody, Placement, Rock,

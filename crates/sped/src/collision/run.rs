@@ -1,6 +1,7 @@
 //! One collision run: two bodies from the scene, run until the largest
 //! remnant settles or an end time after contact, then analysed.
 
+use super::history::{ENERGY_CSV_HEADER, EnergyHistory, EnergyRecorder, EnergySample};
 use super::remnant::{RemnantSample, measure_remnant};
 use super::scene::{CollisionBuilder, Rock};
 use crate::analysis::{Axes, ShapeClass};
@@ -108,121 +109,6 @@ pub enum CollisionIntegrator {
     Leapfrog,
     /// Midpoint Runge–Kutta (two evaluations per step).
     MidpointRk2,
-}
-
-/// Energies of the whole system at one time (J).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct EnergySample {
-    /// Time (s).
-    pub time: f64,
-    /// Σ ½ m v².
-    pub kinetic: f64,
-    /// Σ m u.
-    pub internal: f64,
-    /// Gravitational potential energy.
-    pub potential: f64,
-    /// The internal energy the artificial viscosity has made since the
-    /// start (its pair forces' work, summed apart; part of `internal`).
-    pub viscous: f64,
-    /// The work the deviatoric stress has done on the internal energy since
-    /// the start (the elastic energy held and what yielding dissipated;
-    /// part of `internal`: the rest of its change, beside `viscous`, is
-    /// the pressure's).
-    pub deviatoric: f64,
-}
-
-impl EnergySample {
-    /// Kinetic + internal + potential.
-    pub fn total(&self) -> f64 {
-        self.kinetic + self.internal + self.potential
-    }
-
-    /// This sample's line of [`CollisionResult::energy_csv`] (with its
-    /// newline), the total's change taken relative to `e0`.
-    pub fn csv_line(&self, e0: f64) -> String {
-        // (`{:e}`: the shortest form that reads back to the bits; `{}`
-        // writes 1.3e22 J as a 23-digit integer, which numeric readers take
-        // for an overflowing int64.)
-        format!(
-            "{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
-            self.time,
-            self.kinetic,
-            self.internal,
-            self.potential,
-            self.total(),
-            (self.total() - e0) / e0.abs(),
-            self.viscous,
-            self.deviatoric
-        )
-    }
-
-    /// The sample a line of [`CollisionResult::energy_csv`] holds (without
-    /// its newline); `None` unless it has the eight numbers.
-    pub fn from_csv_line(line: &str) -> Option<Self> {
-        let v: Vec<f64> = line.split(',').map(|x| x.parse::<f64>()).collect::<Result<_, _>>().ok()?;
-        match v[..] {
-            [time, kinetic, internal, potential, _total, _change, viscous, deviatoric] => {
-                Some(Self { time, kinetic, internal, potential, viscous, deviatoric })
-            }
-            _ => None,
-        }
-    }
-}
-
-/// The header line of [`CollisionResult::energy_csv`] (with its newline).
-pub const ENERGY_CSV_HEADER: &str =
-    "time_s,kinetic_J,internal_J,potential_J,total_J,total_rel_change,viscous_J,deviatoric_J\n";
-
-/// Records the energies on schedule (and appends each to its file, if
-/// one is given).
-struct EnergyRecorder {
-    history: std::sync::Arc<std::sync::Mutex<EnergyHistory>>,
-    every: u64,
-}
-
-/// The energy samples so far and the file they go to.
-#[derive(Debug)]
-struct EnergyHistory {
-    samples: Vec<EnergySample>,
-    log: Option<super::history::CsvLog>,
-}
-
-impl EnergyRecorder {
-    fn record(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
-        let c = obs.info.conserved;
-        let sample = EnergySample {
-            time: obs.info.time,
-            kinetic: c.kinetic_energy,
-            internal: c.internal_energy,
-            potential: c.potential_energy,
-            viscous: obs.info.dissipated,
-            deviatoric: obs.info.deviatoric_work,
-        };
-        let mut h = self.history.lock().map_err(|e| e.to_string())?;
-        let h = &mut *h;
-        // The end of a run is observed once more at the same step.
-        if h.samples.last().is_none_or(|l| l.time < sample.time) {
-            h.samples.push(sample);
-            if let Some(log) = &mut h.log {
-                log.append(&sample.csv_line(h.samples[0].total()));
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Observer<DamageState> for EnergyRecorder {
-    fn name(&self) -> &str {
-        "energy history"
-    }
-    fn observe(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
-        // On the schedule's steps only: the start of a run resumed between
-        // them is no sample of the straight run.
-        if obs.info.step.is_multiple_of(self.every) { self.record(obs) } else { Ok(()) }
-    }
-    fn finish(&mut self, obs: &Observation<'_, DamageState>) -> Result<(), String> {
-        self.record(obs)
-    }
 }
 
 impl CollisionParams {

@@ -333,8 +333,9 @@ impl CollisionBody {
     /// [`CollisionBody::placed_particles`], so that the `n` particles of
     /// volume `dx³` (mass `ρ0 dx³`) hold the sphere's volume and mass
     /// exactly. At the nominal spacing ([`CollisionBody::nominal_spacing`])
-    /// the count was set by where the lattice's shells crossed the surface:
-    /// 967 of 1 000 (3.3 % light), 57 of 63 at 25 km (9.5 % light).
+    /// where the lattice's shells cross the surface sets the count, and the
+    /// mass with it: 967 of 1 000 (3.3 % light), 57 of 63 at 25 km (9.5 %
+    /// light).
     pub fn spacing(&self) -> f64 {
         self.lattice().spacing
     }
@@ -345,13 +346,6 @@ impl CollisionBody {
     /// 50, 991 for 1 000, 16 001 for 16 000).
     pub fn placed_particles(&self) -> usize {
         self.lattice().count
-    }
-
-    /// Radius out to which the lattice is placed (m): midway between the
-    /// last shell kept and the next, within a spacing of the radius (the
-    /// sphere's volume is the particles' whatever the cut).
-    pub fn placement_radius(&self) -> f64 {
-        self.lattice().cut
     }
 
     /// The lattice of the body: the ball's HCP lattice scales with its
@@ -688,7 +682,7 @@ mod tests {
 
     /// Each body's mass is its sphere's, `ρ0 (4π/3) R³`, at 50, 500 and
     /// 5 000 particles, for the 50 km target and a 25 km impactor (at the
-    /// nominal spacing they were up to 9.5 % off): exact by construction
+    /// nominal spacing they are up to 9.5 % off): exact by construction
     /// (`n dx³ = V`), so to the rounding of the sums (1e-12), far inside
     /// the 1 % a user needs; the count is within a shell of the request
     /// (51 for 50, 491 for 500, 5 009 for 5 000: under 3 %) and the
